@@ -1,0 +1,11 @@
+# PA³ arm (N = 4) in the y_ccw convention. Used by both PA³ cases (paper Figs. 4 and 5).
+# Link parameters are ASSUMED (DESIGN §8): the paper takes them from references we could
+# not obtain. Every link: m = 1 kg, L = 1 m, COM at 0.5 m, I_zz = 1/12 kg·m² about the COM.
+name: pa3
+convention: y_ccw
+torque_limit: 10.0
+links:
+  - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.08333333333333333}
+  - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.08333333333333333}
+  - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.08333333333333333}
+  - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.08333333333333333}

@@ -1,0 +1,26 @@
+"""pa_osc: operational-space control of planar PA^(N-1) underactuated manipulators.
+
+The modelling layer (:class:`Robot`, :func:`project`) follows Chu et al., ICRA 2021,
+with the corrections recorded in DESIGN.md. Nothing heavy runs at import time.
+"""
+
+from pa_osc.description import RobotConfig
+from pa_osc.errors import ConfigError, ModelError, PaOscError, QPError, RolloutError, TargetError
+from pa_osc.model import Robot, Terms
+from pa_osc.projection import ProjectedState, project
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigError",
+    "ModelError",
+    "PaOscError",
+    "ProjectedState",
+    "QPError",
+    "Robot",
+    "RobotConfig",
+    "RolloutError",
+    "TargetError",
+    "Terms",
+    "project",
+]

@@ -1,0 +1,57 @@
+"""The ``pa-osc`` command: one entry point, one module per subcommand.
+
+Each module in :data:`SUBCOMMANDS` defines ``register(subparsers)``, which adds its
+parser and sets ``func`` to a handler taking the parsed namespace and returning an
+exit code. Modules keep heavy imports inside their handlers so ``pa-osc --help``
+stays fast. Library errors are printed as one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+from collections.abc import Sequence
+
+from pa_osc.errors import PaOscError
+
+__all__ = ["SUBCOMMANDS", "build_parser", "main"]
+
+SUBCOMMANDS = (
+    "pa_osc.cli.urdf",
+    "pa_osc.cli.simulate",
+    "pa_osc.cli.view",
+    "pa_osc.cli.rig",
+    "pa_osc.cli.sweep",
+    "pa_osc.cli.bench",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available subcommand registered."""
+    parser = argparse.ArgumentParser(
+        prog="pa-osc",
+        description="Operational-space control of planar PA^(N-1) underactuated arms.",
+    )
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in SUBCOMMANDS:
+        if importlib.util.find_spec(name) is None:
+            continue
+        importlib.import_module(name).register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``pa-osc`` with ``argv`` (default: the process arguments); return the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except PaOscError as exc:
+        print(f"pa-osc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

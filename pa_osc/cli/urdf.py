@@ -1,0 +1,52 @@
+"""``pa-osc urdf``: generate a PA^(N-1) URDF from a robot config or a joint count."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``urdf`` subcommand."""
+    parser = subparsers.add_parser(
+        "urdf",
+        help="generate a URDF (xacro) and print the model summary",
+        description="Generate a PA^(N-1) URDF through xacro, cached by content, written "
+        "atomically, and print the Pinocchio model summary.",
+    )
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--config", type=Path, help="robot config YAML (configs/robots/*.yaml)")
+    source.add_argument("--n", type=int, help="number of joints N ≥ 3 (uniform 1 kg, 1 m links)")
+    parser.add_argument(
+        "--convention",
+        default="standard",
+        choices=["standard", "y_cw", "y_ccw"],
+        help="with --n: joint-1 zero direction and sign (default: standard)",
+    )
+    parser.add_argument("-o", "--out", type=Path, help="write the URDF here (default: stdout)")
+    parser.add_argument("--quiet", action="store_true", help="do not print the model summary")
+    parser.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render the URDF, validate it by loading it, write it, print the summary."""
+    import sys
+
+    from pa_osc.description import RobotConfig, atomic_write_text, render_urdf
+    from pa_osc.model import Robot
+
+    if args.config is not None:
+        config = RobotConfig.from_yaml(args.config)
+    else:
+        config = RobotConfig.uniform(args.n, convention=args.convention)
+    urdf = render_urdf(config)
+    robot = Robot(urdf, config=config, source=config.source or config.name)
+    if args.out is None:
+        sys.stdout.write(urdf)
+        return 0
+    atomic_write_text(args.out, urdf)
+    if not args.quiet:
+        print(robot.summary())
+        print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,396 @@
+"""The Pinocchio model of a PA^(N-1) arm: validation, B, limits, and all terms in one pass."""
+
+from __future__ import annotations
+
+import os
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from pa_osc.description import RobotConfig, render_urdf
+from pa_osc.errors import ModelError
+
+__all__ = ["Robot", "Terms", "Transmission"]
+
+_REVOLUTE_JOINTS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+_PLANAR_TOL = 1e-9
+
+
+def _readonly(array: np.ndarray) -> np.ndarray:
+    array = np.array(array, dtype=float, copy=True)
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True)
+class Terms:
+    """Everything the controllers need at one state, from one Pinocchio pass.
+
+    Attributes:
+        q: joint angles in [rad], shape (N,).
+        dq: joint velocities in [rad/s], shape (N,).
+        M: inertia matrix in [kg·m²], (N, N), symmetric.
+        h: Coriolis/centrifugal vector C(q, q̇) q̇ in [N·m], (N,).
+        C: Coriolis matrix with Ṁ = C + Cᵀ, (N, N).
+        Mdot: time derivative of M along q̇, (N, N).
+        x: end-effector position (x, y) in the base frame in [m], (2,).
+        Jx: translational Jacobian ∂x/∂q in [m/rad], (2, N).
+        dJx: its time derivative along q̇, (2, N).
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    M: np.ndarray
+    h: np.ndarray
+    C: np.ndarray
+    Mdot: np.ndarray
+    x: np.ndarray
+    Jx: np.ndarray
+    dJx: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of joints N."""
+        return int(self.q.shape[0])
+
+
+@dataclass(frozen=True)
+class Transmission:
+    """A ros-style ``<transmission>``: joint → actuator with a mechanical reduction."""
+
+    name: str
+    joint: str
+    actuator: str
+    reduction: float
+
+
+def _parse_transmissions(root: ET.Element) -> tuple[Transmission, ...]:
+    found = []
+    for element in root.findall("transmission"):
+        joint = element.find("joint")
+        actuator = element.find("actuator")
+        if joint is None or actuator is None:
+            continue
+        reduction_text = actuator.findtext("mechanicalReduction") or "1"
+        found.append(
+            Transmission(
+                name=element.get("name", ""),
+                joint=joint.get("name", ""),
+                actuator=actuator.get("name", ""),
+                reduction=float(reduction_text),
+            )
+        )
+    return tuple(found)
+
+
+class Robot:
+    """A planar, horizontal PA^(N-1) arm loaded into Pinocchio.
+
+    Build one with :meth:`from_config` or :meth:`from_urdf`; every load is
+    validated (serial revolute chain, parallel axes, no work by gravity, exactly
+    one passive joint and it first).
+
+    Attributes:
+        n: number of joints N (≥ 3).
+        urdf: the URDF XML text.
+        model: the ``pinocchio.Model``.
+        torque_limits: ``(u_min, u_max)``, each of length N−1, in [N·m].
+        joint_names: names of the N joints, base to tip.
+        ee_frame: name of the end-effector frame.
+        config: the :class:`RobotConfig` it came from, or None for a foreign URDF.
+        transmissions: the URDF's ``<transmission>`` elements.
+    """
+
+    def __init__(
+        self,
+        urdf: str,
+        *,
+        passive_joint: str | None = None,
+        ee_frame: str | None = None,
+        config: RobotConfig | None = None,
+        source: str = "URDF",
+    ) -> None:
+        self.urdf = urdf
+        self.config = config
+        self.source = source
+        try:
+            root = ET.fromstring(urdf)
+        except ET.ParseError as exc:
+            raise ModelError(f"{source}: not well-formed XML ({exc}); fix the URDF text") from exc
+        if root.tag != "robot":
+            raise ModelError(f"{source}: the root element is <{root.tag}>, a URDF needs <robot>")
+        try:
+            self.model = pin.buildModelFromXML(urdf)
+        except (RuntimeError, ValueError) as exc:
+            raise ModelError(f"{source}: Pinocchio cannot read this URDF ({exc})") from exc
+        self.transmissions = _parse_transmissions(root)
+        self._validate_chain()
+        self.joint_names = tuple(self.model.names[1:])
+        self.n = self.model.nv
+        self.passive_joint = self._find_passive_joint(passive_joint)
+        self.ee_frame = self._find_ee_frame(ee_frame)
+        self._ee_id = self.model.getFrameId(self.ee_frame)
+        effort = np.asarray(self.model.effortLimit, dtype=float)[1:]
+        self.torque_limits = (_readonly(-effort), _readonly(effort))
+        self._B = np.vstack([np.zeros((1, self.n - 1)), np.eye(self.n - 1)])
+        self._B.flags.writeable = False
+        self.data = self.model.createData()
+        self._check_horizontal()
+
+    # ------------------------------------------------------------------ loaders
+    @classmethod
+    def from_config(cls, path_or_config: str | os.PathLike[str] | RobotConfig) -> Robot:
+        """Load ``configs/robots/*.yaml`` (or a :class:`RobotConfig`) through xacro."""
+        if isinstance(path_or_config, RobotConfig):
+            config = path_or_config
+        else:
+            config = RobotConfig.from_yaml(path_or_config)
+        return cls(render_urdf(config), config=config, source=config.source or config.name)
+
+    @classmethod
+    def uniform(cls, n: int, **kwargs: object) -> Robot:
+        """N identical slender rods: see :meth:`RobotConfig.uniform`."""
+        return cls.from_config(RobotConfig.uniform(n, **kwargs))  # type: ignore[arg-type]
+
+    @classmethod
+    def from_urdf(
+        cls,
+        path_or_xml: str | os.PathLike[str],
+        passive_joint: str | None = None,
+        ee_frame: str | None = None,
+    ) -> Robot:
+        """Load a URDF file or XML text.
+
+        Args:
+            path_or_xml: a path to a ``.urdf`` file, or the XML text itself.
+            passive_joint: name of the passive joint; by default the one joint whose
+                ``<limit effort>`` is 0.
+            ee_frame: end-effector frame; by default ``ee`` if present, else the
+                last frame of the chain.
+        """
+        text = str(path_or_xml)
+        if text.lstrip().startswith("<"):
+            return cls(text, passive_joint=passive_joint, ee_frame=ee_frame)
+        path = Path(text)
+        try:
+            urdf = path.read_text()
+        except OSError as exc:
+            raise ModelError(
+                f"{path}: cannot read the URDF ({exc.strerror}); check the path"
+            ) from exc
+        return cls(urdf, passive_joint=passive_joint, ee_frame=ee_frame, source=str(path))
+
+    # --------------------------------------------------------------- validation
+    def _validate_chain(self) -> None:
+        model, source = self.model, self.source
+        if model.njoints - 1 == 0:
+            raise ModelError(
+                f"{source}: the URDF has no movable joints; a PA^(N-1) arm needs N ≥ 3"
+            )
+        for jid in range(1, model.njoints):
+            kind = model.joints[jid].shortname()
+            if kind not in _REVOLUTE_JOINTS:
+                hint = (
+                    " (continuous joints become cos/sin pairs in Pinocchio: declare them "
+                    "'revolute' with wide limits)"
+                    if "Unbounded" in kind
+                    else ""
+                )
+                raise ModelError(
+                    f"{source}: joint {model.names[jid]!r} is {kind}, not revolute; "
+                    f"a PA^(N-1) chain has revolute joints only{hint}"
+                )
+            if model.parents[jid] != jid - 1:
+                raise ModelError(
+                    f"{source}: joint {model.names[jid]!r} hangs off "
+                    f"{model.names[model.parents[jid]]!r}, so the chain is not serial; "
+                    "a PA^(N-1) arm is one unbranched chain from the base"
+                )
+        n = model.nv
+        if n < 3:
+            raise ModelError(
+                f"{source}: the chain has N = {n} joints; a PA^(N-1) arm needs N ≥ 3 "
+                "(one passive joint and at least two motors)"
+            )
+        data = model.createData()
+        rng = np.random.default_rng(0)
+        q = rng.uniform(-np.pi, np.pi, n)
+        pin.computeJointJacobians(model, data, q)
+        axes = np.array(data.J[3:6, :]).T  # world-frame rotation axis of each joint
+        reference = axes[0] / np.linalg.norm(axes[0])
+        for jid, axis in enumerate(axes[1:], start=2):
+            if np.linalg.norm(np.cross(reference, axis)) > _PLANAR_TOL:
+                raise ModelError(
+                    f"{source}: the axis of joint {model.names[jid]!r} is not parallel to the "
+                    f"axis of {model.names[1]!r}, so the chain is not planar; "
+                    "every joint of a PA^(N-1) arm turns about the same (vertical) axis"
+                )
+
+    def _check_horizontal(self) -> None:
+        model = pin.Model(self.model)  # a copy: the check sets its own gravity
+        if np.linalg.norm(model.gravity.linear) == 0:
+            model.gravity.linear = np.array([0.0, 0.0, -9.81])
+        data = model.createData()
+        scale = max(1.0, float(sum(inertia.mass for inertia in model.inertias)))
+        rng = np.random.default_rng(1)
+        for _ in range(3):
+            q = rng.uniform(-np.pi, np.pi, self.n)
+            g = pin.computeGeneralizedGravity(model, data, q)
+            if np.max(np.abs(g)) > 1e-9 * scale:
+                raise ModelError(
+                    f"{self.source}: gravity does work on this chain "
+                    f"(|g(q)| = {np.max(np.abs(g)):.3g} N·m at a random q), so the plane of "
+                    "motion is not horizontal; the joint axes must be parallel to gravity "
+                    "(URDF axes ±z with gravity along −z)"
+                )
+
+    def _find_passive_joint(self, requested: str | None) -> str:
+        names = self.joint_names
+        if requested is not None:
+            if requested not in names:
+                raise ModelError(
+                    f"{self.source}: passive joint {requested!r} does not exist; "
+                    f"joints are {', '.join(names)}"
+                )
+            passive = [requested]
+        else:
+            effort = np.asarray(self.model.effortLimit, dtype=float)
+            passive = [name for name, e in zip(names, effort, strict=True) if e == 0.0]
+            if not passive:
+                raise ModelError(
+                    f"{self.source}: no passive joint: every joint has a nonzero "
+                    '<limit effort>; mark the passive first joint with effort="0" '
+                    "or pass passive_joint="
+                )
+            if len(passive) > 1:
+                raise ModelError(
+                    f"{self.source}: {len(passive)} joints have effort 0 ({', '.join(passive)}), "
+                    "but a PA^(N-1) arm has exactly one passive joint, the first; "
+                    "give the active joints their torque limits"
+                )
+        if passive[0] != names[0]:
+            raise ModelError(
+                f"{self.source}: the passive joint {passive[0]!r} is not the first joint "
+                f"({names[0]!r}); this package handles arms whose base joint is the passive one"
+            )
+        effort = np.asarray(self.model.effortLimit, dtype=float)[1:]
+        for name, e in zip(names[1:], effort, strict=True):
+            if not e > 0:
+                raise ModelError(
+                    f"{self.source}: active joint {name!r} has torque limit {e}; "
+                    "give every active joint a positive <limit effort>"
+                )
+        return passive[0]
+
+    def _find_ee_frame(self, requested: str | None) -> str:
+        frames = [frame.name for frame in self.model.frames]
+        if requested is not None:
+            if requested not in frames:
+                raise ModelError(
+                    f"{self.source}: end-effector frame {requested!r} does not exist; "
+                    f"frames are {', '.join(frames)}"
+                )
+            return requested
+        if "ee" in frames:
+            return "ee"
+        last_joint = self.model.njoints - 1
+        on_tip = [f.name for f in self.model.frames if f.parentJoint == last_joint]
+        return on_tip[-1]
+
+    # ------------------------------------------------------------------ queries
+    @property
+    def B(self) -> np.ndarray:
+        """Actuation matrix [0; I], shape (N, N−1), read-only."""
+        return self._B
+
+    @property
+    def name(self) -> str:
+        """The URDF robot name."""
+        return str(self.model.name)
+
+    def terms(self, q: np.ndarray, dq: np.ndarray) -> Terms:
+        """M, h, C, Ṁ, x, Jx, J̇x at (q, q̇), in one Pinocchio pass.
+
+        Args:
+            q: joint angles in [rad], shape (N,).
+            dq: joint velocities in [rad/s], shape (N,).
+        """
+        q = np.asarray(q, dtype=float)
+        dq = np.asarray(dq, dtype=float)
+        if q.shape != (self.n,) or dq.shape != (self.n,):
+            raise ValueError(f"q and dq must have shape ({self.n},), got {q.shape} and {dq.shape}")
+        model, data = self.model, self.data
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        C = np.array(pin.computeCoriolisMatrix(model, data, q, dq))
+        pin.computeJointJacobiansTimeVariation(model, data, q, dq)
+        pin.updateFramePlacement(model, data, self._ee_id)
+        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        Jx = pin.getFrameJacobian(model, data, self._ee_id, frame)[:2]
+        dJx = pin.getFrameJacobianTimeVariation(model, data, self._ee_id, frame)[:2]
+        x = data.oMf[self._ee_id].translation[:2]
+        return Terms(
+            q=_readonly(q),
+            dq=_readonly(dq),
+            M=_readonly(M),
+            h=_readonly(C @ dq),
+            C=_readonly(C),
+            Mdot=_readonly(C + C.T),
+            x=_readonly(x),
+            Jx=_readonly(Jx),
+            dJx=_readonly(dJx),
+        )
+
+    def ee_position(self, q: np.ndarray) -> np.ndarray:
+        """End-effector (x, y) in the base frame in [m] at joint angles ``q`` [rad]."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        return np.array(self.data.oMf[self._ee_id].translation[:2])
+
+    def joint_positions(self, q: np.ndarray) -> np.ndarray:
+        """(x, y) of every joint and of the tip in [m], shape (N+1, 2)."""
+        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        points = [self.data.oMi[j].translation[:2] for j in range(1, self.model.njoints)]
+        points.append(self.data.oMf[self._ee_id].translation[:2])
+        return np.array(points)
+
+    def reach(self) -> tuple[float, float]:
+        """Inner and outer radius in [m] of the workspace annulus, from the link lengths.
+
+        The outer radius is the sum of the lengths; the inner is max(0, 2 L_max − ΣL).
+        """
+        lengths = self.link_lengths()
+        total = float(np.sum(lengths))
+        return max(0.0, 2 * float(np.max(lengths)) - total), total
+
+    def link_lengths(self) -> np.ndarray:
+        """Joint-to-joint (and last joint to tip) distances in [m], shape (N,)."""
+        points = self.joint_positions(np.zeros(self.n))
+        return np.linalg.norm(np.diff(points, axis=0), axis=1)
+
+    def summary(self) -> str:
+        """A few lines describing the model: joints, limits, masses, reach."""
+        u_max = self.torque_limits[1]
+        masses = [self.model.inertias[j].mass for j in range(1, self.model.njoints)]
+        inner, outer = self.reach()
+        convention = self.config.convention if self.config else "from URDF"
+        lines = [
+            f"robot {self.name}: N = {self.n} joints (PA^{self.n - 1}), convention {convention}",
+            f"  passive joint: {self.passive_joint}; end-effector frame: {self.ee_frame}",
+            "  joints:        " + ", ".join(self.joint_names),
+            "  |u| limits:    " + ", ".join(f"{u:g}" for u in u_max) + " N·m",
+            "  link masses:   " + ", ".join(f"{m:g}" for m in masses) + " kg",
+            "  link lengths:  " + ", ".join(f"{v:g}" for v in self.link_lengths()) + " m",
+            f"  reach:         {inner:g} m ≤ |x| ≤ {outer:g} m",
+            "  transmissions: "
+            + (
+                ", ".join(f"{t.joint}→{t.actuator} (×{t.reduction:g})" for t in self.transmissions)
+                or "none"
+            ),
+        ]
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"Robot(name={self.name!r}, n={self.n}, ee_frame={self.ee_frame!r})"
