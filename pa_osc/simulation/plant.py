@@ -1,0 +1,88 @@
+"""The true plant: the original dynamics M q̈ + C q̇ = B u − τ_f, never the projected one."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from pa_osc.errors import ConfigError
+from pa_osc.model import Robot
+
+__all__ = ["Friction", "Plant"]
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Joint friction τ_f = b q̇ + c tanh(q̇ / v_s), on every joint (the passive one too).
+
+    Attributes:
+        viscous: b per joint in [N·m·s/rad] (one number or N).
+        coulomb: c per joint in [N·m] (one number or N).
+        smoothing: v_s in [rad/s]; the Coulomb term is smoothed below this speed so
+            that a fixed-step integrator stays stable.
+    """
+
+    viscous: float | tuple[float, ...] = 0.0
+    coulomb: float | tuple[float, ...] = 0.0
+    smoothing: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in ("viscous", "coulomb"):
+            values = np.atleast_1d(np.asarray(getattr(self, name), dtype=float))
+            if np.any(values < 0) or not np.all(np.isfinite(values)):
+                raise ConfigError(f"friction {name} must be finite and ≥ 0, got {values}")
+        if not self.smoothing > 0:
+            raise ConfigError(f"friction smoothing must be > 0 [rad/s], got {self.smoothing}")
+
+    def is_zero(self) -> bool:
+        """True when both coefficients are zero everywhere."""
+        return not (np.any(np.asarray(self.viscous)) or np.any(np.asarray(self.coulomb)))
+
+    def torque(self, dq: np.ndarray) -> np.ndarray:
+        """Friction torque in [N·m] opposing the joint velocities ``dq`` [rad/s]."""
+        viscous = np.asarray(self.viscous, dtype=float)
+        coulomb = np.asarray(self.coulomb, dtype=float)
+        return viscous * dq + coulomb * np.tanh(dq / self.smoothing)
+
+
+class Plant:
+    """Forward dynamics of a robot (ABA) with zero-order-hold input and fixed-step RK4.
+
+    Args:
+        robot: the arm being simulated (may differ from the controller's model).
+        friction: joint friction, or None for none.
+    """
+
+    def __init__(self, robot: Robot, friction: Friction | None = None) -> None:
+        self.robot = robot
+        self.friction = None if friction is None or friction.is_zero() else friction
+        self._data = robot.model.createData()
+        self._tau = np.zeros(robot.n)
+
+    def acceleration(self, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """q̈ in [rad/s²] under motor torques ``u`` [N·m] (length N−1)."""
+        tau = self._tau
+        tau[0] = 0.0
+        tau[1:] = u
+        if self.friction is not None:
+            tau = tau - self.friction.torque(dq)
+        return pin.aba(self.robot.model, self._data, q, dq, tau)
+
+    def step(
+        self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, dt: float, substeps: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance (q, q̇) by ``dt`` [s] holding ``u``, with ``substeps`` RK4 steps."""
+        h = dt / substeps
+        for _ in range(substeps):
+            k1q, k1v = dq, self.acceleration(q, dq, u)
+            k2q = dq + 0.5 * h * k1v
+            k2v = self.acceleration(q + 0.5 * h * k1q, k2q, u)
+            k3q = dq + 0.5 * h * k2v
+            k3v = self.acceleration(q + 0.5 * h * k2q, k3q, u)
+            k4q = dq + h * k3v
+            k4v = self.acceleration(q + h * k3q, k4q, u)
+            q = q + (h / 6.0) * (k1q + 2 * k2q + 2 * k3q + k4q)
+            dq = dq + (h / 6.0) * (k1v + 2 * k2v + 2 * k3v + k4v)
+        return q, dq

@@ -1,0 +1,248 @@
+"""The Rollout record: one simulated run or rig log, saved and loaded atomically.
+
+File format (``.npz``, readable with numpy alone: ``np.load(path)``, no pickle):
+
+* one array per channel, named as in :data:`CHANNELS` (time along axis 0);
+* ``extra/<name>`` arrays for channels a producer adds (rig logs add raw encoder
+  counts and motor currents, for example);
+* ``meta`` a 0-d unicode array holding a JSON object: ``format`` ("pa_osc.rollout"),
+  ``version``, ``robot_urdf`` (the URDF text, so a replay can rebuild the arm),
+  ``ee_frame``, ``scenario`` (name), ``dt`` [s], ``source`` ("simulation" or "rig"),
+  ``torque_limits`` ([u_min, u_max]) and whatever else the producer records.
+
+To read one with pandas: ``pd.DataFrame({k: f[k] for k in ("t", "err", "p1")})``,
+or :meth:`Rollout.to_frame`.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pa_osc.errors import RolloutError
+
+__all__ = ["CHANNELS", "FORMAT", "Rollout", "RolloutBuffer"]
+
+FORMAT = "pa_osc.rollout"
+VERSION = 1
+
+CHANNELS: dict[str, str] = {
+    "t": "time [s], (T,)",
+    "q": "joint angles [rad], (T, N)",
+    "dq": "joint velocities [rad/s], (T, N)",
+    "u": "motor torques applied from t on [N·m], (T, N-1)",
+    "tau_osc": "desired generalized force of the law [N·m], (T, N)",
+    "x": "end-effector position [m], (T, 2)",
+    "x_des": "desired end-effector position [m], (T, 2)",
+    "err": "task error norm ‖x_d − x‖ [m], (T,)",
+    "p1": "momentum conjugate to q1, A q̇ [kg·m²/s], (T,)",
+    "sigma_min": "smallest singular value of J, (T,)",
+    "qp_iters": "QP iterations, (T,)",
+    "qp_status": "QP status code (0 solved), (T,)",
+    "saturated": "torque at its limit, per active joint, (T, N-1) bool",
+    "step_time": "wall time of the control step [s], (T,)",
+}
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """A recorded run: per-step channels (see :data:`CHANNELS`), extras and metadata.
+
+    All arrays are read-only. Row k holds the state at ``t[k]`` and the command
+    computed from it (held until ``t[k+1]``).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    u: np.ndarray
+    tau_osc: np.ndarray
+    x: np.ndarray
+    x_des: np.ndarray
+    err: np.ndarray
+    p1: np.ndarray
+    sigma_min: np.ndarray
+    qp_iters: np.ndarray
+    qp_status: np.ndarray
+    saturated: np.ndarray
+    step_time: np.ndarray
+    meta: Mapping[str, Any] = field(default_factory=dict)
+    extra: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        length = None
+        for name in CHANNELS:
+            array = np.array(getattr(self, name), copy=True)
+            array.flags.writeable = False
+            object.__setattr__(self, name, array)
+            if length is None:
+                length = array.shape[0]
+            elif array.shape[0] != length:
+                raise RolloutError(
+                    f"channel {name!r} has {array.shape[0]} rows but 't' has {length}"
+                )
+        extras = {}
+        for name, value in self.extra.items():
+            array = np.array(value, copy=True)
+            array.flags.writeable = False
+            extras[name] = array
+        object.__setattr__(self, "extra", extras)
+        object.__setattr__(self, "meta", dict(self.meta))
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def n(self) -> int:
+        """Number of joints N."""
+        return int(self.q.shape[1])
+
+    # ----------------------------------------------------------------- summary
+    def final_error(self) -> float:
+        """‖e‖ at the last sample in [m]."""
+        return float(self.err[-1])
+
+    def error_at(self, time: float) -> float:
+        """‖e‖ at the first sample with t ≥ ``time`` [s] (the last sample if none)."""
+        index = int(np.searchsorted(self.t, time - 1e-12))
+        return float(self.err[min(index, len(self) - 1)])
+
+    def max_error_over_last(self, seconds: float) -> float:
+        """max ‖e‖ over the last ``seconds`` of the run in [m]."""
+        mask = self.t >= self.t[-1] - seconds - 1e-12
+        return float(np.max(self.err[mask]))
+
+    def max_abs_u(self) -> np.ndarray:
+        """max |u| per active joint in [N·m]."""
+        return np.max(np.abs(self.u), axis=0)
+
+    def max_abs_p1(self) -> float:
+        """max |p1| over the run: the integrator's honesty check."""
+        return float(np.max(np.abs(self.p1)))
+
+    def to_frame(self) -> Any:
+        """A pandas DataFrame with one column per scalar channel and per vector component."""
+        import pandas as pd
+
+        columns: dict[str, np.ndarray] = {}
+        for name in CHANNELS:
+            array = getattr(self, name)
+            if array.ndim == 1:
+                columns[name] = array
+            else:
+                for j in range(array.shape[1]):
+                    columns[f"{name}_{j + 1}"] = array[:, j]
+        return pd.DataFrame(columns)
+
+    # --------------------------------------------------------------------- I/O
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the rollout to ``path`` (``.npz``) atomically; return the path."""
+        from pa_osc.description import atomic_write_bytes
+
+        arrays: dict[str, np.ndarray] = {name: getattr(self, name) for name in CHANNELS}
+        for name, value in self.extra.items():
+            arrays[f"extra/{name}"] = value
+        meta = {"format": FORMAT, "version": VERSION, **self.meta}
+        arrays["meta"] = np.array(json.dumps(meta, default=_json_default))
+        buffer = io.BytesIO()
+        np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
+        return atomic_write_bytes(path, buffer.getvalue())
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Rollout:
+        """Read a rollout written by :meth:`save`.
+
+        Raises:
+            RolloutError: the file is missing, truncated, or not a pa_osc rollout.
+        """
+        path = Path(path)
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                files = set(data.files)
+                if "meta" not in files:
+                    raise RolloutError(f"{path}: no 'meta' entry: not a pa_osc rollout file")
+                meta = json.loads(str(data["meta"][()]))
+                if meta.get("format") != FORMAT:
+                    raise RolloutError(f"{path}: format {meta.get('format')!r} is not {FORMAT!r}")
+                missing = [name for name in CHANNELS if name not in files]
+                if missing:
+                    raise RolloutError(f"{path}: missing channels {', '.join(missing)}")
+                channels = {name: data[name] for name in CHANNELS}
+                extra = {
+                    name.removeprefix("extra/"): data[name]
+                    for name in data.files
+                    if name.startswith("extra/")
+                }
+        except FileNotFoundError as exc:
+            raise RolloutError(f"{path}: no such rollout file; check the path") from exc
+        except (OSError, ValueError, EOFError) as exc:  # zipfile errors are ValueError/OSError
+            raise RolloutError(
+                f"{path}: cannot read the rollout ({exc}); the file is damaged"
+            ) from exc
+        return cls(**channels, meta=meta, extra=extra)
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot store {type(value).__name__} in rollout metadata")
+
+
+class RolloutBuffer:
+    """Preallocated rows for a run of known maximal length; :meth:`freeze` makes the Rollout.
+
+    Args:
+        steps: maximal number of rows.
+        n: number of joints N.
+        extra: shapes of extra per-step channels, e.g. ``{"counts": (3,)}``.
+    """
+
+    def __init__(self, steps: int, n: int, extra: Mapping[str, tuple[int, ...]] | None = None):
+        self.size = 0
+        self._arrays: dict[str, np.ndarray] = {
+            "t": np.zeros(steps),
+            "q": np.zeros((steps, n)),
+            "dq": np.zeros((steps, n)),
+            "u": np.zeros((steps, n - 1)),
+            "tau_osc": np.zeros((steps, n)),
+            "x": np.zeros((steps, 2)),
+            "x_des": np.zeros((steps, 2)),
+            "err": np.zeros(steps),
+            "p1": np.zeros(steps),
+            "sigma_min": np.zeros(steps),
+            "qp_iters": np.zeros(steps, dtype=np.int32),
+            "qp_status": np.zeros(steps, dtype=np.int32),
+            "saturated": np.zeros((steps, n - 1), dtype=bool),
+            "step_time": np.zeros(steps),
+        }
+        self._extra = {name: np.zeros((steps, *shape)) for name, shape in (extra or {}).items()}
+
+    def append(self, **row: Any) -> None:
+        """Store one row; every channel of :data:`CHANNELS` must be given, extras optional."""
+        k = self.size
+        if k >= self._arrays["t"].shape[0]:
+            raise RolloutError("rollout buffer is full: allocate more steps")
+        for name, array in self._arrays.items():
+            array[k] = row[name]
+        for name, array in self._extra.items():
+            if name in row:
+                array[k] = row[name]
+        self.size = k + 1
+
+    def freeze(self, meta: Mapping[str, Any] | None = None) -> Rollout:
+        """The rows stored so far as a :class:`Rollout` (a partial run is still a Rollout)."""
+        k = self.size
+        channels = {name: array[:k] for name, array in self._arrays.items()}
+        extra = {name: array[:k] for name, array in self._extra.items()}
+        return Rollout(**channels, meta=dict(meta or {}), extra=extra)
