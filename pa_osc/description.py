@@ -136,14 +136,17 @@ class LinkParams:
     inertia: float
 
     def __post_init__(self) -> None:
+        # store plain floats: numpy scalars would not survive the YAML dump for xacro
         for name in ("mass", "length", "inertia"):
-            positive_float(getattr(self, name), where=f"link {name}")
+            value = positive_float(getattr(self, name), where=f"link {name}")
+            object.__setattr__(self, name, value)
         try:
             com = float(self.com)
         except (TypeError, ValueError):
             raise ConfigError(f"link com: expected a number, got {self.com!r}") from None
         if not math.isfinite(com):
             raise ConfigError(f"link com: must be finite, got {self.com!r}")
+        object.__setattr__(self, "com", com)
 
     @classmethod
     def uniform_rod(cls, mass: float = 1.0, length: float = 1.0) -> LinkParams:
@@ -218,7 +221,14 @@ class RobotConfig:
                 f"{where}: torque_limits needs {self.n - 1} entries (one per active joint), "
                 f"got {len(self.torque_limits)}"
             )
-        for i, limit in enumerate(self.torque_limits):
+        try:
+            limits = tuple(float(limit) for limit in self.torque_limits)
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"{where}: torque_limits must be numbers [N·m], got {self.torque_limits!r}"
+            ) from None
+        object.__setattr__(self, "torque_limits", limits)
+        for i, limit in enumerate(limits):
             if not (math.isfinite(limit) and limit > 0):
                 raise ConfigError(
                     f"{where}: torque_limit[{i}] = {limit} must be > 0 [N·m]: it is the "
@@ -228,9 +238,15 @@ class RobotConfig:
             object.__setattr__(self, "reductions", (1.0,) * (self.n - 1))
         elif len(self.reductions) != self.n - 1:
             raise ConfigError(f"{where}: reduction needs {self.n - 1} entries")
-        positive_float(self.position_limit, where=f"{where}: position_limit")
-        positive_float(self.velocity_limit, where=f"{where}: velocity_limit")
-        positive_float(self.width, where=f"{where}: width")
+        else:
+            reductions = tuple(
+                positive_float(value, where=f"{where}: reduction[{i}]")
+                for i, value in enumerate(self.reductions)
+            )
+            object.__setattr__(self, "reductions", reductions)
+        for name in ("position_limit", "velocity_limit", "width"):
+            value = positive_float(getattr(self, name), where=f"{where}: {name}")
+            object.__setattr__(self, name, value)
 
     @property
     def n(self) -> int:
