@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -75,15 +76,73 @@ def _parse_transmissions(root: ET.Element) -> tuple[Transmission, ...]:
         if joint is None or actuator is None:
             continue
         reduction_text = actuator.findtext("mechanicalReduction") or "1"
+        try:
+            reduction = float(reduction_text)
+        except ValueError:
+            raise ModelError(
+                f"transmission {element.get('name', '')!r}: <mechanicalReduction> "
+                f"{reduction_text!r} is not a number; give the joint/actuator ratio"
+            ) from None
         found.append(
             Transmission(
                 name=element.get("name", ""),
                 joint=joint.get("name", ""),
                 actuator=actuator.get("name", ""),
-                reduction=float(reduction_text),
+                reduction=reduction,
             )
         )
     return tuple(found)
+
+
+def _check_xml(root: ET.Element, source: str) -> None:
+    """Catch the URDF mistakes urdfdom reports only on stderr, naming the element."""
+    links = {link.get("name") for link in root.findall("link")}
+    if not links:
+        raise ModelError(f"{source}: the URDF has no <link> elements; describe the arm's links")
+    for joint in root.findall("joint"):
+        name = joint.get("name")
+        for tag in ("parent", "child"):
+            element = joint.find(tag)
+            link = None if element is None else element.get("link")
+            if link not in links:
+                raise ModelError(
+                    f"{source}: joint {name!r} names {tag} link {link!r}, which is not defined; "
+                    f"define it or fix the name (links are {', '.join(sorted(map(str, links)))})"
+                )
+        limit = joint.find("limit")
+        effort = None if limit is None else limit.get("effort")
+        if effort is not None:
+            try:
+                value = float(effort)
+            except ValueError:
+                value = math.nan
+            if not value >= 0:
+                raise ModelError(
+                    f"{source}: joint {name!r} has <limit effort={effort!r}>; the effort is a "
+                    "torque magnitude in [N·m]: give a positive number (0 marks the passive joint)"
+                )
+
+
+def _describe_joint(kind: str) -> str:
+    """A URDF-level name for a Pinocchio joint model short name."""
+    if "RUB" in kind or "Unbounded" in kind:
+        return "continuous"
+    if kind.startswith("JointModelP"):
+        return "prismatic"
+    if "Planar" in kind:
+        return "planar"
+    if "FreeFlyer" in kind:
+        return "floating"
+    return "not a revolute joint"
+
+
+def _joint_hint(kind: str) -> str:
+    if _describe_joint(kind) == "continuous":
+        return (
+            " (Pinocchio turns a continuous joint into a cos/sin pair, so q has N+1 entries: "
+            "declare it type='revolute' with wide <limit lower upper>)"
+        )
+    return ": make it type='revolute' or 'fixed'"
 
 
 class Robot:
@@ -122,10 +181,14 @@ class Robot:
             raise ModelError(f"{source}: not well-formed XML ({exc}); fix the URDF text") from exc
         if root.tag != "robot":
             raise ModelError(f"{source}: the root element is <{root.tag}>, a URDF needs <robot>")
+        _check_xml(root, source)
         try:
             self.model = pin.buildModelFromXML(urdf)
-        except (RuntimeError, ValueError) as exc:
-            raise ModelError(f"{source}: Pinocchio cannot read this URDF ({exc})") from exc
+        except Exception as exc:  # urdfdom/Pinocchio raise RuntimeError, ValueError, ...
+            raise ModelError(
+                f"{source}: Pinocchio cannot read this URDF ({exc}); the parser's details "
+                "are printed on stderr: check the element it names"
+            ) from exc
         self.transmissions = _parse_transmissions(root)
         self._validate_chain()
         self.joint_names = tuple(self.model.names[1:])
@@ -139,6 +202,7 @@ class Robot:
         self._B.flags.writeable = False
         self.data = self.model.createData()
         self._check_horizontal()
+        self._check_inertia()
 
     # ------------------------------------------------------------------ loaders
     @classmethod
@@ -193,15 +257,10 @@ class Robot:
         for jid in range(1, model.njoints):
             kind = model.joints[jid].shortname()
             if kind not in _REVOLUTE_JOINTS:
-                hint = (
-                    " (continuous joints become cos/sin pairs in Pinocchio: declare them "
-                    "'revolute' with wide limits)"
-                    if "Unbounded" in kind
-                    else ""
-                )
                 raise ModelError(
-                    f"{source}: joint {model.names[jid]!r} is {kind}, not revolute; "
-                    f"a PA^(N-1) chain has revolute joints only{hint}"
+                    f"{source}: joint {model.names[jid]!r} is {_describe_joint(kind)} "
+                    f"({kind}), not revolute; a PA^(N-1) chain has revolute joints only"
+                    f"{_joint_hint(kind)}"
                 )
             if model.parents[jid] != jid - 1:
                 raise ModelError(
@@ -230,6 +289,19 @@ class Robot:
                 )
 
     def _check_horizontal(self) -> None:
+        # x and Jx are the (x, y) rows of the base frame, so the common joint axis
+        # must be the base z axis; a chain turning about x or y is not horizontal even
+        # where gravity happens to do no work (e.g. every COM on the axis)
+        pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
+        axis = np.array(self.data.J[3:6, 0])
+        axis = axis / np.linalg.norm(axis)
+        if np.linalg.norm(np.cross(axis, [0.0, 0.0, 1.0])) > _PLANAR_TOL:
+            raise ModelError(
+                f"{self.source}: the joint axes point along "
+                f"({axis[0]:.3g}, {axis[1]:.3g}, {axis[2]:.3g}) in the base frame, not along "
+                "its z axis, so the plane of motion is not the horizontal (x, y) plane; "
+                "give every joint <axis xyz='0 0 ±1'> (gravity along −z)"
+            )
         model = pin.Model(self.model)  # a copy: the check sets its own gravity
         if np.linalg.norm(model.gravity.linear) == 0:
             model.gravity.linear = np.array([0.0, 0.0, -9.81])
@@ -246,6 +318,28 @@ class Robot:
                     "motion is not horizontal; the joint axes must be parallel to gravity "
                     "(URDF axes ±z with gravity along −z)"
                 )
+
+    def _check_inertia(self) -> None:
+        model = self.model
+        for jid in range(1, model.njoints):
+            inertia = model.inertias[jid]
+            if not inertia.mass >= 0:
+                raise ModelError(
+                    f"{self.source}: the body moved by joint {model.names[jid]!r} has mass "
+                    f"{inertia.mass:g} kg; masses must be ≥ 0: fix its <inertial><mass>"
+                )
+        rng = np.random.default_rng(2)
+        M = pin.crba(model, self.data, rng.uniform(-np.pi, np.pi, self.n))
+        M = np.triu(M) + np.triu(M, 1).T
+        eigenvalues = np.linalg.eigvalsh(M)
+        if not eigenvalues[0] > 1e-12 * max(1.0, eigenvalues[-1]):
+            masses = ", ".join(f"{model.inertias[j].mass:g}" for j in range(1, model.njoints))
+            raise ModelError(
+                f"{self.source}: the inertia matrix is not positive definite "
+                f"(smallest eigenvalue {eigenvalues[0]:.3g} kg·m²); some link has no mass or "
+                f"rotational inertia beyond its joint (masses {masses} kg): give every link "
+                "an <inertial> with positive mass and izz"
+            )
 
     def _find_passive_joint(self, requested: str | None) -> str:
         names = self.joint_names
