@@ -8,6 +8,8 @@ from pa_osc.description import RobotConfig
 from pa_osc.errors import ConfigError, ModelError, PaOscError, QPError, RolloutError, TargetError
 from pa_osc.model import Robot, Terms
 from pa_osc.projection import ProjectedState, project
+from pa_osc.scenario import Scenario
+from pa_osc.simulation import Plant, Rollout, simulate
 
 __version__ = "0.1.0"
 
@@ -15,12 +17,16 @@ __all__ = [
     "ConfigError",
     "ModelError",
     "PaOscError",
+    "Plant",
     "ProjectedState",
     "QPError",
     "Robot",
     "RobotConfig",
+    "Rollout",
     "RolloutError",
+    "Scenario",
     "TargetError",
     "Terms",
     "project",
+    "simulate",
 ]

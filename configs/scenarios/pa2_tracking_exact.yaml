@@ -1,0 +1,15 @@
+name: pa2_tracking_exact
+description: >
+  Exact-realization QP variant of pa2_tracking.yaml (qp.mode: exact); everything else as the paper.
+  Paper §IV-A-2, Fig. 3: PA² tracking of x_d = (−1, 0.2 sin πt − 1.5) m with the
+  inverse-dynamics law (eq. 20, τ0 = 0) and the QP (r = 50), y_ccw convention.
+robot: ../robots/pa2.yaml
+q0_deg: [100, 50, 20]
+law: id
+gains: {kp: 100, kd: 100}
+task: {type: sinusoid, center: [-1.0, -1.5], amplitude: [0.0, 0.2], omega: pi}
+qp: {r: 50.0, mode: exact}
+duration: 20.0
+dt: 0.001
+substeps: 1
+paper: {figure: 3, metric: max_error_last_5s, bound: 2.69e-4, text: "error bound 2.69e-4 m"}

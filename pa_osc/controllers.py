@@ -1,0 +1,231 @@
+"""Operational-space laws (paper §III-A) and the controller that turns them into motor torques.
+
+A law takes the projected state and the reference and returns τ_osc; it knows
+nothing about the QP. :class:`OperationalSpaceController` chains
+terms → projection → law → QP → u for any plant, simulated or real.
+"""
+
+from __future__ import annotations
+
+import time
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pa_osc.errors import ConfigError
+from pa_osc.model import Robot
+from pa_osc.projection import ProjectedState, project
+from pa_osc.qp import QPResult, QPSettings, TorqueQP
+from pa_osc.tasks import JointRangeObjective, Reference, Task
+
+__all__ = [
+    "ControlStep",
+    "InverseDynamicsLaw",
+    "Law",
+    "OperationalSpaceController",
+    "PDLaw",
+    "gain_matrix",
+]
+
+
+def gain_matrix(value: float | list[float] | np.ndarray, name: str = "gain") -> np.ndarray:
+    """A 2×2 gain from a scalar (k I), a pair (diag) or a 2×2 matrix; must be PSD."""
+    array = np.asarray(value, dtype=float)
+    if array.ndim == 0:
+        matrix = float(array) * np.eye(2)
+    elif array.shape == (2,):
+        matrix = np.diag(array)
+    elif array.shape == (2, 2):
+        matrix = array.copy()
+    else:
+        raise ConfigError(f"{name} must be a number, two numbers or a 2×2 matrix, got {value!r}")
+    if not np.all(np.isfinite(matrix)) or np.min(np.linalg.eigvalsh(0.5 * (matrix + matrix.T))) < 0:
+        raise ConfigError(f"{name} must be finite and positive semi-definite, got {value!r}")
+    matrix.flags.writeable = False
+    return matrix
+
+
+class Law(ABC):
+    """An operational-space law: projected state + reference → τ_osc (N,) in [N·m]."""
+
+    @abstractmethod
+    def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
+        """The desired generalized force."""
+
+
+@dataclass(frozen=True)
+class PDLaw(Law):
+    """PD stabilizer, eq. 15: τ_osc = Jᵀ Kp e − Jᵀ Kd J q̇, with e = x_d − x.
+
+    Attributes:
+        kp: position gain Kp, 2×2 in [N/m].
+        kd: damping gain Kd, 2×2 in [N·s/m].
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
+        object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
+
+    def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
+        """Eq. 15 (the reference velocity is not used: this is a stabilizer)."""
+        J = state.J
+        e = ref.x - state.x
+        return J.T @ (self.kp @ e - self.kd @ (J @ state.terms.dq))
+
+
+@dataclass(frozen=True)
+class InverseDynamicsLaw(Law):
+    """Inverse-dynamics tracker, eq. 20, with the null-space term of eq. 22.
+
+    Λ = (J M̄⁻¹ Jᵀ)⁻¹, F = Λ(ẍ_d + Kd ė + Kp e) + Λ(J M̄⁻¹ c̄ − J̇ q̇),
+    J^T# = Λ J M̄⁻¹ P, τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0,
+    τ0 = M̄ q̈0 + c̄ with q̈0 = −k0 ∇²H q̇ (+ kv (q̇0 − q̇) if ``kv`` > 0).
+
+    Attributes:
+        kp: position gain Kp, 2×2 in [1/s²].
+        kd: velocity gain Kd, 2×2 in [1/s].
+        secondary: joint-range objective H for τ0, or None for τ0 = 0.
+        kv: optional velocity feedback [1/s] pulling q̇ toward q̇0 = −k0 ∇H (0 in the
+            paper's form, which feeds only d/dt q̇0 forward).
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+    secondary: JointRangeObjective | None = None
+    kv: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
+        object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
+        if self.kv < 0:
+            raise ConfigError(f"secondary-task kv must be ≥ 0 [1/s], got {self.kv}")
+
+    def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
+        """Eq. 20 with τ0 from eq. 22."""
+        J, dq = state.J, state.terms.dq
+        chol = np.linalg.cholesky(state.Mbar)
+        # M̄⁻¹ [Jᵀ c̄] through one Cholesky factorization
+        rhs = np.column_stack([J.T, state.cbar])
+        sol = np.linalg.solve(chol.T, np.linalg.solve(chol, rhs))
+        Minv_Jt, Minv_c = sol[:, :2], sol[:, 2]
+        Lambda = _inverse_2x2(J @ Minv_Jt)
+        e = ref.x - state.x
+        de = ref.dx - J @ dq
+        F = Lambda @ (ref.ddx + self.kd @ de + self.kp @ e + J @ Minv_c - state.Jdot @ dq)
+        tau = J.T @ F
+        if self.secondary is not None:
+            dq0, ddq0 = self.secondary.desired_motion(state.terms.q, dq)
+            if self.kv > 0:
+                ddq0 = ddq0 + self.kv * (dq0 - dq)
+            tau0 = state.Mbar @ ddq0 + state.cbar
+            Jt_sharp = Lambda @ (Minv_Jt.T @ state.P)  # Λ J M̄⁻¹ P (M̄ symmetric)
+            tau = tau + tau0 - J.T @ (Jt_sharp @ tau0)
+        return tau
+
+
+def _inverse_2x2(matrix: np.ndarray) -> np.ndarray:
+    """Inverse of a 2×2 matrix; the pseudo-inverse when it is numerically singular."""
+    a, b, c, d = matrix[0, 0], matrix[0, 1], matrix[1, 0], matrix[1, 1]
+    det = a * d - b * c
+    scale = max(abs(a), abs(d), 1e-300)
+    if abs(det) < 1e-12 * scale * scale:
+        return np.linalg.pinv(matrix, rcond=1e-10)
+    return np.array([[d, -b], [-c, a]]) / det
+
+
+@dataclass(frozen=True)
+class ControlStep:
+    """What one control step computed.
+
+    Attributes:
+        t: time in [s].
+        u: motor torques in [N·m], (N−1,).
+        tau_osc: the law's desired generalized force in [N·m], (N,).
+        x: end-effector position in [m], (2,).
+        x_des: reference position in [m], (2,).
+        err: ‖x_des − x‖ in [m].
+        sigma_min: smallest singular value of the task Jacobian J.
+        p1: momentum A q̇ in [kg·m²/s].
+        qp: the QP's result.
+        compute_time: wall time of the step in [s].
+        state: the projected state (for inspection).
+    """
+
+    t: float
+    u: np.ndarray
+    tau_osc: np.ndarray
+    x: np.ndarray
+    x_des: np.ndarray
+    err: float
+    sigma_min: float
+    p1: float
+    qp: QPResult
+    compute_time: float
+    state: ProjectedState = field(repr=False)
+
+
+class OperationalSpaceController:
+    """terms → projection → law → torque QP → u, for any plant.
+
+    Args:
+        robot: the controller's model of the arm.
+        law: :class:`PDLaw` or :class:`InverseDynamicsLaw`.
+        task: the end-effector reference.
+        qp: QP settings (mode, r, tolerances).
+        torque_limits: (u_min, u_max) in [N·m], each (N−1,); default the robot's.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        law: Law,
+        task: Task,
+        qp: QPSettings | None = None,
+        torque_limits: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        self.robot = robot
+        self.law = law
+        self.task = task
+        self.qp_settings = qp or QPSettings()
+        lower, upper = torque_limits if torque_limits is not None else robot.torque_limits
+        self.torque_limits = (np.asarray(lower, float), np.asarray(upper, float))
+        self._qp = TorqueQP(robot.n - 1, lower, upper, self.qp_settings)
+        self.last: ControlStep | None = None
+
+    def reset(self) -> None:
+        """Forget the previous step (a fresh QP, no warm start from an old run)."""
+        lower, upper = self.torque_limits
+        self._qp = TorqueQP(self.robot.n - 1, lower, upper, self.qp_settings)
+        self.last = None
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> ControlStep:
+        """One control step at time ``t`` [s], state ``q`` [rad], ``dq`` [rad/s]."""
+        start = time.perf_counter()
+        state = project(self.robot.terms(q, dq))
+        ref = self.task.reference(t)
+        tau = self.law.tau_osc(state, ref)
+        result = self._qp(state.P, tau)
+        elapsed = time.perf_counter() - start
+        step = ControlStep(
+            t=t,
+            u=result.u,
+            tau_osc=tau,
+            x=state.x,
+            x_des=ref.x,
+            err=float(np.linalg.norm(ref.x - state.x)),
+            sigma_min=state.sigma_min(),
+            p1=state.p1,
+            qp=result,
+            compute_time=elapsed,
+            state=state,
+        )
+        self.last = step
+        return step
+
+    def torques(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Motor torques u (N−1,) in [N·m] for state (q, q̇) at time ``t``."""
+        return self.step(t, q, dq).u
