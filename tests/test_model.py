@@ -1,0 +1,155 @@
+"""pa_osc.model: Pinocchio terms against an independent closed form and finite differences."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from closed_form import ChainParams
+
+from pa_osc import Robot, Terms
+from pa_osc.description import CONVENTIONS
+
+SIZES = range(3, 9)
+STATES_PER_ROBOT = 3
+CLOSED_FORM_TOL = 1e-10  # relative to max(1, largest entry)
+FD_STEP = 1e-6  # [s] along q̇
+FD_TOL = 1e-6  # relative
+
+
+@functools.cache
+def random_chain(n: int, convention: str) -> tuple[ChainParams, Robot]:
+    """Seeded random link parameters and the Robot generated from them (xacro → Pinocchio)."""
+    rng = np.random.default_rng([n, CONVENTIONS.index(convention), 2021])
+    params = ChainParams.random(rng, n)
+    return params, Robot.from_config(params.config(convention))
+
+
+def random_states(n: int, seed: int, count: int = STATES_PER_ROBOT):
+    """``count`` seeded random states (q [rad], q̇ [rad/s])."""
+    rng = np.random.default_rng([seed, n])
+    for _ in range(count):
+        yield rng.uniform(-np.pi, np.pi, n), rng.uniform(-2.0, 2.0, n)
+
+
+def relative_error(value: np.ndarray, reference: np.ndarray) -> float:
+    """max |value − reference| over max(1, max |reference|)."""
+    scale = max(1.0, float(np.max(np.abs(reference))))
+    return float(np.max(np.abs(np.asarray(value) - reference))) / scale
+
+
+def central_difference(robot: Robot, q: np.ndarray, dq: np.ndarray, name: str) -> np.ndarray:
+    """d/dt of ``Terms.<name>`` along q̇ by a central difference of step FD_STEP."""
+    plus = getattr(robot.terms(q + FD_STEP * dq, dq), name)
+    minus = getattr(robot.terms(q - FD_STEP * dq, dq), name)
+    return (plus - minus) / (2 * FD_STEP)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("n", SIZES)
+def test_terms_match_closed_form(n: int, convention: str) -> None:
+    params, robot = random_chain(n, convention)
+    for q, dq in random_states(n, seed=1):
+        terms = robot.terms(q, dq)
+        reference = params.terms(convention, q, dq)
+        for name in ("M", "h", "Mdot", "x", "Jx", "dJx"):
+            error = relative_error(getattr(terms, name), getattr(reference, name))
+            assert error <= CLOSED_FORM_TOL, f"{name}: {error:.2e} (N={n}, {convention})"
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+def test_tip_position_follows_the_convention_table(convention: str) -> None:
+    # DESIGN §7, written out per convention with θ the absolute link angles
+    params, robot = random_chain(4, convention)
+    lengths = np.array(params.lengths)
+    for q, _ in random_states(4, seed=2):
+        theta = np.cumsum(q)
+        sx, sy = lengths @ np.sin(theta), lengths @ np.cos(theta)
+        cx, cy = lengths @ np.cos(theta), lengths @ np.sin(theta)
+        expected = {"standard": (cx, cy), "y_cw": (sx, sy), "y_ccw": (-sx, sy)}[convention]
+        np.testing.assert_allclose(robot.terms(q, 0 * q).x, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(robot.ee_position(q), expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("n", [3, 5, 8])
+def test_time_derivatives_match_finite_differences(n: int, convention: str) -> None:
+    _, robot = random_chain(n, convention)
+    for q, dq in random_states(n, seed=3):
+        terms = robot.terms(q, dq)
+        for name, derivative in (("M", "Mdot"), ("Jx", "dJx")):
+            numeric = central_difference(robot, q, dq, name)
+            error = relative_error(getattr(terms, derivative), numeric)
+            assert error <= FD_TOL, f"{derivative}: {error:.2e} (N={n}, {convention})"
+        velocity = central_difference(robot, q, dq, "x")
+        assert relative_error(terms.Jx @ dq, velocity) <= FD_TOL
+
+
+@pytest.mark.parametrize("n", [3, 6])
+def test_coriolis_matrix_structure(n: int) -> None:
+    _, robot = random_chain(n, "y_ccw")
+    data = robot.model.createData()
+    for q, dq in random_states(n, seed=4):
+        terms = robot.terms(q, dq)
+        skew = terms.Mdot - 2 * terms.C
+        np.testing.assert_allclose(skew, -skew.T, atol=1e-12)
+        np.testing.assert_allclose(terms.h, terms.C @ dq, atol=1e-12)
+        # RNEA at zero acceleration is an independent route to h (no gravity in the plane)
+        np.testing.assert_allclose(terms.h, pin.rnea(robot.model, data, q, dq, 0 * q), atol=1e-10)
+        np.testing.assert_allclose(terms.M, terms.M.T, atol=0)
+        assert np.linalg.eigvalsh(terms.M)[0] > 0
+
+
+def test_kinetic_energy_does_not_depend_on_q1() -> None:
+    # the property the whole method rests on: q1 is cyclic, so M(q) ignores q1
+    _, robot = random_chain(5, "standard")
+    for q, dq in random_states(5, seed=5):
+        shifted = q.copy()
+        shifted[0] += 1.234
+        np.testing.assert_allclose(robot.terms(shifted, dq).M, robot.terms(q, dq).M, atol=1e-12)
+
+
+def test_actuation_limits_and_names_come_from_the_config() -> None:
+    params, robot = random_chain(5, "y_cw")
+    assert robot.n == 5
+    np.testing.assert_array_equal(robot.B, np.vstack([np.zeros((1, 4)), np.eye(4)]))
+    u_min, u_max = robot.torque_limits
+    np.testing.assert_array_equal(u_max, [5.0] * 4)
+    np.testing.assert_array_equal(u_min, [-5.0] * 4)
+    assert robot.passive_joint == robot.joint_names[0]
+    assert len(robot.joint_names) == 5
+    assert robot.ee_frame == "ee"
+    np.testing.assert_allclose(robot.link_lengths(), params.lengths, atol=1e-12)
+    inner, outer = robot.reach()
+    assert outer == pytest.approx(sum(params.lengths))
+    assert inner == pytest.approx(max(0.0, 2 * max(params.lengths) - sum(params.lengths)))
+    assert robot.name in robot.summary()
+
+
+def test_joint_positions_end_at_the_tip() -> None:
+    params, robot = random_chain(4, "standard")
+    q = np.array([0.3, -0.4, 1.1, 0.2])
+    points = robot.joint_positions(q)
+    assert points.shape == (5, 2)
+    np.testing.assert_allclose(points[0], [0.0, 0.0], atol=1e-15)
+    np.testing.assert_allclose(points[-1], robot.ee_position(q), atol=1e-15)
+    np.testing.assert_allclose(
+        np.linalg.norm(np.diff(points, axis=0), axis=1), params.lengths, atol=1e-12
+    )
+
+
+def test_terms_refuses_wrong_shapes() -> None:
+    _, robot = random_chain(3, "standard")
+    with pytest.raises(ValueError, match=r"shape \(3,\)"):
+        robot.terms(np.zeros(4), np.zeros(4))
+
+
+def test_terms_are_copies_of_the_inputs() -> None:
+    _, robot = random_chain(3, "standard")
+    q, dq = np.array([0.1, 0.2, 0.3]), np.array([1.0, -1.0, 0.5])
+    terms: Terms = robot.terms(q, dq)
+    q[0] = 9.0
+    assert terms.q[0] == 0.1
+    assert terms.n == 3
