@@ -239,10 +239,17 @@ class RobotConfig:
         elif len(self.reductions) != self.n - 1:
             raise ConfigError(f"{where}: reduction needs {self.n - 1} entries")
         else:
-            reductions = tuple(
-                positive_float(value, where=f"{where}: reduction[{i}]")
-                for i, value in enumerate(self.reductions)
-            )
+            try:
+                reductions = tuple(float(value) for value in self.reductions)
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"{where}: reduction must be numbers, got {self.reductions!r}"
+                ) from None
+            for i, value in enumerate(reductions):
+                if not (math.isfinite(value) and value != 0):
+                    raise ConfigError(
+                        f"{where}: reduction[{i}] = {value} must be a finite nonzero ratio"
+                    )
             object.__setattr__(self, "reductions", reductions)
         for name in ("position_limit", "velocity_limit", "width"):
             value = positive_float(getattr(self, name), where=f"{where}: {name}")
