@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import stat
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -194,3 +195,15 @@ def test_numpy_scalars_are_accepted_as_parameters() -> None:
     )
     assert type(config.links[0].mass) is float
     assert Robot.from_config(config).n == 3
+
+
+def test_atomic_write_gives_normal_permissions(tmp_path: Path) -> None:
+    # mkstemp makes 0600 files; the result should look like any file open() creates
+    reference = tmp_path / "plain.txt"
+    reference.write_text("x")
+    target = tmp_path / "atomic.txt"
+    atomic_write_text(target, "x")
+    assert target.stat().st_mode == reference.stat().st_mode
+    target.chmod(0o640)
+    atomic_write_text(target, "y")  # replacing keeps the existing mode
+    assert stat.S_IMODE(target.stat().st_mode) == 0o640
