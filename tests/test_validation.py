@@ -412,3 +412,19 @@ def test_third_party_models_are_refused_clearly(relative: str, fragments: tuple[
     assert str(info.value).startswith(f"{path}: ")
     for fragment in fragments:
         assert fragment in str(info.value)
+
+
+def test_no_shipped_third_party_urdf_escapes_as_a_raw_error() -> None:
+    # none of these is a horizontal PA^(N-1) chain: each must be refused by our checks,
+    # with the file named, and never by an exception from inside Pinocchio or urdfdom
+    example_robot_data("ur5_robot.urdf")  # skips when the wheel is missing
+    paths = [
+        Path(str(file.locate()))
+        for file in importlib.metadata.files("example-robot-data") or []
+        if str(file).endswith(".urdf")
+    ]
+    assert len(paths) > 10
+    for path in paths:
+        with pytest.raises(ModelError) as info:
+            Robot.from_urdf(path)
+        assert str(info.value).startswith(f"{path}: ")
