@@ -1,0 +1,229 @@
+"""pa_osc.controllers: the laws against eqs. 15, 20 and 22 computed here, and the controller."""
+
+from __future__ import annotations
+
+import functools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pa_osc import ConfigError, Robot, project
+from pa_osc.controllers import (
+    InverseDynamicsLaw,
+    OperationalSpaceController,
+    PDLaw,
+    gain_matrix,
+)
+from pa_osc.qp import QPSettings
+from pa_osc.tasks import JointRangeObjective, Reference, SetPoint, Sinusoid
+
+ROOT = Path(__file__).resolve().parent.parent
+KP = np.array([[40.0, 5.0], [5.0, 25.0]])  # symmetric, not diagonal: catches transposes
+KD = np.diag([12.0, 7.0])
+
+
+@functools.cache
+def robot(n: int) -> Robot:
+    if n == 3:
+        return Robot.from_config(ROOT / "configs/robots/pa2.yaml")
+    if n == 4:
+        return Robot.from_config(ROOT / "configs/robots/pa3.yaml")
+    return Robot.uniform(n, convention="standard")
+
+
+def states(n: int, seed: int, count: int = 4):
+    """Seeded random (q [rad], q̇ [rad/s], reference) for an N-joint arm."""
+    rng = np.random.default_rng([seed, n])
+    for _ in range(count):
+        q = rng.uniform(-np.pi, np.pi, n)
+        dq = rng.uniform(-2.0, 2.0, n)
+        ref = Reference(rng.uniform(-1.5, 1.5, 2), rng.normal(0, 0.5, 2), rng.normal(0, 2, 2))
+        yield q, dq, ref
+
+
+def direct_projection(M: np.ndarray, Jx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """P = I − A⁺A with A the first row of M, and J = Jx P, from scratch."""
+    A = M[0:1, :]
+    P = np.eye(M.shape[0]) - A.T @ A / float((A @ A.T)[0, 0])
+    return P, Jx @ P
+
+
+N_VALUES = [3, 4, 5]
+
+
+@pytest.mark.parametrize("n", N_VALUES)
+def test_pd_law_is_eq_15(n: int) -> None:
+    arm = robot(n)
+    law = PDLaw(KP, KD)
+    for q, dq, ref in states(n, seed=1):
+        terms = arm.terms(q, dq)
+        _, J = direct_projection(np.array(terms.M), np.array(terms.Jx))
+        e = ref.x - np.array(terms.x)
+        expected = J.T @ KP @ e - J.T @ KD @ J @ dq
+        np.testing.assert_allclose(law.tau_osc(project(terms), ref), expected, atol=1e-10)
+
+
+def eq_20(state, ref: Reference, kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
+    """τ_osc = Jᵀ F of eq. 20 (τ0 = 0) with explicit inverses."""
+    J, Jdot, dq = np.array(state.J), np.array(state.Jdot), np.array(state.terms.dq)
+    Mbar_inv = np.linalg.inv(np.array(state.Mbar))
+    Lambda = np.linalg.inv(J @ Mbar_inv @ J.T)
+    e = ref.x - np.array(state.x)
+    de = ref.dx - J @ dq
+    F = Lambda @ (ref.ddx + kd @ de + kp @ e) + Lambda @ (J @ Mbar_inv @ state.cbar - Jdot @ dq)
+    return J.T @ F
+
+
+@pytest.mark.parametrize("n", N_VALUES)
+def test_inverse_dynamics_law_is_eq_20(n: int) -> None:
+    arm = robot(n)
+    law = InverseDynamicsLaw(KP, KD)
+    for q, dq, ref in states(n, seed=2):
+        state = project(arm.terms(q, dq))
+        expected = eq_20(state, ref, KP, KD)
+        np.testing.assert_allclose(law.tau_osc(state, ref), expected, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("n", N_VALUES)
+def test_inverse_dynamics_law_commands_the_task_acceleration(n: int) -> None:
+    """With P τ realized exactly, ẍ = J q̈ + J̇ q̇ = ẍ_d + Kd ė + Kp e."""
+    arm = robot(n)
+    law = InverseDynamicsLaw(KP, KD)
+    for q, dq, ref in states(n, seed=3):
+        state = project(arm.terms(q, dq))
+        tau = law.tau_osc(state, ref)
+        ddq = np.linalg.solve(state.Mbar, state.P @ tau - state.cbar)
+        ddx = state.J @ ddq + state.Jdot @ dq
+        e = ref.x - state.x
+        de = ref.dx - state.J @ dq
+        np.testing.assert_allclose(ddx, ref.ddx + KD @ de + KP @ e, rtol=1e-8, atol=1e-8)
+
+
+def objective(n: int) -> JointRangeObjective:
+    joints = (0, 2, 3) if n >= 4 else (0, 2)
+    return JointRangeObjective(
+        joints, tuple(-np.pi + 0.2 * j for j in joints), tuple(np.pi for _ in joints), k0=10.0
+    )
+
+
+@pytest.mark.parametrize("n", [4, 5, 6])
+@pytest.mark.parametrize("kv", [0.0, 2.0])
+def test_null_space_term_leaves_the_task_acceleration_alone(n: int, kv: float) -> None:
+    arm = robot(n)
+    plain = InverseDynamicsLaw(KP, KD)
+    secondary = objective(n)
+    law = InverseDynamicsLaw(KP, KD, secondary=secondary, kv=kv)
+    for q, dq, ref in states(n, seed=4):
+        state = project(arm.terms(q, dq))
+        Mbar = np.array(state.Mbar)
+        P, J = np.array(state.P), np.array(state.J)
+        difference = law.tau_osc(state, ref) - plain.tau_osc(state, ref)
+        # eq. 22 computed here: τ0 = M̄ q̈0 + c̄ through (I − Jᵀ J^T#)
+        dq0 = -secondary.k0 * secondary.gradient(q)
+        ddq0 = -secondary.k0 * secondary.hessian_diagonal(n) * dq + kv * (dq0 - dq)
+        tau0 = Mbar @ ddq0 + state.cbar
+        Mbar_inv = np.linalg.inv(Mbar)
+        Lambda = np.linalg.inv(J @ Mbar_inv @ J.T)
+        null = np.eye(n) - J.T @ Lambda @ J @ Mbar_inv @ P
+        np.testing.assert_allclose(difference, null @ tau0, rtol=1e-9, atol=1e-9)
+        assert np.linalg.norm(difference) > 1e-3  # the secondary task does act
+        # ... but not on the task: J M̄⁻¹ P (τ − τ_plain) = 0
+        task_effect = J @ Mbar_inv @ P @ difference
+        assert np.linalg.norm(task_effect) <= 1e-10 * max(1.0, np.linalg.norm(difference))
+
+
+@pytest.mark.parametrize("n", [4, 6])
+def test_joint_range_objective_against_finite_differences(n: int) -> None:
+    secondary = objective(n)
+    rng = np.random.default_rng(5)
+    h = 1e-5
+    eye = np.eye(n)
+    for _ in range(4):
+        q = rng.uniform(-3.0, 3.0, n)
+        dq = rng.uniform(-2.0, 2.0, n)
+        gradient_fd = np.array(
+            [(secondary.value(q + h * d) - secondary.value(q - h * d)) / (2 * h) for d in eye]
+        )
+        np.testing.assert_allclose(secondary.gradient(q), gradient_fd, atol=1e-9)
+        hessian_fd = np.array(
+            [(secondary.gradient(q + h * d) - secondary.gradient(q - h * d)) / (2 * h) for d in eye]
+        )
+        np.testing.assert_allclose(np.diag(secondary.hessian_diagonal(n)), hessian_fd, atol=1e-8)
+        # q̈0 is the time derivative of q̇0 = −k0 ∇H along q̇
+        dq0, ddq0 = secondary.desired_motion(q, dq)
+        np.testing.assert_allclose(dq0, -secondary.k0 * secondary.gradient(q))
+        ddq0_fd = (
+            secondary.desired_motion(q + h * dq, dq)[0]
+            - secondary.desired_motion(q - h * dq, dq)[0]
+        ) / (2 * h)
+        np.testing.assert_allclose(ddq0, ddq0_fd, atol=1e-8)
+
+
+def test_joint_range_objective_is_zero_at_mid_range_and_refuses_bad_bounds() -> None:
+    secondary = JointRangeObjective((0, 2), (-1.0, 0.0), (1.0, 2.0), k0=3.0)
+    q_mid = np.array([0.0, 5.0, 1.0, -7.0])  # joints 1 and 3 at mid-range; others free
+    assert secondary.value(q_mid) == 0.0
+    np.testing.assert_array_equal(secondary.gradient(q_mid), 0.0)
+    # at the upper bound of one joint: ((1 − 0)/2)² / (2·2)
+    assert secondary.value(np.array([1.0, 0.0, 1.0, 0.0])) == pytest.approx(0.25 / 4)
+    with pytest.raises(ConfigError, match="upper bound must exceed"):
+        JointRangeObjective((0,), (1.0,), (1.0,))
+    with pytest.raises(ConfigError, match="k0 must be > 0"):
+        JointRangeObjective((0,), (-1.0,), (1.0,), k0=0.0)
+    with pytest.raises(ConfigError, match="one lower and upper bound per joint"):
+        JointRangeObjective((0, 1), (-1.0,), (1.0,))
+
+
+def test_gain_matrix_accepts_scalars_pairs_and_matrices_and_refuses_the_rest() -> None:
+    np.testing.assert_array_equal(gain_matrix(3.0), 3.0 * np.eye(2))
+    np.testing.assert_array_equal(gain_matrix([1.0, 2.0]), np.diag([1.0, 2.0]))
+    np.testing.assert_array_equal(gain_matrix(KP), KP)
+    assert not gain_matrix(KP).flags.writeable
+    for bad in (-1.0, [1.0, -2.0], [[1.0, 0.0], [0.0, np.nan]], [1.0, 2.0, 3.0]):
+        with pytest.raises(ConfigError, match="kp"):
+            gain_matrix(bad, "kp")
+
+
+@pytest.mark.parametrize("n", [3, 4])
+@pytest.mark.parametrize("law", ["pd", "id"])
+def test_controller_torques_have_the_motor_shape_and_respect_the_limits(n: int, law: str) -> None:
+    arm = robot(n)
+    limit = 0.8  # tight, so that the limits bind
+    lower, upper = -np.full(n - 1, limit), np.full(n - 1, limit)
+    control_law = PDLaw(KP, KD) if law == "pd" else InverseDynamicsLaw(KP, KD)
+    task = Sinusoid(center=[0.5, 1.0], amplitude=[0.2, 0.0], omega=2.0)
+    controller = OperationalSpaceController(
+        arm, control_law, task, qp=QPSettings(r=5.0), torque_limits=(lower, upper)
+    )
+    assert controller.last is None
+    saturated = 0
+    for k, (q, dq, _) in enumerate(states(n, seed=6, count=6)):
+        u = controller.torques(0.1 * k, q, dq)
+        assert u.shape == (n - 1,)
+        assert np.all(u >= lower - 1e-9) and np.all(u <= upper + 1e-9)
+        last = controller.last
+        assert last is not None
+        np.testing.assert_array_equal(last.u, u)
+        assert last.t == 0.1 * k
+        np.testing.assert_allclose(last.x_des, task.reference(0.1 * k).x)
+        np.testing.assert_allclose(last.x, arm.ee_position(q), atol=1e-12)
+        assert last.err == pytest.approx(np.linalg.norm(last.x_des - last.x))
+        np.testing.assert_allclose(
+            last.tau_osc, control_law.tau_osc(last.state, task.reference(0.1 * k))
+        )
+        np.testing.assert_array_equal(last.qp.saturated, np.isclose(np.abs(u), limit, atol=1e-9))
+        saturated += int(np.any(last.qp.saturated))
+    assert saturated > 0, "the limits should bind in some of these states"
+    controller.reset()
+    assert controller.last is None
+
+
+def test_controller_default_limits_are_the_robots() -> None:
+    arm = robot(3)
+    controller = OperationalSpaceController(arm, PDLaw(50.0, 50.0), SetPoint([1.0, 1.0]))
+    np.testing.assert_array_equal(controller.torque_limits[0], arm.torque_limits[0])
+    np.testing.assert_array_equal(controller.torque_limits[1], arm.torque_limits[1])
+    q = np.array([0.3, 0.4, 0.5])
+    u = controller.torques(0.0, q, np.zeros(3))
+    assert np.all(np.abs(u) <= arm.torque_limits[1] + 1e-9)
