@@ -22,6 +22,7 @@ import contextlib
 import hashlib
 import math
 import os
+import re
 import stat
 import tempfile
 from collections.abc import Mapping, Sequence
@@ -411,7 +412,9 @@ def render_urdf(config: RobotConfig, *, use_cache: bool = True) -> str:
     regenerates; the cache lives in ``$PA_OSC_CACHE`` or ``~/.cache/pa_osc/urdf``.
     """
     key = _content_key(config)
-    cached = _cache_dir() / f"{config.name}-{key}.urdf"
+    # the name is free text: keep it from reaching outside the cache directory
+    stem = re.sub(r"[^A-Za-z0-9_.-]", "_", config.name).lstrip(".") or "robot"
+    cached = _cache_dir() / f"{stem}-{key}.urdf"
     if use_cache and cached.is_file():
         return cached.read_text()
     import xacro  # deferred: only needed when a URDF is generated

@@ -207,3 +207,16 @@ def test_atomic_write_gives_normal_permissions(tmp_path: Path) -> None:
     target.chmod(0o640)
     atomic_write_text(target, "y")  # replacing keeps the existing mode
     assert stat.S_IMODE(target.stat().st_mode) == 0o640
+
+
+def test_cache_file_stays_inside_the_cache_for_any_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("PA_OSC_CACHE", str(cache))
+    config = RobotConfig.uniform(3, name=f"{tmp_path}/../escaped arm")
+    text = render_urdf(config)
+    (entry,) = (cache / "urdf").iterdir()
+    assert entry.read_text() == text
+    assert [p.name for p in tmp_path.iterdir()] == ["cache"]
+    assert 'name="' + config.name + '"' in text  # the URDF keeps the name as given
