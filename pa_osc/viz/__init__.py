@@ -139,7 +139,8 @@ def run_viz_from_args(rollout: Rollout, args: argparse.Namespace) -> int:
     speed = float(getattr(args, "speed", 1.0) or 1.0)
     fps = float(getattr(args, "fps", 30.0) or 30.0)
     html_path = getattr(args, "html", None)
-    want_server = bool(getattr(args, "viz", False))
+    seconds = getattr(args, "viz_seconds", None)
+    want_server = bool(getattr(args, "viz", False)) or seconds is not None
     if not html_path and not want_server:
         return 0
     from pa_osc.viz.meshcat_scene import build_replay_scene
@@ -153,7 +154,6 @@ def run_viz_from_args(rollout: Rollout, args: argparse.Namespace) -> int:
     if want_server:
         from pa_osc.viz.server import serve_replay
 
-        seconds = getattr(args, "viz_seconds", None)
         with serve_replay(
             scene,
             host=getattr(args, "host", "127.0.0.1") or "127.0.0.1",

@@ -393,7 +393,7 @@ def build_replay_scene(
     # ------------------------------------------------------------ the animation
     if frames > 1:
         animations: list[dict[str, Any]] = []
-        frame_index = list(range(frames))
+        frame_index = [float(v) for v in (times - t0) / speed * fps]  # in [frames]
         for name in animated_links:
             positions, quaternions = [], []
             for pose in poses[name]:

@@ -75,7 +75,7 @@ def page_html(
   body {{ margin: 0; }}
   #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden;
     background: linear-gradient(#fbfbfb, #cfd4dc); }}
-  #pa-osc-caption {{ position: absolute; left: 8px; bottom: 8px; max-width: 70vw;
+  #pa-osc-caption {{ position: absolute; left: 8px; top: 8px; max-width: 60vw;
     font: 12px sans-serif; color: #222; background: rgba(255, 255, 255, 0.8);
     padding: 4px 8px; border-radius: 4px; }}
 </style>
