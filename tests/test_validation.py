@@ -7,6 +7,7 @@ import importlib.metadata
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import pytest
 import yaml
@@ -14,7 +15,7 @@ import yaml
 from pa_osc import ConfigError, ModelError, PaOscError, Robot, RobotConfig
 from pa_osc.description import LinkParams, render_urdf
 
-ROD = {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia": 0.08}
+ROD: dict[str, Any] = {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia": 0.08}
 
 
 # ---------------------------------------------------------------------- configs
@@ -74,7 +75,11 @@ def test_missing_key_names_file_and_key(tmp_path: Path) -> None:
 
 
 def test_link_with_unknown_or_missing_key(tmp_path: Path) -> None:
-    links = [dict(ROD), dict(ROD), {"mass": 1.0, "length": 1.0, "com": 0.5}]
+    links: list[dict[str, Any]] = [
+        dict(ROD),
+        dict(ROD),
+        {"mass": 1.0, "length": 1.0, "com": 0.5},
+    ]
     with pytest.raises(ConfigError, match=r"links\[2\]: missing required key 'inertia'"):
         RobotConfig.from_yaml(write_config(tmp_path, links=links))
     links[2] = {**ROD, "colour": "red"}
