@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import functools
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+import yaml
 from closed_form import ChainParams
 
 from pa_osc import Robot, Terms
@@ -153,3 +155,22 @@ def test_terms_are_copies_of_the_inputs() -> None:
     q[0] = 9.0
     assert terms.q[0] == 0.1
     assert terms.n == 3
+
+
+@pytest.mark.parametrize("filename", ["pa2_y_cw.yaml", "pa2.yaml", "pa3.yaml", "pa9.yaml"])
+def test_shipped_configs_match_closed_form(repo_root: Path, filename: str) -> None:
+    path = repo_root / "configs" / "robots" / filename
+    raw = yaml.safe_load(path.read_text())
+    links = raw["links"]
+    params = ChainParams(
+        masses=tuple(link["mass"] for link in links),
+        lengths=tuple(link["length"] for link in links),
+        coms=tuple(link["com"] for link in links),
+        inertias=tuple(link["inertia"] for link in links),
+    )
+    robot = Robot.from_config(path)
+    for q, dq in random_states(robot.n, seed=6):
+        terms = robot.terms(q, dq)
+        reference = params.terms(raw["convention"], q, dq)
+        for name in ("M", "h", "x", "Jx"):
+            assert relative_error(getattr(terms, name), getattr(reference, name)) <= CLOSED_FORM_TOL
