@@ -17,7 +17,15 @@ import numpy as np
 
 from pa_osc.simulation.rollout import Rollout
 
-__all__ = ["CASES", "CaseResult", "evaluate", "format_table", "run_case", "run_cases"]
+__all__ = [
+    "CASES",
+    "CaseResult",
+    "evaluate",
+    "format_comparison",
+    "format_table",
+    "run_case",
+    "run_cases",
+]
 
 CASES = ("pa2_stabilization", "pa2_tracking", "pa3_stabilization", "pa3_tracking")
 """The paper's cases, by scenario file stem."""
@@ -165,4 +173,32 @@ def format_table(results: Sequence[CaseResult]) -> str:
             f"| {'met' if r.meets_goal else 'missed'} | {torques} | {r.max_abs_p1:.1e} "
             f"| {in_range} |"
         )
+    return "\n".join(lines)
+
+
+def format_comparison(results: Sequence[CaseResult]) -> str:
+    """A Markdown table with one row per paper case: its figure, then ours per variant."""
+    by_name = {r.name: r for r in results}
+    suffixes: list[str] = []
+    for r in results:
+        for case in CASES:
+            if r.name.startswith(case):
+                suffix = r.name[len(case) :]
+                if suffix not in suffixes:
+                    suffixes.append(suffix)
+    titles = [("paper QP" if s == "" else f"`{s}`") for s in suffixes]
+    lines = [
+        "| case | metric | paper's figure | " + " | ".join(f"ours, {t}" for t in titles) + " |",
+        "|---|---|---|" + "---|" * len(suffixes),
+    ]
+    for case in CASES:
+        rows = [by_name.get(f"{case}{s}") for s in suffixes]
+        first = next((r for r in rows if r is not None), None)
+        if first is None:
+            continue
+        metric = "final ‖e‖" if first.metric == "final_error" else "max ‖e‖, last 5 s"
+        cells = [
+            "–" if r is None else f"{r.value:.2e} m {'✓' if r.meets_goal else '✗'}" for r in rows
+        ]
+        lines.append(f"| {case} | {metric} | {first.bound:.3g} m | " + " | ".join(cells) + " |")
     return "\n".join(lines)

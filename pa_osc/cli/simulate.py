@@ -125,7 +125,7 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 def run_paper(args: argparse.Namespace) -> int:
     """Run the four cases in each variant and print the table."""
-    from pa_osc.paper import CASES, format_table, run_cases
+    from pa_osc.paper import CASES, format_comparison, format_table, run_cases
 
     suffixes = [s.strip() for s in args.variants.split(",")]
     names = [
@@ -135,6 +135,8 @@ def run_paper(args: argparse.Namespace) -> int:
         if suffix == "" or (args.scenarios / f"{case}{suffix}.yaml").is_file()
     ]
     results = run_cases(args.scenarios, names, workers=args.workers, out_dir=args.out)
+    print(format_comparison(results))
+    print()
     print(format_table(results))
     missed = [r.name for r in results if not r.meets_goal]
     if missed:
