@@ -9,10 +9,11 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-from closed_form import ChainParams
 
 from pa_osc import Robot, Terms
 from pa_osc.description import CONVENTIONS
+
+from closed_form import ChainParams
 
 SIZES = range(3, 9)
 STATES_PER_ROBOT = 3

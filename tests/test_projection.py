@@ -7,10 +7,11 @@ import functools
 import numpy as np
 import pinocchio as pin
 import pytest
-from closed_form import ChainParams
 
 from pa_osc import ProjectedState, Robot, project
 from pa_osc.description import CONVENTIONS
+
+from closed_form import ChainParams
 
 FD_STEP = 1e-6  # [s] along q̇
 FD_TOL = 1e-6  # relative

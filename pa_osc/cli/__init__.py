@@ -51,6 +51,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except PaOscError as exc:
         print(f"pa-osc {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # an output path that cannot be written, a missing input file
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(
+            f"pa-osc {args.command}: error: cannot use{where}: {exc.strerror or exc}; "
+            "check that the path exists and is writable",
+            file=sys.stderr,
+        )
+        return 2
 
 
 if __name__ == "__main__":
