@@ -146,3 +146,15 @@ def test_console_script(tmp_path: Path, cache: Path) -> None:
     assert bad.returncode == 2
     assert bad.stderr.count("\n") == 1
     assert "N ≥ 3" in bad.stderr
+
+
+def test_unwritable_output_exits_2_with_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = tmp_path / "no_such_dir_file"
+    target.write_text("a file, so it cannot be a directory")
+    code = main(["urdf", "--n", "3", "-o", str(target / "out.urdf")])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1
+    assert "check that the path exists and is writable" in err
