@@ -184,6 +184,12 @@ def _qp_value(key: str, value: Any, source: str) -> Any:
     return parse_angle(value, where=where)
 
 
+def _whole(value: Any, *, where: str) -> int:
+    if not isinstance(value, int) or isinstance(value, bool):
+        raise ConfigError(f"{where}: expected a whole number ≥ 1, got {value!r}")
+    return value
+
+
 _SCENARIO_REQUIRED = ("name", "robot", "law", "gains", "task", "duration", "dt")
 _SCENARIO_OPTIONAL = (
     "description",
@@ -248,10 +254,14 @@ class Scenario:
         q0 = np.asarray(self.q0, dtype=float).reshape(-1)
         if q0.shape != (n,):
             raise ConfigError(f"{where}: q0 needs {n} angles (N = {n}), got {q0.shape[0]}")
+        if not np.all(np.isfinite(q0)):
+            raise ConfigError(f"{where}: q0 must be finite angles [rad], got {q0.tolist()}")
         object.__setattr__(self, "q0", q0)
         dq0 = np.zeros(n) if self.dq0 is None else np.asarray(self.dq0, float).reshape(-1)
         if dq0.shape != (n,):
             raise ConfigError(f"{where}: dq0 needs {n} velocities, got {dq0.shape[0]}")
+        if not np.all(np.isfinite(dq0)):
+            raise ConfigError(f"{where}: dq0 must be finite [rad/s], got {dq0.tolist()}")
         object.__setattr__(self, "dq0", dq0)
         if self.law not in LAWS:
             raise ConfigError(f"{where}: law {self.law!r} is not one of {', '.join(LAWS)}")
@@ -269,9 +279,22 @@ class Scenario:
         if int(self.substeps) < 1:
             raise ConfigError(f"{where}: substeps must be ≥ 1, got {self.substeps}")
         limits = self.torque_limits or self.robot.torque_limits
-        object.__setattr__(
-            self, "torque_limits", (np.asarray(limits[0], float), np.asarray(limits[1], float))
-        )
+        lower = np.asarray(limits[0], float).reshape(-1)
+        upper = np.asarray(limits[1], float).reshape(-1)
+        if (
+            lower.shape != (n - 1,)
+            or upper.shape != (n - 1,)
+            or np.any(np.isnan(lower) | np.isnan(upper))
+            or np.any(lower > 0)
+            or np.any(upper < 0)
+            or np.any(lower >= upper)
+        ):
+            raise ConfigError(
+                f"{where}: torque limits need {n - 1} entries each with u_min ≤ 0 ≤ u_max and "
+                f"u_min < u_max, got u_min = {lower.tolist()}, u_max = {upper.tolist()} [N·m]; "
+                "give torque_limit > 0 (it bounds |u|)"
+            )
+        object.__setattr__(self, "torque_limits", (lower, upper))
         check_reachable(self.task, self.robot.reach(), self.duration)
 
     @property
@@ -366,14 +389,25 @@ class Scenario:
             raise ConfigError(f"{source}: qp must be a mapping")
         allowed_qp = [f.name for f in dataclasses.fields(QPSettings)]
         check_keys(qp_data, required=(), optional=allowed_qp, where=f"{source}: qp")
-        qp = QPSettings(**{k: _qp_value(k, v, source) for k, v in qp_data.items()})
+        try:
+            qp = QPSettings(**{k: _qp_value(k, v, source) for k, v in qp_data.items()})
+        except ConfigError as exc:
+            if source in str(exc):
+                raise
+            raise ConfigError(f"{source}: {exc}") from None
         limits = None
         if "torque_limit" in data:
             raw = data["torque_limit"]
-            values = np.broadcast_to(
-                np.asarray(raw if isinstance(raw, list) else [raw], dtype=float),
-                (robot.n - 1,),
-            ).copy()
+            try:
+                values = np.broadcast_to(
+                    np.asarray(raw if isinstance(raw, list) else [raw], dtype=float),
+                    (robot.n - 1,),
+                ).copy()
+            except (TypeError, ValueError):
+                raise ConfigError(
+                    f"{source}: torque_limit must be a number > 0 [N·m] or {robot.n - 1} of "
+                    f"them (one per motor), got {raw!r}"
+                ) from None
             if np.any(values <= 0):
                 raise ConfigError(
                     f"{source}: torque_limit must be > 0 [N·m] (it bounds |u|), got {raw!r}"
@@ -394,7 +428,7 @@ class Scenario:
             torque_limits=limits,
             duration=parse_angle(data["duration"], where=f"{source}: duration"),
             dt=parse_angle(data["dt"], where=f"{source}: dt"),
-            substeps=int(data.get("substeps", 1)),
+            substeps=_whole(data.get("substeps", 1), where=f"{source}: substeps"),
             description=str(data.get("description", "")),
             paper=dict(data.get("paper") or {}),
             source=source,
