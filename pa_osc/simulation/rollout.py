@@ -19,6 +19,8 @@ from __future__ import annotations
 import io
 import json
 import os
+import zipfile
+import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -164,13 +166,17 @@ class Rollout:
         """
         path = Path(path)
         try:
-            with np.load(path, allow_pickle=False) as data:
+            loaded = np.load(path, allow_pickle=False)
+            if not isinstance(loaded, np.lib.npyio.NpzFile):
+                raise RolloutError(f"{path}: a single .npy array, not a pa_osc rollout (.npz)")
+            with loaded as data:
                 files = set(data.files)
                 if "meta" not in files:
                     raise RolloutError(f"{path}: no 'meta' entry: not a pa_osc rollout file")
                 meta = json.loads(str(data["meta"][()]))
-                if meta.get("format") != FORMAT:
-                    raise RolloutError(f"{path}: format {meta.get('format')!r} is not {FORMAT!r}")
+                found = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+                if found != FORMAT:
+                    raise RolloutError(f"{path}: format {found!r} is not {FORMAT!r}")
                 missing = [name for name in CHANNELS if name not in files]
                 if missing:
                     raise RolloutError(f"{path}: missing channels {', '.join(missing)}")
@@ -180,9 +186,12 @@ class Rollout:
                     for name in data.files
                     if name.startswith("extra/")
                 }
+        except RolloutError:
+            raise
         except FileNotFoundError as exc:
             raise RolloutError(f"{path}: no such rollout file; check the path") from exc
-        except (OSError, ValueError, EOFError) as exc:  # zipfile errors are ValueError/OSError
+        # a truncated or corrupted archive raises BadZipFile (not an OSError) or zlib.error
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise RolloutError(
                 f"{path}: cannot read the rollout ({exc}); the file is damaged"
             ) from exc
