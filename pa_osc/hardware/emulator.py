@@ -7,8 +7,9 @@ viscous + Coulomb joint friction) and plays one VESC node per motor:
   ``k_t · I · direction · reduction`` with ``I`` clipped at the motor's current limit; with
   no command for ``command_timeout`` the node releases the motor (VESC app timeout);
 * ``PING`` → ``PONG`` to the sender;
-* every ``status_period``: ``STATUS`` (ERPM, current, duty) and ``STATUS_4`` (temperatures,
-  input current, PID position).
+* every ``status_period``: ``STATUS`` (ERPM, current, duty); every tenth period also
+  ``STATUS_4`` (temperatures, input current, PID position), which the loop does not need
+  at full rate.
 
 The encoders are emulated too: :meth:`RigTwin.encoder_sample` is the plant's angle
 ``encoder_latency`` ago, quantized to the encoder's counts (14 bit on the paper's rig) and
@@ -47,6 +48,9 @@ from pa_osc.simulation import Friction, Plant
 __all__ = ["ReceivedCommand", "RigTwin"]
 
 _EPS = 1e-9
+
+STATUS4_EVERY = 10
+"""STATUS_4 (temperatures, input current, PID position) goes out every 10th STATUS."""
 
 
 @dataclass(frozen=True)
@@ -112,7 +116,8 @@ class RigTwin:
         self._encoder_specs = [j.encoder for j in config.joints]
         self._history: deque[tuple[float, np.ndarray]] = deque()
         self._history.append((self.t, self.q.copy()))
-        self._sample = (self._quantize(self.q), self.t)
+        self._sample_q = (self.q.copy(), self.t)
+        self._status_count = 0
         self._encoders_silent_from = math.inf
         self._next_status = self.t
         self._lock = threading.RLock()
@@ -146,8 +151,8 @@ class RigTwin:
     def encoder_sample(self) -> tuple[np.ndarray, float]:
         """``(raw counts, stamp [s])``: the angle ``encoder_latency`` ago, quantized."""
         with self._lock:
-            counts, stamp = self._sample
-            return counts.copy(), stamp
+            q, stamp = self._sample_q
+            return self._quantize(q), stamp
 
     def ee_position(self) -> np.ndarray:
         """The true end-effector position in [m] (not what the encoders say)."""
@@ -203,9 +208,11 @@ class RigTwin:
             duty = max(-0.95, min(0.95, omega * motor.torque_constant / self.spec.bus_voltage))
             angle = math.degrees(motor_angle_from_joint(motor, float(self.q[j]))) % 360.0
             self._send(vesc.encode_status(motor.can_id, erpm, node.current, duty))
-            self._send(
-                vesc.encode_status4(motor.can_id, 30.0, 30.0, node.current * abs(duty), angle)
-            )
+            if self._status_count % STATUS4_EVERY == 0:
+                self._send(
+                    vesc.encode_status4(motor.can_id, 30.0, 30.0, node.current * abs(duty), angle)
+                )
+        self._status_count += 1
 
     # ----------------------------------------------------------------- physics
     def _torques(self) -> np.ndarray:
@@ -235,11 +242,10 @@ class RigTwin:
                 if self.t < self._encoders_silent_from:
                     stamp, q_old = self._history[0]
                     if stamp <= self.t - latency + _EPS:
-                        self._sample = (self._quantize(q_old), stamp)
+                        self._sample_q = (q_old, stamp)
                 if self.t >= self._next_status - _EPS:
                     self._broadcast_status()
                     self._next_status += self.spec.status_period
-                self.service_bus()
 
     # --------------------------------------------------------------- threaded
     def start(self, clock: Clock) -> None:
