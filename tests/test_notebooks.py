@@ -1,0 +1,57 @@
+"""Every notebook in notebooks/ runs top to bottom (nbclient) and is stored without outputs."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+nbformat = pytest.importorskip("nbformat")
+nbclient = pytest.importorskip("nbclient")
+pytest.importorskip("ipykernel")
+
+NOTEBOOK_DIR = Path(__file__).resolve().parent.parent / "notebooks"
+NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
+CELL_TIMEOUT = 240  # [s]
+
+
+def test_the_story_notebooks_exist() -> None:
+    names = [path.stem for path in NOTEBOOKS]
+    for expected in ("01_quickstart", "02_paper_cases", "03_any_n"):
+        assert expected in names
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_is_stored_without_outputs(path: Path) -> None:
+    notebook = nbformat.read(path, as_version=4)
+    nbformat.validate(notebook)
+    for cell in notebook.cells:
+        if cell.cell_type == "code":
+            assert cell.outputs == [], f"{path.name}: strip the outputs before committing"
+            assert cell.execution_count is None, f"{path.name}: strip the execution counts"
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+def test_notebook_runs_top_to_bottom(
+    path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("PA_OSC_NOTEBOOK_FAST", "1")
+    monkeypatch.setenv("MPLBACKEND", "module://matplotlib_inline.backend_inline")
+    monkeypatch.chdir(tmp_path)  # anything a notebook writes lands in tmp_path
+    notebook = nbformat.read(path, as_version=4)
+    client = nbclient.NotebookClient(
+        notebook,
+        timeout=CELL_TIMEOUT,
+        kernel_name="python3",
+        resources={"metadata": {"path": str(NOTEBOOK_DIR)}},
+    )
+    client.execute()  # raises CellExecutionError, with the traceback, on any error
+    outputs = [out for cell in notebook.cells if cell.cell_type == "code" for out in cell.outputs]
+    assert not [out for out in outputs if out.get("output_type") == "error"]
+    images = [out for out in outputs if "image/png" in out.get("data", {})]
+    assert images, f"{path.name} drew no matplotlib figure"
+    if path.stem in ("01_quickstart", "03_any_n"):
+        html = [out["data"]["text/html"] for out in outputs if "text/html" in out.get("data", {})]
+        assert any("<iframe srcdoc=" in text for text in html), "no inline Meshcat replay"
+    assert os.environ["PA_OSC_NOTEBOOK_FAST"] == "1"
