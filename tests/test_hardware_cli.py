@@ -1,0 +1,278 @@
+"""``pa-osc rig run|check|emulate`` end to end against the emulated rig."""
+
+from __future__ import annotations
+
+import copy
+import uuid
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from pa_osc.cli import main
+from pa_osc.hardware import vesc
+from pa_osc.simulation import Rollout
+
+can = pytest.importorskip("can")
+
+ROOT = Path(__file__).resolve().parents[1]
+RIG = ROOT / "configs" / "rigs" / "pa2_rig.yaml"
+TARGET = "--target=-0.2548,-0.188"
+Q0 = "-2.071,-0.472,-1.855"
+
+
+def _rig_yaml(tmp_path: Path, edit: Any = None) -> Path:
+    data = yaml.safe_load(RIG.read_text())
+    data["robot"] = str(ROOT / "configs" / "robots" / "pa2_rig.yaml")
+    if edit is not None:
+        edit(data)
+    path = tmp_path / "rig.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_rig_run_emulated_stepped(tmp_path: Path, capsys) -> None:
+    log = tmp_path / "run.npz"
+    code = main(
+        [
+            "rig",
+            "run",
+            str(RIG),
+            TARGET,
+            "--duration",
+            "2",
+            "--emulate",
+            "--stepped",
+            f"--q0={Q0}",
+            "--log",
+            str(log),
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "loop (stepped): 1000 steps" in out
+    assert "overruns 0" in out
+    assert f"log saved to {log}" in out
+    rollout = Rollout.load(log)
+    assert rollout.meta["source"] == "rig"
+    assert rollout.meta["emulated"] is True
+    assert rollout.err[-1] < rollout.err[0]
+
+
+def test_rig_run_emulated_realtime(tmp_path: Path, capsys) -> None:
+    # wall-clock loop with the twin in its own thread; a generous staleness timeout keeps
+    # a loaded test machine from faulting, the numbers are only reported
+    path = _rig_yaml(tmp_path, lambda d: d.update(staleness_timeout=0.25))
+    code = main(
+        [
+            "rig",
+            "run",
+            str(path),
+            TARGET,
+            "--duration",
+            "0.4",
+            "--emulate",
+            f"--q0={Q0}",
+            "--log",
+            str(tmp_path / "rt.npz"),
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "loop (realtime)" in out and "jitter rms" in out and "overruns" in out
+    timing = Rollout.load(tmp_path / "rt.npz").meta["timing"]
+    assert timing["mode"] == "realtime"
+    assert timing["steps"] == 200
+
+
+def test_rig_run_silent_motor_exits_nonzero_naming_it(tmp_path: Path, capsys) -> None:
+    log = tmp_path / "fault.npz"
+    code = main(
+        [
+            "rig",
+            "run",
+            str(RIG),
+            TARGET,
+            "--duration",
+            "2",
+            "--emulate",
+            "--stepped",
+            f"--q0={Q0}",
+            "--log",
+            str(log),
+            "--emulate-silence",
+            "24@0.3",
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "FAULT (stale)" in err
+    assert "motor joint3 (VESC CAN id 24)" in err
+    assert "zero current was sent to every motor" in err
+    rollout = Rollout.load(log)
+    assert rollout.meta["fault"]["kind"] == "stale"
+    assert 0.3 < rollout.t[-1] < 0.35
+
+
+def test_rig_dry_run_prints_what_it_would_command(tmp_path: Path, capsys) -> None:
+    code = main(
+        [
+            "rig",
+            "run",
+            str(RIG),
+            TARGET,
+            "--duration",
+            "0.3",
+            "--emulate",
+            "--stepped",
+            f"--q0={Q0}",
+            "--dry-run",
+            "--log",
+            str(tmp_path / "dry.npz"),
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "rig dry run" in out
+    assert out.count("would command") >= 2
+    assert "VESC 23:" in out and " A (" in out
+
+
+def test_rig_check_emulated(capsys) -> None:
+    code = main(["rig", "check", str(RIG), "--emulate", "--stepped"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "rig check: OK" in out
+    assert out.count("PING answered") == 2
+    assert out.count("counts →") == 3
+
+
+def _motor_on_passive(data: dict) -> None:
+    data["joints"]["joint1"]["motor"] = copy.deepcopy(data["joints"]["joint2"]["motor"])
+    data["joints"]["joint1"]["motor"]["can_id"] = 40
+
+
+def _duplicate_id(data: dict) -> None:
+    data["joints"]["joint3"]["motor"]["can_id"] = 23
+
+
+def _unknown_key(data: dict) -> None:
+    data["safety"]["max_torqe"] = {"joint2": 1.0}
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (_motor_on_passive, "passive joint"),
+        (_duplicate_id, "CAN id 23 is already used"),
+        (_unknown_key, "unknown key 'max_torqe'"),
+    ],
+)
+def test_bad_rig_config_is_refused_before_anything_is_commanded(
+    tmp_path: Path, capsys, edit: Any, message: str
+) -> None:
+    path = _rig_yaml(tmp_path, edit)
+    channel = f"test-cli-{uuid.uuid4().hex}"
+    listener = can.Bus(interface="virtual", channel=channel)
+    try:
+        code = main(
+            [
+                "rig",
+                "run",
+                str(path),
+                TARGET,
+                "--emulate",
+                "--stepped",
+                "--channel",
+                channel,
+                "--log",
+                str(tmp_path / "never.npz"),
+            ]
+        )
+        heard = []
+        while (m := listener.recv(timeout=0.0)) is not None:
+            heard.append(m)
+    finally:
+        listener.shutdown()
+    err = capsys.readouterr().err
+    assert code == 2
+    assert str(path) in err
+    assert message in err
+    assert heard == []  # not a single frame reached the bus
+    assert not (tmp_path / "never.npz").exists()
+
+
+def test_failed_preflight_refuses_to_run(tmp_path: Path, capsys) -> None:
+    # the twin starts outside the envelope: the check says so and nothing is commanded
+    code = main(
+        [
+            "rig",
+            "run",
+            str(RIG),
+            TARGET,
+            "--emulate",
+            "--stepped",
+            "--q0",
+            "0,2.95,0",
+            "--log",
+            str(tmp_path / "never.npz"),
+        ]
+    )
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "outside the envelope" in err and "joint2" in err
+    assert "nothing was commanded" in err
+
+
+def test_rig_emulate_serves_the_bus(capsys) -> None:
+    channel = f"test-emulate-{uuid.uuid4().hex}"
+    # udp_multicast would cross processes; the virtual bus keeps this test in-process, so the
+    # command runs in a thread while this test pings it
+    import threading
+
+    host = can.Bus(interface="virtual", channel=channel)
+    codes: list[int] = []
+    worker = threading.Thread(
+        target=lambda: codes.append(
+            main(
+                [
+                    "rig",
+                    "emulate",
+                    str(RIG),
+                    "--bus",
+                    "virtual",
+                    "--channel",
+                    channel,
+                    "--duration",
+                    "1.0",
+                ]
+            )
+        )
+    )
+    worker.start()
+    try:
+        status = None
+        while status is None:  # bounded: recv times out after 5 s
+            message = host.recv(timeout=5.0)
+            assert message is not None, "the emulator never spoke"
+            frame = vesc.from_message(message)
+            if frame is not None and frame.command == vesc.Command.STATUS:
+                status = vesc.decode(frame)
+        host.send(vesc.to_message(vesc.encode_ping(23)))
+        pong = None
+        while pong is None:
+            message = host.recv(timeout=5.0)
+            assert message is not None, "no PONG"
+            frame = vesc.from_message(message)
+            if frame is not None and frame.command == vesc.Command.PONG:
+                pong = vesc.decode(frame)
+    finally:
+        worker.join(timeout=10.0)
+        host.shutdown()
+    assert isinstance(status, vesc.Status)
+    assert isinstance(pong, vesc.Pong) and pong.responder_id == 23
+    assert codes == [0]
+    assert "VESC ids 23, 24" in capsys.readouterr().out
+    assert np.isfinite(status.current)
