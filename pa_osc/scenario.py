@@ -81,7 +81,10 @@ def parse_angle(value: Any, *, where: str = "value") -> float:
         tree = ast.parse(value.strip(), mode="eval")
     except SyntaxError:
         raise ConfigError(f"{where}: cannot parse {value!r}; write e.g. 1.57 or pi/2") from None
-    return evaluate(tree)
+    try:
+        return evaluate(tree)
+    except (ZeroDivisionError, OverflowError) as exc:
+        raise ConfigError(f"{where}: {value!r} has no finite value ({exc})") from None
 
 
 def _angles(values: Any, *, where: str) -> np.ndarray:
