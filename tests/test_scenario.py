@@ -92,6 +92,9 @@ def test_parse_angle_accepts_arithmetic_in_pi(text: Any, value: float) -> None:
         "[1, 2]",
         "'pi'",
         "pi/",
+        "1/0",
+        "pi/(1 - 1)",
+        "9" * 400,  # too large for a float
         True,
         None,
         [1.0],
