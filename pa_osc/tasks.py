@@ -109,8 +109,11 @@ class Sinusoid(Task):
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vec2(self.center, "sinusoid center"))
         object.__setattr__(self, "amplitude", _vec2(self.amplitude, "sinusoid amplitude"))
-        if not math.isfinite(self.omega):
-            raise ConfigError(f"sinusoid omega must be finite [rad/s], got {self.omega!r}")
+        if not (math.isfinite(self.omega) and math.isfinite(self.phase)):
+            raise ConfigError(
+                f"sinusoid omega [rad/s] and phase [rad] must be finite, got {self.omega!r} "
+                f"and {self.phase!r}"
+            )
 
     def reference(self, t: float) -> Reference:
         """Position, velocity and acceleration of the sinusoid at ``t`` [s]."""
@@ -136,12 +139,16 @@ class Waypoints(Task):
     points: np.ndarray
 
     def __post_init__(self) -> None:
-        times = np.asarray(self.times, dtype=float).reshape(-1)
-        points = np.asarray(self.points, dtype=float)
+        times = np.array(self.times, dtype=float).reshape(-1)  # copies: the task is frozen
+        points = np.array(self.points, dtype=float)
         if points.ndim != 2 or points.shape[1] != 2 or points.shape[0] != times.shape[0]:
             raise ConfigError("waypoints need K times and K (x, y) points")
         if times.shape[0] < 1 or np.any(np.diff(times) <= 0):
             raise ConfigError(f"waypoint times must be strictly increasing, got {times.tolist()}")
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(points))):
+            raise ConfigError("waypoint times [s] and points [m] must be finite numbers")
+        times.flags.writeable = False
+        points.flags.writeable = False
         object.__setattr__(self, "times", times)
         object.__setattr__(self, "points", points)
 
