@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pa_osc import Robot, RobotConfig, Scenario, TargetError
+from pa_osc import ConfigError, Robot, RobotConfig, Scenario, TargetError
 from pa_osc.description import LinkParams
 from pa_osc.tasks import SetPoint, Sinusoid, Waypoints, check_reachable
 
@@ -142,3 +142,33 @@ def test_target_inside_the_inner_hole_is_refused() -> None:
     # the edge of the annulus is accepted
     check_reachable(SetPoint([1.0, 0.0]), robot.reach(), 1.0)
     check_reachable(SetPoint([0.0, -3.0]), robot.reach(), 1.0)
+
+
+def test_waypoints_copy_their_input_and_are_read_only() -> None:
+    times = np.array([0.0, 1.0])
+    points = np.array([[1.0, 1.0], [2.0, 0.0]])
+    task = Waypoints(times, points)
+    points[1] = [9.0, 9.0]  # the caller's array is not the task's
+    times[1] = 5.0
+    np.testing.assert_array_equal(task.reference(1.0).x, [2.0, 0.0])
+    for array in (task.times, task.points):
+        with pytest.raises(ValueError):
+            array[0] = 0.0
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: Waypoints([0.0, 1.0], [[1.0, 1.0], [np.nan, 0.0]]),
+        lambda: Waypoints([0.0, np.inf], [[1.0, 1.0], [2.0, 0.0]]),
+        lambda: Waypoints([0.0, 0.0], [[1.0, 1.0], [2.0, 0.0]]),
+        lambda: Waypoints([0.0, 1.0], [[1.0, 1.0]]),
+        lambda: Sinusoid([0.0, 0.0], [1.0, 0.0], omega=1.0, phase=np.nan),
+        lambda: Sinusoid([0.0, 0.0], [1.0, 0.0], omega=np.inf),
+        lambda: SetPoint([1.0, np.nan]),
+        lambda: SetPoint([1.0, 2.0, 3.0]),
+    ],
+)
+def test_malformed_references_are_refused(make) -> None:
+    with pytest.raises(ConfigError):
+        make()
