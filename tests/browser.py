@@ -37,6 +37,12 @@ FLAGS = (
     "--disable-sync",
     "--disable-extensions",
     "--disable-default-apps",
+    "--disable-domain-reliability",
+    "--disable-client-side-phishing-detection",
+    "--disable-features=OptimizationHints,MediaRouter,Translate,AutofillServerCommunication",
+    "--no-pings",
+    # Resolve no host name at all except the loopback: the tests never leave 127.0.0.1.
+    "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1",
     "--metrics-recording-only",
     "--use-angle=swiftshader",
     "--enable-unsafe-swiftshader",

@@ -18,13 +18,14 @@ import pytest
 
 pytest.importorskip("meshcat")
 
-from browser import Browser, find_chromium
 from PIL import Image
 
 from pa_osc.scenario import Scenario
 from pa_osc.simulation.rollout import Rollout
 from pa_osc.simulation.simulate import simulate
 from pa_osc.viz import serve_replay, write_replay_html
+
+from browser import Browser, find_chromium
 
 pytestmark = pytest.mark.browser
 
