@@ -273,6 +273,11 @@ class Scenario:
                 f"{where}: a secondary task needs the inverse-dynamics law (law: id), "
                 "the PD law has no null-space term"
             )
+        if self.secondary is not None and not all(0 <= j < n for j in self.secondary.joints):
+            raise ConfigError(
+                f"{where}: the secondary task names joints {list(self.secondary.joints)} "
+                f"(0-based), but the arm has joints 0..{n - 1}"
+            )
         for key in ("duration", "dt"):
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0):
