@@ -331,3 +331,20 @@ def test_scenario_configs_are_not_mutated_by_loading() -> None:
     before = copy.deepcopy(raw)
     Scenario.from_mapping(raw, base_dir=PA3_STAB.parent, source=str(PA3_STAB))
     assert raw == before
+
+
+def test_programmatic_secondary_naming_a_missing_joint_is_refused(pa2: Robot) -> None:
+    secondary = JointRangeObjective((0, 3), (-1.0, -1.0), (1.0, 1.0))  # joint 3 of 0..2
+    with pytest.raises(ConfigError, match=r"joints \[0, 3\] \(0-based\).*0\.\.2"):
+        Scenario(
+            name="bad",
+            robot=pa2,
+            q0=np.zeros(3),
+            law="id",
+            kp=1.0,
+            kd=1.0,
+            task=SetPoint([1.0, 1.0]),
+            duration=1.0,
+            dt=1e-3,
+            secondary=secondary,
+        )
