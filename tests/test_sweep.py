@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+import signal
 from pathlib import Path
 from typing import Any
 
@@ -280,3 +282,23 @@ def test_reference_sweeps_load(repo_root: Path, name: str) -> None:
         assert np.all(np.abs(q0[:, 1:]) <= 2.5) and np.all(np.abs(q0[:, 0]) <= math.pi)
         radius = np.hypot(*np.array([values["target"] for values in draws]).T)
         assert radius.max() <= spec.reach[1] - 0.02
+
+
+def test_killed_pool_worker_is_replaced_and_no_row_is_lost(
+    tiny_spec: SweepSpec, tmp_path: Path
+) -> None:
+    killed: list[int] = []
+
+    def kill_a_pool_worker(row: Any) -> None:
+        if not killed:
+            pid = int(str(row["worker"]).rsplit(":", 1)[1])
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+
+    out = tmp_path / "results.parquet"
+    summary = run_sweep(tiny_spec, out, workers=2, progress=False, on_row=kill_a_pool_worker)
+    assert killed and summary.complete and summary.failed == 0
+    frame = load_results(out)
+    assert sorted(frame["row"]) == list(range(tiny_spec.rows))
+    assert frame["ok"].all()
+    assert not frame["worker"].str.endswith(f":{killed[0]}").all()

@@ -98,14 +98,24 @@ def run(args: argparse.Namespace) -> int:
     from pa_osc.sweep import SweepSpec, run_sweep
 
     spec = SweepSpec.from_yaml(args.spec)
-    summary = run_sweep(
-        spec,
-        args.out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        fresh=args.fresh,
-        max_rows=args.limit,
-        progress=not args.no_progress,
-    )
+    try:
+        summary = run_sweep(
+            spec,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            fresh=args.fresh,
+            max_rows=args.limit,
+            progress=not args.no_progress,
+        )
+    except KeyboardInterrupt:
+        import sys
+
+        print(
+            f"interrupted: the finished rows are in {args.out}; rerun the same command to "
+            "resume where it stopped",
+            file=sys.stderr,
+        )
+        return 130
     print(summary)
     return 0
