@@ -16,7 +16,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("meshcat")
+IN_CI = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+if IN_CI:
+    import meshcat  # noqa: F401  (under CI a missing viewer fails, it does not skip)
+else:
+    pytest.importorskip("meshcat")
 
 from PIL import Image
 
@@ -37,7 +42,7 @@ DRAW_TIMEOUT = 30.0  # [s] software WebGL on a loaded CI machine can be slow
 def chromium() -> Iterator[Browser]:
     executable = find_chromium()
     if executable is None:
-        if os.environ.get("CI"):
+        if IN_CI:
             pytest.fail("CI is set but Chromium is missing: install the Debian package chromium")
         pytest.skip("Chromium is not installed (apt-get install chromium, or make system-deps)")
     with Browser(executable, width=800, height=600) as browser:
