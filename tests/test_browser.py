@@ -15,14 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
-IN_CI = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
-
-if IN_CI:
-    import meshcat  # noqa: F401  (under CI a missing viewer fails, it does not skip)
-else:
-    pytest.importorskip("meshcat")
-
 from PIL import Image
 
 from pa_osc.scenario import Scenario
@@ -32,9 +24,16 @@ from pa_osc.viz import serve_replay, write_replay_html
 
 from browser import Browser, find_chromium
 
+IN_CI = os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+if IN_CI:
+    import meshcat  # noqa: F401  (under CI a missing viewer fails, it does not skip)
+else:
+    pytest.importorskip("meshcat")
+
 pytestmark = pytest.mark.browser
 
-LINK_BLUE = (0.15, 0.35, 0.85)  # the template's link colour (rgba 0.15 0.35 0.85)
+
 DRAW_TIMEOUT = 30.0  # [s] software WebGL on a loaded CI machine can be slow
 
 
@@ -61,7 +60,7 @@ def pixels(png: bytes) -> np.ndarray:
 
 
 def link_blue_mask(image: np.ndarray) -> np.ndarray:
-    """Pixels of the (lit) link colour: strongly blue, little red, less green."""
+    """Pixels of the lit link colour (URDF rgba 0.15 0.35 0.85): strongly blue, little red."""
     r, g, b = image[..., 0], image[..., 1], image[..., 2]
     return (b > 140) & (b - r > 90) & (b - g > 60)
 
