@@ -39,6 +39,8 @@ __all__ = [
     "write_replay_html",
 ]
 
+_LOOPBACK = ("127.0.0.1", "::1", "localhost")
+
 _LAZY = {
     "ReplayScene": "pa_osc.viz.meshcat_scene",
     "build_replay_scene": "pa_osc.viz.meshcat_scene",
@@ -162,6 +164,11 @@ def run_viz_from_args(rollout: Rollout, args: argparse.Namespace) -> int:
         ) as server:
             until = f"for {seconds:g} s" if seconds else "until Ctrl-C"
             print(f"Meshcat replay at {server.url} (serving {until})", flush=True)
+            if server.host not in _LOOPBACK:
+                print(
+                    f"note: bound to {server.host}, so other machines can open the replay",
+                    file=sys.stderr,
+                )
             try:
                 server.wait(seconds)
             except KeyboardInterrupt:
