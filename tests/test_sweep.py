@@ -240,8 +240,20 @@ def test_results_of_another_spec_are_refused(
     )
     with pytest.raises(ConfigError, match=r"holds results of another spec.*--fresh"):
         run_sweep(other, out, workers=1, progress=False)
+    keep = out / "notes.txt"
+    keep.write_text("not ours")
     summary = run_sweep(other, out, workers=1, progress=False, fresh=True, max_rows=1)
     assert summary.skipped == 0 and summary.computed == 1
+    assert keep.read_text() == "not ours"  # --fresh removes only what a sweep wrote
+    # a spec moved elsewhere is the same sweep: its rows are not recomputed
+    moved = tmp_path / "moved"
+    moved.mkdir()
+    text = (tmp_path / "b.yaml").read_text()
+    (moved / "b.yaml").write_text(text)
+    again = run_sweep(
+        SweepSpec.from_yaml(moved / "b.yaml"), out, workers=1, progress=False, max_rows=0
+    )
+    assert again.skipped == 1 and again.computed == 0
 
 
 # ------------------------------------------------------------------- CLI

@@ -141,7 +141,8 @@ def _dask_rows(
             "--scheduler needs dask.distributed: pip install 'pa_osc[sweep]'"
         ) from None
     n = int(payload["n"])
-    key = str(payload.get("_key", "sweep"))
+    # one key per row and run: a resumed run never collides with its cancelled tasks
+    key = f"{payload.get('_key', 'sweep')}-{payload.get('_run', '')}"
     try:
         client = Client(scheduler, timeout=30)
     except OSError as exc:
@@ -211,7 +212,7 @@ def run_sweep(
     todo = [index for index in range(spec.rows) if index not in store.done]
     if max_rows is not None:
         todo = todo[: max(0, max_rows)]
-    payload = {**spec.to_payload(), "_key": spec.key}
+    payload = {**spec.to_payload(), "_key": spec.key, "_run": store.run_id}
     backend = scheduler or f"local:{min(workers, max(len(todo), 1))}"
     start = time.perf_counter()
     computed = failed = 0

@@ -16,7 +16,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import shutil
 import uuid
 from collections.abc import Mapping
 from pathlib import Path
@@ -78,8 +77,10 @@ class ResultStore:
                 "choose another --out or remove the file"
             )
         meta_path = self.path / "_sweep.json"
-        if fresh and self.path.is_dir():
-            shutil.rmtree(self.path)
+        if fresh and meta_path.is_file():
+            # remove only what a sweep writes: --out may point into a shared folder
+            for item in [*self.path.glob("*.parquet"), *self.path.glob(".*.tmp"), meta_path]:
+                item.unlink(missing_ok=True)
         if meta_path.is_file():
             meta = json.loads(meta_path.read_text())
             if meta.get("key") != key:

@@ -224,7 +224,11 @@ class SweepSpec:
     @property
     def key(self) -> str:
         """A content hash of everything that determines the rows (resume safety)."""
-        text = json.dumps(self.to_payload(), sort_keys=True, default=str)
+        payload = self.to_payload()
+        for label in ("source", "description"):  # where the file is does not change rows
+            payload.pop(label)
+        payload["random"] = {k: v[:2] for k, v in payload["random"].items()}  # drop 'where'
+        text = json.dumps(payload, sort_keys=True, default=str)
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def row_values(self, index: int) -> tuple[int, dict[str, Any]]:
