@@ -186,9 +186,12 @@ class ReplayServer:
             clients = list(self._clients)
 
         def push() -> None:
+            from tornado.websocket import WebSocketClosedError
+
             for client in clients:
-                for message in (clear, *messages):
-                    client.write_message(message, binary=True)
+                with contextlib.suppress(WebSocketClosedError):  # a page closed meanwhile
+                    for message in (clear, *messages):
+                        client.write_message(message, binary=True)
 
         if self._loop is not None and self.running:
             self._loop.call_soon_threadsafe(push)
