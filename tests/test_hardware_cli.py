@@ -276,3 +276,63 @@ def test_rig_emulate_serves_the_bus(capsys) -> None:
     assert codes == [0]
     assert "VESC ids 23, 24" in capsys.readouterr().out
     assert np.isfinite(status.current)
+
+
+def test_remote_emulator_check_and_run_over_the_bus(tmp_path: Path, capsys) -> None:
+    # `pa-osc rig emulate` in one place, `pa-osc rig check/run --remote-emulator` in another,
+    # talking only through the bus (virtual here, udp_multicast across processes); the
+    # emulator runs in a thread because the virtual bus is per-process
+    import threading
+
+    path = _rig_yaml(tmp_path, lambda d: d.update(staleness_timeout=0.25))
+    channel = f"test-remote-{uuid.uuid4().hex}"
+    listener = can.Bus(interface="virtual", channel=channel)
+    worker = threading.Thread(
+        target=main,
+        args=(
+            [
+                "rig",
+                "emulate",
+                str(path),
+                "--bus",
+                "virtual",
+                "--channel",
+                channel,
+                "--duration",
+                "2.5",
+                f"--q0={Q0}",
+            ],
+        ),
+    )
+    worker.start()
+    try:
+        first = listener.recv(timeout=5.0)  # bounded wait until the emulator speaks
+        assert first is not None, "the emulator never spoke"
+        common = ["--bus", "virtual", "--channel", channel, "--remote-emulator"]
+        assert main(["rig", "check", str(path), *common]) == 0
+        log = tmp_path / "remote.npz"
+        code = main(
+            ["rig", "run", str(path), TARGET, "--duration", "0.3", "--log", str(log), *common]
+        )
+    finally:
+        worker.join(timeout=10.0)
+        listener.shutdown()
+    out = capsys.readouterr().out
+    assert "rig check: OK" in out
+    assert code == 0
+    rollout = Rollout.load(log)
+    # the encoders came over the bus: the first logged angles are the emulator's q0
+    np.testing.assert_allclose(rollout.q[0], [float(v) for v in Q0.split(",")], atol=2e-3)
+    assert rollout.meta["emulated"] is False
+
+
+def test_rig_log_replays_with_pa_osc_view(tmp_path: Path, capsys) -> None:
+    pytest.importorskip("meshcat")
+    log = tmp_path / "run.npz"
+    args = ["rig", "run", str(RIG), TARGET, "--duration", "0.5", "--emulate", "--stepped"]
+    assert main([*args, f"--q0={Q0}", "--log", str(log)]) == 0
+    html = tmp_path / "replay.html"
+    assert main(["view", str(log), "--html", str(html)]) == 0
+    out = capsys.readouterr().out
+    assert "rig rig:pa2_rig" in out
+    assert html.stat().st_size > 1000

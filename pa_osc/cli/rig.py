@@ -77,6 +77,12 @@ def _add_emulation(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--no-friction", action="store_true", help="with --emulate: friction-free twin"
     )
+    parser.add_argument(
+        "--remote-emulator",
+        action="store_true",
+        help="the emulated rig runs in another process (`pa-osc rig emulate`) on this bus: "
+        "read its encoders from the bus instead of SPI",
+    )
 
 
 def register(subparsers: Any) -> None:
@@ -154,6 +160,7 @@ def _session(args: argparse.Namespace, config: Any) -> Any:
         raise ConfigError(f"--q0 needs {config.n} joint angles, got {len(args.q0)}")
     return open_session(
         config,
+        remote_emulator=bool(getattr(args, "remote_emulator", False)),
         emulate=emulate,
         stepped=bool(getattr(args, "stepped", False)),
         interface=args.bus,
@@ -232,11 +239,14 @@ def emulate_command(args: argparse.Namespace) -> int:
 
     from pa_osc.hardware.clock import WallClock
     from pa_osc.hardware.emulator import RigTwin
+    from pa_osc.hardware.runner import default_channel
     from pa_osc.hardware.transport import open_bus
 
     config = _load(args)
     interface = args.bus or config.bus.interface
-    channel = args.channel or config.bus.channel
+    channel = args.channel or (
+        config.bus.channel if interface == config.bus.interface else default_channel(interface)
+    )
     emulator = config.emulator.without_friction() if args.no_friction else None
     if args.q0 is not None and len(args.q0) != config.n:
         raise ConfigError(f"--q0 needs {config.n} joint angles, got {len(args.q0)}")
@@ -248,9 +258,13 @@ def emulate_command(args: argparse.Namespace) -> int:
         emulator=emulator,
         q0=None if args.q0 is None else np.asarray(args.q0),
         t0=clock.now(),
+        publish_encoders=True,
     )
     ids = ", ".join(str(m.can_id) for m in config.motors)
-    print(f"emulated rig on {interface}:{channel}: VESC ids {ids}; Ctrl-C stops")
+    print(
+        f"emulated rig on {interface}:{channel}: VESC ids {ids}, encoders as EMU_ENCODER "
+        "frames (read them with `pa-osc rig run --remote-emulator`); Ctrl-C stops"
+    )
     twin.start(clock)
     try:
         end = None if args.duration is None else clock.now() + args.duration

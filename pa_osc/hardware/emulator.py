@@ -81,6 +81,8 @@ class RigTwin:
         emulator: physics and timing; default ``config.emulator``.
         q0: initial joint angles in [rad]; default ``emulator.q0``.
         t0: initial time in [s].
+        publish_encoders: also send the encoder samples on the bus as ``EMU_ENCODER``
+            frames every status period (for a runner in another process).
     """
 
     def __init__(
@@ -91,8 +93,10 @@ class RigTwin:
         emulator: EmulatorSpec | None = None,
         q0: np.ndarray | None = None,
         t0: float = 0.0,
+        publish_encoders: bool = False,
     ) -> None:
         self.config = config
+        self.publish_encoders = publish_encoders
         self.spec = emulator or config.emulator
         self.bus = bus
         friction = Friction(
@@ -199,6 +203,10 @@ class RigTwin:
                     self._send(vesc.encode_pong(value.sender_id, frame.controller_id, hw_type=0))
 
     def _broadcast_status(self) -> None:
+        if self.publish_encoders and self.t < self._encoders_silent_from:
+            q, stamp = self._sample_q
+            for spec, counts in zip(self._encoder_specs, self._quantize(q), strict=True):
+                self._send(vesc.encode_emu_encoder(spec.channel, int(counts), self.t - stamp))
         for node in self.nodes.values():
             if self.t >= node.silent_from:
                 continue

@@ -3,6 +3,8 @@
 * :class:`SpiAS5047D` — AS5047D magnetic encoders on the Raspberry Pi's SPI bus, one chip
   select per encoder (``/dev/spidev<bus>.<channel>``), through ``spidev`` (imported when
   the backend is opened, never at import time).
+* :class:`BusEncoders` — the same samples sent over the CAN bus by an emulated rig running
+  in another process (``pa-osc rig emulate``), as ``EMU_ENCODER`` frames.
 * :class:`EmulatedEncoders` — samples of the emulated rig (:class:`pa_osc.hardware.
   emulator.RigTwin`), quantized to 14 bit and delayed by the twin's encoder latency.
 
@@ -25,6 +27,7 @@ from pa_osc.hardware.errors import RigError, RigFault
 
 __all__ = [
     "ANGLECOM",
+    "BusEncoders",
     "EmulatedEncoders",
     "EncoderReading",
     "EncoderSource",
@@ -179,4 +182,25 @@ class EmulatedEncoders(EncoderSource):
         counts, stamp = self._twin.encoder_sample()
         return EncoderReading(
             counts=np.asarray(counts, dtype=np.int64), stamps=np.full(len(counts), stamp)
+        )
+
+
+class BusEncoders(EncoderSource):
+    """Encoders of an emulated rig in another process, read from ``EMU_ENCODER`` frames.
+
+    Args:
+        bus: the :class:`pa_osc.hardware.transport.VescBus` that polls the frames.
+        channels: the encoder channel of each joint.
+    """
+
+    def __init__(self, bus: Any, channels: Sequence[int]) -> None:
+        self._bus = bus
+        self.channels = tuple(int(c) for c in channels)
+
+    def read(self) -> EncoderReading:
+        """The newest sample of each channel; a channel never heard has stamp −∞ (stale)."""
+        samples = [self._bus.encoder_samples.get(c, (0, -np.inf)) for c in self.channels]
+        return EncoderReading(
+            counts=np.array([s[0] for s in samples], dtype=np.int64),
+            stamps=np.array([s[1] for s in samples], dtype=float),
         )

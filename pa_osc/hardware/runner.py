@@ -32,7 +32,7 @@ import numpy as np
 from pa_osc.errors import PaOscError, QPError
 from pa_osc.hardware.clock import Clock, SteppedClock, WallClock
 from pa_osc.hardware.config import EmulatorSpec, RigConfig
-from pa_osc.hardware.encoders import EmulatedEncoders, EncoderSource, SpiAS5047D
+from pa_osc.hardware.encoders import BusEncoders, EmulatedEncoders, EncoderSource, SpiAS5047D
 from pa_osc.hardware.errors import RigError, RigFault
 from pa_osc.hardware.mapping import CurrentCommand, TurnTracker, VelocityFilter
 from pa_osc.hardware.transport import VescBus, open_bus
@@ -43,6 +43,7 @@ __all__ = [
     "RigSession",
     "RunResult",
     "TimingReport",
+    "default_channel",
     "open_session",
 ]
 
@@ -185,11 +186,11 @@ class RigRunner:
         """Read every encoder and ping every motor (PING → PONG, plus a STATUS frame).
 
         Args:
-            timeout: how long to wait for the answers in [s] (default 25 control periods
-                or the staleness timeout, whichever is longer).
+            timeout: how long to wait for the answers in [s] (default 1 s, or the
+                staleness timeout if longer); the check ends as soon as all have answered.
         """
         config = self.config
-        wait = timeout if timeout is not None else max(25 * config.period, config.staleness_timeout)
+        wait = timeout if timeout is not None else max(1.0, config.staleness_timeout)
         lines: list[str] = []
         problems: list[str] = []
         t_start = self.clock.now()
@@ -435,10 +436,14 @@ class RigRunner:
         for i, age in enumerate(ages):
             if age > timeout:
                 name = config.encoder_name(i)
+                heard = (
+                    f"its newest sample is {age * 1e3:.1f} ms old"
+                    if np.isfinite(age)
+                    else "no sample has arrived"
+                )
                 raise RigFault(
-                    f"{name} is silent: its newest sample is {age * 1e3:.1f} ms old at t = "
-                    f"{t:.3f} s (staleness_timeout {timeout * 1e3:.1f} ms); check the SPI wiring "
-                    "and the encoder's supply",
+                    f"{name} is silent: {heard} at t = {t:.3f} s (staleness_timeout "
+                    f"{timeout * 1e3:.1f} ms); check the SPI wiring and the encoder's supply",
                     kind="stale",
                     device=name,
                     t=t,
@@ -573,6 +578,19 @@ class RigRunner:
 
 
 # ------------------------------------------------------------------ sessions
+def default_channel(interface: str) -> str:
+    """The channel used when ``--bus`` differs from the config's and no ``--channel`` is given.
+
+    ``udp_multicast``: python-can's default IPv4 group; ``virtual``: ``pa-osc-rig``;
+    ``socketcan``: ``can0``.
+    """
+    if interface == "udp_multicast":
+        return "239.74.163.2"  # python-can's UdpMulticastBus.DEFAULT_GROUP_IPv4
+    if interface == "virtual":
+        return "pa-osc-rig"
+    return "can0"
+
+
 @dataclass
 class RigSession:
     """A runner wired to its bus, encoders and clock (and the twin when emulating).
@@ -614,6 +632,7 @@ def open_session(
     channel: str | None = None,
     q0: Sequence[float] | None = None,
     emulator: EmulatorSpec | None = None,
+    remote_emulator: bool = False,
     out: Callable[[str], None] | None = None,
 ) -> RigSession:
     """Open the bus and encoders of a rig, or of its emulated twin.
@@ -628,9 +647,24 @@ def open_session(
             config's ``bus.channel``.
         q0: the twin's initial joint angles [rad] (default the config's ``emulator.q0``).
         emulator: the twin's physics/timing (default the config's).
+        remote_emulator: the twin runs in another process (``pa-osc rig emulate``) on this
+            bus; read its encoders from its ``EMU_ENCODER`` frames instead of SPI.
     """
     if stepped and not emulate:
         raise RigError("stepped (lock-step) mode runs against the emulated rig only; add --emulate")
+    if emulate and remote_emulator:
+        raise RigError("--emulate runs the twin in this process; drop --remote-emulator")
+    if interface is not None and channel is None and interface != config.bus.interface:
+        channel = default_channel(interface)
+    if remote_emulator:
+        clock_r = WallClock()
+        raw = open_bus(
+            interface or config.bus.interface, channel or config.bus.channel, config.bus.bitrate
+        )
+        bus_r = VescBus(raw, config.motors, clock_r)
+        bus_encoders = BusEncoders(bus_r, [j.encoder.channel for j in config.joints])
+        runner = RigRunner(config, bus_r, bus_encoders, clock_r, out=out)
+        return RigSession(config, runner, clock_r, bus_r, bus_encoders, channel=channel or "")
     if not emulate:
         sources = {j.encoder.source for j in config.joints}
         if sources != {"spi"}:

@@ -98,6 +98,8 @@ class VescBus:
         self.clock = clock
         self.host_id = host_id
         self.state = {m.can_id: MotorState() for m in self.motors}
+        self.encoder_samples: dict[int, tuple[int, float]] = {}
+        """Latest ``EMU_ENCODER`` sample per channel: (raw counts, sample time [s])."""
 
     def _send(self, frame: vesc.Frame) -> None:
         can = _import_can()
@@ -145,6 +147,9 @@ class VescBus:
             except RigError:
                 continue  # a malformed frame from a foreign node: not ours to judge
             now = self.clock.now()
+            if isinstance(value, vesc.EmuEncoder):
+                self.encoder_samples[value.channel] = (value.counts, now - value.age)
+                continue
             if isinstance(value, vesc.Pong):
                 if value.controller_id == self.host_id and value.responder_id in self.state:
                     self.state[value.responder_id].t_pong = now

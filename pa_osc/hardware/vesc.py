@@ -16,6 +16,10 @@ command             id    payload
 ``PING``            17    uint8 sender id (the VESC answers with ``PONG``)
 ``PONG``            18    uint8 responder id, uint8 hardware type; sent to the pinger's id
 ``STATUS_5``        27    int32 tachometer [steps], int16 input voltage [V] × 10, int16 0
+``EMU_ENCODER``    240    int32 raw encoder counts, uint32 sample age [µs]; the controller
+                          id field carries the encoder channel. Not a VESC command: only
+                          the emulated rig sends it, so a runner in another process can
+                          read the twin's encoders (``pa-osc rig run --remote-emulator``)
 ==================  ====  ==========================================================
 
 Example: 51 A to controller 23 is id ``0x0117`` with payload ``00 00 C7 38``.
@@ -37,6 +41,7 @@ from pa_osc.hardware.errors import RigError
 __all__ = [
     "HOST_ID",
     "Command",
+    "EmuEncoder",
     "Frame",
     "Ping",
     "Pong",
@@ -45,6 +50,7 @@ __all__ = [
     "Status4",
     "Status5",
     "decode",
+    "encode_emu_encoder",
     "encode_ping",
     "encode_pong",
     "encode_set_current",
@@ -78,6 +84,7 @@ class Command(IntEnum):
     PING = 17
     PONG = 18
     STATUS_5 = 27
+    EMU_ENCODER = 0xF0
 
 
 @dataclass(frozen=True)
@@ -153,7 +160,16 @@ class Pong:
     hw_type: int
 
 
-Decoded = SetCurrent | Status | Status4 | Status5 | Ping | Pong
+@dataclass(frozen=True)
+class EmuEncoder:
+    """``EMU_ENCODER`` (emulator only): raw counts of ``channel`` and the sample's age [s]."""
+
+    channel: int
+    counts: int
+    age: float
+
+
+Decoded = SetCurrent | Status | Status4 | Status5 | Ping | Pong | EmuEncoder
 
 
 def make_id(command: int, controller_id: int) -> int:
@@ -241,6 +257,13 @@ def encode_pong(sender_id: int, responder_id: int, hw_type: int = 0) -> Frame:
     return Frame(make_id(Command.PONG, sender_id), bytes([responder_id, hw_type & 0xFF]))
 
 
+def encode_emu_encoder(channel: int, counts: int, age: float) -> Frame:
+    """``EMU_ENCODER``: the emulated encoder ``channel`` read ``counts``, ``age`` [s] ago."""
+    age_us = min(max(round(age * 1e6), 0), 2**32 - 1)
+    payload = struct.pack(">iI", int(counts), age_us)
+    return Frame(make_id(Command.EMU_ENCODER, channel), payload)
+
+
 def _need(frame: Frame, size: int, name: str) -> None:
     if len(frame.data) < size:
         raise RigError(
@@ -278,6 +301,10 @@ def decode(frame: Frame) -> Decoded | None:
     if command == Command.PONG:
         _need(frame, 1, "PONG")
         return Pong(cid, data[0], data[1] if len(data) > 1 else 0)
+    if command == Command.EMU_ENCODER:
+        _need(frame, 8, "EMU_ENCODER")
+        counts, age_us = struct.unpack(">iI", data[:8])
+        return EmuEncoder(cid, counts, age_us * 1e-6)
     return None
 
 
