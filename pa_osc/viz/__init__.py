@@ -9,6 +9,7 @@ ImportError with the install hint (``pip install 'pa_osc[viz]'``).
 * :func:`serve_replay` starts a viewer server on 127.0.0.1 and returns a
   :class:`ReplayServer` (``.url``, ``.close()``, a context manager).
 * :func:`show_replay` puts the replay inline in a notebook.
+* :func:`plot_rollout` draws the paper-style matplotlib figure (:mod:`pa_osc.viz.plots`).
 * :func:`add_viz_arguments` / :func:`run_viz_from_args` give a CLI command the
   ``--viz``, ``--html``, ``--host``, ``--port``, ``--speed``, ``--fps``,
   ``--viz-seconds`` and ``--open`` flags and act on them.
@@ -24,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from pa_osc.simulation.rollout import Rollout
     from pa_osc.viz.meshcat_scene import ReplayScene, build_replay_scene
+    from pa_osc.viz.plots import plot_rollout
     from pa_osc.viz.replay_html import replay_html, show_replay, write_replay_html
     from pa_osc.viz.server import ReplayServer, serve_replay
 
@@ -32,6 +34,7 @@ __all__ = [
     "ReplayServer",
     "add_viz_arguments",
     "build_replay_scene",
+    "plot_rollout",
     "replay_html",
     "run_viz_from_args",
     "serve_replay",
@@ -49,6 +52,7 @@ _LAZY = {
     "write_replay_html": "pa_osc.viz.replay_html",
     "ReplayServer": "pa_osc.viz.server",
     "serve_replay": "pa_osc.viz.server",
+    "plot_rollout": "pa_osc.viz.plots",
 }
 
 
