@@ -82,9 +82,14 @@ def test_rig_run_emulated_realtime(tmp_path: Path, capsys) -> None:
     out = capsys.readouterr().out
     assert code == 0
     assert "loop (realtime)" in out and "jitter rms" in out and "overruns" in out
-    timing = Rollout.load(tmp_path / "rt.npz").meta["timing"]
+    log = Rollout.load(tmp_path / "rt.npz")
+    timing = log.meta["timing"]
     assert timing["mode"] == "realtime"
-    assert timing["steps"] == 200
+    # an overrun skips periods rather than bursting, so a loaded machine logs fewer steps
+    assert 0 < timing["steps"] == len(log) <= 200
+    assert np.all(np.diff(log.t) > 0)
+    assert log.t[-1] <= 0.4
+    assert timing["overruns"] >= 0
 
 
 def test_rig_run_silent_motor_exits_nonzero_naming_it(tmp_path: Path, capsys) -> None:

@@ -177,3 +177,26 @@ def test_rig_config_from_a_urdf(tmp_path: Path) -> None:
     data["urdf"] = "rig.urdf"  # relative to the rig config
     loaded = load_rig(_write(tmp_path, data))
     assert loaded.robot.joint_names == config.robot.joint_names
+
+
+def test_rig_config_is_frozen() -> None:
+    import dataclasses
+
+    config = load_rig(RIG)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.loop_rate = 1000.0  # type: ignore[misc]
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.motors[0].current_limit = 100.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize(
+    "name",
+    ["config", "mapping", "vesc", "transport", "encoders", "emulator", "runner", "clock", "errors"],
+)
+def test_every_name_in_all_exists(name: str) -> None:
+    import importlib
+
+    module = importlib.import_module(f"pa_osc.hardware.{name}")
+    assert module.__all__
+    for item in module.__all__:
+        assert hasattr(module, item), f"pa_osc.hardware.{name}.__all__ names missing {item!r}"

@@ -18,8 +18,10 @@ import pytest
 
 from pa_osc.errors import QPError
 from pa_osc.hardware import vesc
+from pa_osc.hardware.clock import Clock
 from pa_osc.hardware.config import RigConfig, load_rig
-from pa_osc.hardware.runner import RigSession, open_session
+from pa_osc.hardware.runner import RigRunner, RigSession, open_session
+from pa_osc.hardware.transport import VescBus
 from pa_osc.simulation import Rollout
 
 can = pytest.importorskip("can")
@@ -250,3 +252,46 @@ def test_check_names_a_missing_motor(session) -> None:
     assert not report.ok
     assert any("VESC CAN id 23" in p and "no PONG" in p for p in report.problems)
     assert not any("VESC CAN id 24" in p for p in report.problems)
+
+
+class _ScriptedClock(Clock):
+    """A non-stepped clock whose time only the test moves: it lets a step "take" 5 ms."""
+
+    stepped = False
+
+    def __init__(self, twin: Any) -> None:
+        self.t = 0.0
+        self.twin = twin
+
+    def now(self) -> float:
+        return self.t
+
+    def wait_until(self, t: float) -> None:
+        if t > self.t:
+            self.twin.advance_to(t)
+            self.t = t
+
+
+def test_an_overrun_skips_to_the_next_period_instead_of_bursting(session) -> None:
+    rig, _ = session
+    clock = _ScriptedClock(rig.twin)
+    runner = RigRunner(
+        rig.config, VescBus(rig.bus.bus, rig.config.motors, clock), rig.encoders, clock
+    )
+
+    def slow_step(k: int, t: float) -> None:
+        if k == 10:
+            clock.t += 0.005  # this step's work ends 3 ms after the next deadline
+
+    result = runner.run(TARGET, 0.1, on_step=slow_step)
+    assert result.fault is None
+    assert result.timing.overruns == 1
+    t = result.rollout.t
+    period = rig.config.period
+    assert t[10] == pytest.approx(10 * period)
+    # the late step's successor waits for the next boundary after the work ended (25 ms →
+    # 26 ms) instead of running at once to catch up
+    assert t[11] == pytest.approx(13 * period)
+    gaps = np.diff(t)
+    assert np.allclose(np.delete(gaps, 10), period)
+    assert result.timing.jitter_max == pytest.approx(0.0, abs=1e-12)

@@ -19,6 +19,7 @@ The loop is the same code for the real rig and the lock-step emulation: only the
 
 from __future__ import annotations
 
+import math
 import time
 import traceback
 import uuid
@@ -63,7 +64,8 @@ class TimingReport:
         achieved_rate: steps per second of loop time in [Hz].
         jitter_rms: RMS lateness of step starts against their deadlines in [s].
         jitter_max: largest lateness in [s].
-        overruns: steps whose work ended after the next deadline.
+        overruns: steps whose work ended after the next deadline; the loop then skips to the
+            next period boundary instead of running late steps back to back.
         compute_max: longest step computation (wall time) in [s].
         wall_time: wall time of the whole run in [s].
     """
@@ -305,6 +307,7 @@ class RigRunner:
         vmax = np.array(config.safety.velocity_limit)
         motors = config.motors
         lateness = np.zeros(steps)
+        starts = np.zeros(steps)
         compute = np.zeros(steps)
         overruns = 0
         stage = "start"
@@ -317,13 +320,16 @@ class RigRunner:
         self.bus.poll()
         t0 = self.clock.now()
         try:
+            deadline = t0
             for k in range(steps):
                 stage = "waiting for the period"
-                deadline = t0 + k * period
                 self.clock.wait_until(deadline)
                 now = self.clock.now()
                 t = now - t0
+                if t > duration:  # overruns skipped periods: the time is up before the steps
+                    break
                 lateness[k] = now - deadline
+                starts[k] = now
                 work_start = time.perf_counter()
                 stage = "reading the CAN bus"
                 self.bus.poll()
@@ -343,6 +349,14 @@ class RigRunner:
                     raise RigFault(
                         f"the torque QP did not solve at t = {t:.3f} s (status {step.qp.status}, "
                         f"{step.qp.iterations} iterations)",
+                        kind="qp",
+                        device="torque QP",
+                        t=t,
+                    )
+                if not np.all(np.isfinite(step.u)):
+                    raise RigFault(
+                        f"the controller returned non-finite torques {step.u} at t = {t:.3f} s "
+                        f"(σ_min(J) = {step.sigma_min:.3g}); check the encoder readings",
                         kind="qp",
                         device="torque QP",
                         t=t,
@@ -391,8 +405,13 @@ class RigRunner:
                     stage = "running the on_step hook"
                     on_step(k, t)
                 compute[k] = time.perf_counter() - work_start
-                if not self.clock.stepped and self.clock.now() > deadline + period:
+                deadline += period
+                late = self.clock.now() - deadline
+                if not self.clock.stepped and late > 0:
+                    # skip, don't burst: the next step waits for the next period boundary
+                    # rather than running back to back on stale samples
                     overruns += 1
+                    deadline += period * math.ceil(late / period)
         except BaseException as exc:  # every exit path stops the motors
             zero_failures = tuple(self.bus.zero_all())  # first: stop the motors
             fault, exit_code = self._classify(exc, stage, t)
@@ -402,17 +421,16 @@ class RigRunner:
         else:
             zero_failures = tuple(self.bus.zero_all())
         wall = time.perf_counter() - wall_start
-        done = k + 1 if fault is None else max(k, 1)
-        done = min(done, steps)
-        starts = lateness[:done]
-        span = (done - 1) * period + (starts[-1] - starts[0]) if done > 1 else 0.0
+        done = buffer.size
+        late_starts = lateness[:done]
+        span = float(starts[done - 1] - starts[0]) if done > 1 else 0.0
         timing = TimingReport(
             mode="stepped" if self.clock.stepped else "realtime",
             steps=buffer.size,
             period=period,
             achieved_rate=(done - 1) / span if span > 0 else 0.0,
-            jitter_rms=float(np.sqrt(np.mean(starts**2))) if done else 0.0,
-            jitter_max=float(np.max(starts)) if done else 0.0,
+            jitter_rms=float(np.sqrt(np.mean(late_starts**2))) if done else 0.0,
+            jitter_max=float(np.max(late_starts)) if done else 0.0,
             overruns=overruns,
             compute_max=float(np.max(compute[:done])) if done else 0.0,
             wall_time=wall,
