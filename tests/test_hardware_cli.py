@@ -341,3 +341,20 @@ def test_rig_log_replays_with_pa_osc_view(tmp_path: Path, capsys) -> None:
     out = capsys.readouterr().out
     assert "rig rig:pa2_rig" in out
     assert html.stat().st_size > 1000
+
+
+def test_unreachable_target_is_refused_before_the_bus_is_touched(tmp_path: Path, capsys) -> None:
+    channel = f"test-target-{uuid.uuid4().hex}"
+    listener = can.Bus(interface="virtual", channel=channel)
+    try:
+        code = main(
+            ["rig", "run", str(RIG), "--target", "5,5", "--emulate", "--stepped",
+             "--channel", channel, "--log", str(tmp_path / "never.npz")]
+        )  # fmt: skip
+        heard = listener.recv(timeout=0.0)
+    finally:
+        listener.shutdown()
+    assert code == 2
+    assert "outside the reachable annulus" in capsys.readouterr().err
+    assert heard is None
+    assert not (tmp_path / "never.npz").exists()

@@ -185,9 +185,14 @@ def check_command(args: argparse.Namespace) -> int:
 
 def run_command(args: argparse.Namespace) -> int:
     """``pa-osc rig run``: check, run, report; the exit code says how it ended."""
+    from pa_osc.hardware.runner import check_target
+
     config = _load(args)
     if args.emulate_silence is not None and not args.emulate:
         raise ConfigError("--emulate-silence needs --emulate")
+    if not args.duration > 0:
+        raise ConfigError(f"--duration must be > 0 [s], got {args.duration}")
+    check_target(config, args.target)  # before the bus is opened
     log = args.log or Path(time.strftime("rig-run-%Y%m%d-%H%M%S.npz"))
     with _session(args, config) as session:
         if not args.skip_check:

@@ -44,6 +44,7 @@ __all__ = [
     "RigSession",
     "RunResult",
     "TimingReport",
+    "check_target",
     "default_channel",
     "open_session",
 ]
@@ -134,6 +135,17 @@ class CheckReport:
     problems: tuple[str, ...] = field(default=())
 
 
+def check_target(config: RigConfig, target: Sequence[float]) -> None:
+    """Refuse a target outside the arm's workspace annulus before anything is opened.
+
+    Raises:
+        TargetError: naming the target and the annulus.
+    """
+    from pa_osc.tasks import SetPoint, check_reachable
+
+    check_reachable(SetPoint(np.asarray(target, dtype=float)), config.robot.reach(), 0.0)
+
+
 class RigRunner:
     """Drives a rig: :meth:`check` before, :meth:`run` for a set-point.
 
@@ -170,11 +182,11 @@ class RigRunner:
         """The PD law (eq. 15) + torque QP with the rig's gains and torque envelope."""
         from pa_osc.controllers import OperationalSpaceController, PDLaw
         from pa_osc.qp import QPSettings
-        from pa_osc.tasks import SetPoint, check_reachable
+        from pa_osc.tasks import SetPoint
 
         spec = self.config.controller
         task = SetPoint(np.asarray(target, dtype=float))
-        check_reachable(task, self.config.robot.reach(), 0.0)
+        check_target(self.config, target)
         return OperationalSpaceController(
             self.config.robot,
             law=PDLaw(kp=np.diag(spec.kp), kd=np.diag(spec.kd)),
