@@ -108,7 +108,10 @@ def test_clean_run_logs_the_rollout_format(session, tmp_path: Path) -> None:
     assert np.max(np.abs(log.q - log.extra["q_true"])) < 0.02
 
 
-@pytest.mark.parametrize(("silent", "device"), [(24, "VESC CAN id 24"), ("encoders", "encoder")])
+@pytest.mark.parametrize(
+    ("silent", "device"),
+    [(24, "VESC CAN id 24"), ("encoders", "encoder joint1 (emulated channel 0)")],
+)
 def test_silent_device_stops_the_run_within_one_period(
     session, tmp_path: Path, config: RigConfig, silent: Any, device: str
 ) -> None:
@@ -238,7 +241,7 @@ def test_check_reads_encoders_and_pings_motors(session, config: RigConfig) -> No
     assert report.ok, report.problems
     text = "\n".join(report.lines)
     for i in range(3):
-        assert config.encoder_name(i) in text
+        assert config.encoder_name(i, "emulated") in text
     assert "VESC CAN id 23): PING answered" in text
     assert "VESC CAN id 24): PING answered" in text
     # the encoder line shows the angle the emulator is at

@@ -196,7 +196,15 @@ def run_command(args: argparse.Namespace) -> int:
     log = args.log or Path(time.strftime("rig-run-%Y%m%d-%H%M%S.npz"))
     with _session(args, config) as session:
         if not args.skip_check:
-            report = session.runner.check()
+            try:
+                report = session.runner.check()
+            except KeyboardInterrupt:
+                print(
+                    "pa-osc rig run: interrupted during the pre-flight check; nothing was "
+                    "commanded",
+                    file=sys.stderr,
+                )
+                return 130
             if not report.ok:
                 for problem in report.problems:
                     print(f"PROBLEM: {problem}", file=sys.stderr)

@@ -300,10 +300,15 @@ class RigConfig:
         joint = next(j.name for j in self.joints if j.motor is motor)
         return f"motor {joint} (VESC CAN id {motor.can_id})"
 
-    def encoder_name(self, index: int) -> str:
-        """``"encoder joint1 (spi channel 0)"`` for messages."""
+    def encoder_name(self, index: int, source: str | None = None) -> str:
+        """``"encoder joint1 (spi channel 0)"`` for messages.
+
+        Args:
+            source: the backend actually read (e.g. ``"emulated"``); default the config's.
+        """
         joint = self.joints[index]
-        return f"encoder {joint.name} ({joint.encoder.source} channel {joint.encoder.channel})"
+        kind = source or joint.encoder.source
+        return f"encoder {joint.name} ({kind} channel {joint.encoder.channel})"
 
     def torque_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """The QP's box (u_min, u_max) in [N·m]: the envelope, capped by each motor's reach."""

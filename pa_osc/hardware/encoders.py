@@ -89,6 +89,10 @@ class EncoderSource(abc.ABC):
     """Reads raw counts from a set of encoder channels, one per joint (base to tip)."""
 
     channels: tuple[int, ...]
+    source: str = "spi"
+    """What is read, for messages: ``spi``, ``emulated`` or ``bus`` (remote emulator)."""
+    hint: str = "check the SPI wiring and the encoder's supply"
+    """What to check when a sample goes stale."""
 
     @abc.abstractmethod
     def read(self) -> EncoderReading:
@@ -173,6 +177,9 @@ class EmulatedEncoders(EncoderSource):
         twin: a :class:`pa_osc.hardware.emulator.RigTwin`.
     """
 
+    source = "emulated"
+    hint = "the emulated rig stopped sampling its encoders"
+
     def __init__(self, twin: Any) -> None:
         self._twin = twin
         self.channels = tuple(range(twin.config.n))
@@ -192,6 +199,9 @@ class BusEncoders(EncoderSource):
         bus: the :class:`pa_osc.hardware.transport.VescBus` that polls the frames.
         channels: the encoder channel of each joint.
     """
+
+    source = "bus"
+    hint = "check that `pa-osc rig emulate` is still running on this bus"
 
     def __init__(self, bus: Any, channels: Sequence[int]) -> None:
         self._bus = bus

@@ -232,7 +232,7 @@ class RigRunner:
             tracker = TurnTracker([j.encoder for j in config.joints])
             angles = tracker.angles(reading.counts)
             for i, joint in enumerate(config.joints):
-                name = config.encoder_name(i)
+                name = config.encoder_name(i, self.encoders.source)
                 age = now - float(reading.stamps[i])
                 line = (
                     f"{name}: raw {int(reading.counts[i])} counts → {angles[i]:+.4f} rad "
@@ -465,7 +465,7 @@ class RigRunner:
         timeout = config.staleness_timeout
         for i, age in enumerate(ages):
             if age > timeout:
-                name = config.encoder_name(i)
+                name = config.encoder_name(i, self.encoders.source)
                 heard = (
                     f"its newest sample is {age * 1e3:.1f} ms old"
                     if np.isfinite(age)
@@ -473,7 +473,7 @@ class RigRunner:
                 )
                 raise RigFault(
                     f"{name} is silent: {heard} at t = {t:.3f} s (staleness_timeout "
-                    f"{timeout * 1e3:.1f} ms); check the SPI wiring and the encoder's supply",
+                    f"{timeout * 1e3:.1f} ms); {self.encoders.hint}",
                     kind="stale",
                     device=name,
                     t=t,
