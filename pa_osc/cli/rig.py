@@ -217,7 +217,11 @@ def run_command(args: argparse.Namespace) -> int:
             target, when = args.emulate_silence
             session.twin.silence(target, at=session.clock.now() + when)
         mode = "dry run" if args.dry_run else "run"
-        where = "emulated rig" if args.emulate else f"{config.bus.interface} bus"
+        where = (
+            "emulated rig"
+            if args.emulate
+            else f"{session.bus.bus.__class__.__name__} ({session.channel or config.bus.channel})"
+        )
         print(
             f"rig {mode} on the {where}: target ({args.target[0]:+.4f}, {args.target[1]:+.4f}) m "
             f"for {args.duration:g} s at {config.loop_rate:g} Hz"
