@@ -18,6 +18,7 @@ __all__ = ["Robot", "Terms", "Transmission"]
 
 _REVOLUTE_JOINTS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 _PLANAR_TOL = 1e-9
+_LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def _readonly(array: np.ndarray) -> np.ndarray:
@@ -412,31 +413,35 @@ class Robot:
             q: joint angles in [rad], shape (N,).
             dq: joint velocities in [rad/s], shape (N,).
         """
-        q = np.asarray(q, dtype=float)
-        dq = np.asarray(dq, dtype=float)
+        q = np.array(q, dtype=float)  # own copies: they are handed out read-only
+        dq = np.array(dq, dtype=float)
         if q.shape != (self.n,) or dq.shape != (self.n,):
             raise ValueError(f"q and dq must have shape ({self.n},), got {q.shape} and {dq.shape}")
-        model, data = self.model, self.data
+        M, C, x, Jx, dJx = self._pinocchio_pass(q, dq)
+        h = C.dot(dq)
+        Mdot = C + C.T
+        for array in (q, dq, M, h, C, Mdot, x, Jx, dJx):
+            array.setflags(write=False)
+        return Terms(q=q, dq=dq, M=M, h=h, C=C, Mdot=Mdot, x=x, Jx=Jx, dJx=dJx)
+
+    def _pinocchio_pass(
+        self, q: np.ndarray, dq: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The Pinocchio calls behind :meth:`terms`: M, C, x, Jx, J̇x as fresh arrays.
+
+        ``crba`` fills M (Pinocchio's Python binding returns it symmetrized, as a
+        copy); ``computeCoriolisMatrix`` runs the one forward pass that leaves the
+        joint placements, ``data.J`` and ``data.dJ`` behind, so the frame Jacobian
+        and its time variation are read from it without a second kinematics pass
+        (``computeJointJacobiansTimeVariation`` would redo the same work).
+        """
+        model, data, ee = self.model, self.data, self._ee_id
         M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        C = np.array(pin.computeCoriolisMatrix(model, data, q, dq))
-        pin.computeJointJacobiansTimeVariation(model, data, q, dq)
-        pin.updateFramePlacement(model, data, self._ee_id)
-        frame = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        Jx = pin.getFrameJacobian(model, data, self._ee_id, frame)[:2]
-        dJx = pin.getFrameJacobianTimeVariation(model, data, self._ee_id, frame)[:2]
-        x = data.oMf[self._ee_id].translation[:2]
-        return Terms(
-            q=_readonly(q),
-            dq=_readonly(dq),
-            M=_readonly(M),
-            h=_readonly(C @ dq),
-            C=_readonly(C),
-            Mdot=_readonly(C + C.T),
-            x=_readonly(x),
-            Jx=_readonly(Jx),
-            dJx=_readonly(dJx),
-        )
+        C = pin.computeCoriolisMatrix(model, data, q, dq)
+        x = pin.updateFramePlacement(model, data, ee).translation[:2].copy()
+        Jx = pin.getFrameJacobian(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
+        dJx = pin.getFrameJacobianTimeVariation(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
+        return M, C, x, Jx, dJx
 
     def ee_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector (x, y) in the base frame in [m] at joint angles ``q`` [rad]."""

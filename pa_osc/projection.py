@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,42 +59,70 @@ class ProjectedState:
         return self.J @ self.terms.dq
 
     def sigma_min(self) -> float:
-        """Smallest singular value of J: → 0 at a constrained singularity."""
-        return float(np.linalg.svd(self.J, compute_uv=False)[-1])
+        """Smallest singular value of J: → 0 at a constrained singularity.
+
+        J is 2×N, so σ_min² is the smaller eigenvalue of the 2×2 G = J Jᵀ, in closed
+        form: λ_min = det G / λ_max (no cancellation; accurate to round-off while
+        σ_min ≳ 1e-8 σ_max, far below any singularity threshold).
+        """
+        J = self.J
+        (a, b), (_, d) = J.dot(J.T).tolist()
+        lam_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
+        if lam_max <= 0.0:
+            return 0.0
+        return math.sqrt(max((a * d - b * b) / lam_max, 0.0))
 
 
-def _frozen(array: np.ndarray) -> np.ndarray:
-    array.flags.writeable = False
-    return array
+@functools.cache
+def _identity(n: int) -> np.ndarray:
+    eye = np.eye(n)
+    eye.setflags(write=False)
+    return eye
 
 
 def project(terms: Terms) -> ProjectedState:
-    """Project the dynamics in ``terms`` onto the null space of A (paper §II-B, corrected)."""
-    n = terms.n
-    dq = terms.dq
-    A = terms.M[0:1, :]
-    Adot = terms.Mdot[0:1, :]
-    A_pinv = A.T / float(A[0] @ A[0])
-    eye = np.eye(n)
-    P = eye - A_pinv @ A
-    P = 0.5 * (P + P.T)
-    X = A_pinv @ Adot @ P
-    Pdot = -X - X.T
-    Mbar = P @ terms.M @ P + eye - P
-    Mbar = 0.5 * (Mbar + Mbar.T)
-    cbar = P @ terms.h + P @ (terms.M @ (Pdot @ dq)) + A_pinv[:, 0] * float(Adot[0] @ dq)
-    J = terms.Jx @ P
-    Jdot = terms.dJx @ P + terms.Jx @ Pdot
+    """Project the dynamics in ``terms`` onto the null space of A (paper §II-B, corrected).
+
+    With u = Aᵀ/‖A‖ the constraint's unit normal, P = I − u uᵀ (exactly symmetric)
+    and I − P = u uᵀ; every product is a vector or matrix product (no inverse).
+    """
+    M, Mdot, dq, Jx = terms.M, terms.Mdot, terms.dq, terms.Jx
+    a, adot = M[0], Mdot[0]  # A and Ȧ as vectors
+    s = float(a.dot(a))  # A Aᵀ
+    A_pinv = a[:, None] / s
+    u = a * (1.0 / math.sqrt(s))
+    uu = u[:, None] * u  # I − P
+    P = _identity(a.shape[0]) - uu
+    # Ṗ = −(X + Xᵀ), X = A⁺ Ȧ P
+    X = A_pinv * adot.dot(P)
+    Pdot = X + X.T
+    np.negative(Pdot, out=Pdot)
+    # M̄ = P M P + I − P, symmetrized exactly
+    PMP = P.dot(M.dot(P))
+    Mbar = PMP + PMP.T
+    Mbar *= 0.5
+    Mbar += uu
+    # c̄ = P (h + M Ṗ q̇) + A⁺ Ȧ q̇
+    r = M.dot(Pdot.dot(dq))
+    r += terms.h
+    cbar = P.dot(r)
+    cbar += a * (float(adot.dot(dq)) / s)
+    J = Jx.dot(P)
+    Jdot = terms.dJx.dot(P)
+    Jdot += Jx.dot(Pdot)
+    A, Adot = M[0:1].copy(), Mdot[0:1].copy()  # copies: they must not alias the terms
+    for array in (A, Adot, A_pinv, P, Pdot, Mbar, cbar, J, Jdot):
+        array.setflags(write=False)
     return ProjectedState(
         terms=terms,
-        A=_frozen(A.copy()),
-        Adot=_frozen(Adot.copy()),
-        A_pinv=_frozen(A_pinv),
-        P=_frozen(P),
-        Pdot=_frozen(Pdot),
-        Mbar=_frozen(Mbar),
-        cbar=_frozen(cbar),
-        J=_frozen(J),
-        Jdot=_frozen(Jdot),
-        p1=float(A[0] @ dq),
+        A=A,
+        Adot=Adot,
+        A_pinv=A_pinv,
+        P=P,
+        Pdot=Pdot,
+        Mbar=Mbar,
+        cbar=cbar,
+        J=J,
+        Jdot=Jdot,
+        p1=float(a.dot(dq)),
     )
