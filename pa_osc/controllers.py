@@ -7,6 +7,7 @@ terms → projection → law → QP → u for any plant, simulated or real.
 
 from __future__ import annotations
 
+import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -74,7 +75,7 @@ class PDLaw(Law):
         """Eq. 15 (the reference velocity is not used: this is a stabilizer)."""
         J = state.J
         e = ref.x - state.x
-        return J.T @ (self.kp @ e - self.kd @ (J @ state.terms.dq))
+        return J.T.dot(self.kp.dot(e) - self.kd.dot(J.dot(state.terms.dq)))
 
 
 @dataclass(frozen=True)
@@ -107,34 +108,35 @@ class InverseDynamicsLaw(Law):
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """Eq. 20 with τ0 from eq. 22."""
         J, dq = state.J, state.terms.dq
-        chol = np.linalg.cholesky(state.Mbar)
-        # M̄⁻¹ [Jᵀ c̄] through one Cholesky factorization
-        rhs = np.column_stack([J.T, state.cbar])
-        sol = np.linalg.solve(chol.T, np.linalg.solve(chol, rhs))
-        Minv_Jt, Minv_c = sol[:, :2], sol[:, 2]
-        Lambda = _inverse_2x2(J @ Minv_Jt)
+        # M̄⁻¹ [Jᵀ c̄] in one LU solve: for N−1 ≤ 29 motors a single LAPACK call costs
+        # less than a Cholesky factorization followed by two triangular solves
+        sol = np.linalg.solve(state.Mbar, np.concatenate((J, state.cbar[None, :])).T)
+        J_sol = J.dot(sol)  # [J M̄⁻¹ Jᵀ | J M̄⁻¹ c̄], (2, 3)
+        Lambda = _inverse_2x2(J_sol[:, :2])
         e = ref.x - state.x
-        de = ref.dx - J @ dq
-        F = Lambda @ (ref.ddx + self.kd @ de + self.kp @ e + J @ Minv_c - state.Jdot @ dq)
-        tau = J.T @ F
+        de = ref.dx - J.dot(dq)
+        F = Lambda.dot(
+            ref.ddx + self.kd.dot(de) + self.kp.dot(e) + J_sol[:, 2] - state.Jdot.dot(dq)
+        )
+        tau = J.T.dot(F)
         if self.secondary is not None:
             dq0, ddq0 = self.secondary.desired_motion(state.terms.q, dq)
             if self.kv > 0:
                 ddq0 = ddq0 + self.kv * (dq0 - dq)
-            tau0 = state.Mbar @ ddq0 + state.cbar
-            Jt_sharp = Lambda @ (Minv_Jt.T @ state.P)  # Λ J M̄⁻¹ P (M̄ symmetric)
-            tau = tau + tau0 - J.T @ (Jt_sharp @ tau0)
+            tau0 = state.Mbar.dot(ddq0) + state.cbar
+            Jt_sharp = Lambda.dot(sol[:, :2].T.dot(state.P))  # Λ J M̄⁻¹ P (M̄ symmetric)
+            tau = tau + tau0 - J.T.dot(Jt_sharp.dot(tau0))
         return tau
 
 
 def _inverse_2x2(matrix: np.ndarray) -> np.ndarray:
     """Inverse of a 2×2 matrix; the pseudo-inverse when it is numerically singular."""
-    a, b, c, d = matrix[0, 0], matrix[0, 1], matrix[1, 0], matrix[1, 1]
+    (a, b), (c, d) = matrix.tolist()
     det = a * d - b * c
     scale = max(abs(a), abs(d), 1e-300)
     if abs(det) < 1e-12 * scale * scale:
         return np.linalg.pinv(matrix, rcond=1e-10)
-    return np.array([[d, -b], [-c, a]]) / det
+    return np.array([[d / det, -b / det], [-c / det, a / det]])
 
 
 @dataclass(frozen=True)
@@ -209,6 +211,8 @@ class OperationalSpaceController:
         ref = self.task.reference(t)
         tau = self.law.tau_osc(state, ref)
         result = self._qp(state.P, tau)
+        err = math.hypot(*(ref.x - state.x).tolist())
+        sigma_min = state.sigma_min()
         elapsed = time.perf_counter() - start
         step = ControlStep(
             t=t,
@@ -216,8 +220,8 @@ class OperationalSpaceController:
             tau_osc=tau,
             x=state.x,
             x_des=ref.x,
-            err=float(np.linalg.norm(ref.x - state.x)),
-            sigma_min=state.sigma_min(),
+            err=err,
+            sigma_min=sigma_min,
             p1=state.p1,
             qp=result,
             compute_time=elapsed,

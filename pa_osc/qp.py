@@ -26,6 +26,7 @@ The QP is built once per controller and updated in place with a warm start.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -166,6 +167,10 @@ class TorqueQP:
             )
         self._initialized = False
         self._B = np.vstack([np.zeros((1, n_active)), np.eye(n_active)])
+        self._eye = np.eye(n_active)
+        self._two_r = 2.0 * self.settings.r
+        tol = 10 * self.settings.eps_abs + 1e-12
+        self._saturation_bounds = (self.lower + tol, self.upper - tol)
 
     @staticmethod
     def _check_limits(
@@ -190,22 +195,24 @@ class TorqueQP:
 
     def build(self, P: np.ndarray, tau_osc: np.ndarray) -> TorqueQPProblem:
         """The QP for projector ``P`` (N, N) and desired force ``tau_osc`` (N,) [N·m]."""
-        PB = P[:, 1:]  # P B: B = [0; I] selects the columns of the active joints
-        BtPB = PB[1:, :]  # Bᵀ P B
-        BtPtau = PB.T @ tau_osc  # Bᵀ P τ (P symmetric)
+        tau_osc = np.asarray(tau_osc, dtype=float)
+        # B = [0; I] selects the active joints: Bᵀ P B = P[1:, 1:], Bᵀ P τ = (P τ)[1:]
+        BtPB = P[1:, 1:]
+        BtPtau = P[1:].dot(tau_osc)
         if self.settings.mode == "paper":
-            two_r = 2.0 * self.settings.r
-            H = np.eye(self.n_active) + two_r * BtPB
-            g = -two_r * BtPtau
+            H = self._two_r * BtPB
+            H += self._eye
+            g = BtPtau
+            g *= -self._two_r
         else:
             H = BtPB.copy()
-            g = -BtPtau
+            g = np.negative(BtPtau, out=BtPtau)
         return TorqueQPProblem(
             H=H,
             g=g,
             lower=self.lower,
             upper=self.upper,
-            tau_osc=np.asarray(tau_osc, dtype=float),
+            tau_osc=tau_osc,
             P=P,
             mode=self.settings.mode,
         )
@@ -216,7 +223,11 @@ class TorqueQP:
         Raises:
             QPError: the solver did not report success; carries the problem.
         """
-        if not (np.all(np.isfinite(problem.H)) and np.all(np.isfinite(problem.g))):
+        # NaN and inf propagate into this sum: a cheap screen before the exact test
+        screen = np.add.reduce(problem.H, axis=None) + problem.g.dot(problem.g)
+        if not math.isfinite(screen) and not (
+            np.isfinite(problem.H).all() and np.isfinite(problem.g).all()
+        ):
             raise QPError(
                 "the torque QP has non-finite data (τ_osc or P contains NaN or inf); "
                 "the state or the law diverged: check the gains, the time step and "
@@ -233,7 +244,8 @@ class TorqueQP:
         else:
             solver.update(H=problem.H, g=problem.g, update_preconditioner=False)
         solver.solve()
-        info = solver.results.info
+        results = solver.results
+        info = results.info
         status = info.status.name
         if status != "PROXQP_SOLVED":
             raise QPError(
@@ -244,10 +256,15 @@ class TorqueQP:
                 problem=problem,
                 status=status,
             )
-        u = np.clip(solver.results.x, problem.lower, problem.upper)
-        realized = problem.P @ (self._B @ u - problem.tau_osc)
-        tol = 10 * self.settings.eps_abs + 1e-12
-        saturated = (u <= problem.lower + tol) | (u >= problem.upper - tol)
+        u = np.maximum(results.x, problem.lower)  # a fresh array, clipped in place
+        np.minimum(u, problem.upper, out=u)
+        realized = problem.P.dot(self._B.dot(u) - problem.tau_osc)
+        if problem.lower is self.lower and problem.upper is self.upper:
+            lower_tol, upper_tol = self._saturation_bounds
+        else:
+            tol = 10 * self.settings.eps_abs + 1e-12
+            lower_tol, upper_tol = problem.lower + tol, problem.upper - tol
+        saturated = (u <= lower_tol) | (u >= upper_tol)
         return QPResult(
             u=u,
             status=status,

@@ -59,13 +59,18 @@ class Plant:
         self.robot = robot
         self.friction = None if friction is None or friction.is_zero() else friction
         self._data = robot.model.createData()
-        self._tau = np.zeros(robot.n)
 
     def acceleration(self, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
         """q̈ in [rad/s²] under motor torques ``u`` [N·m] (length N−1)."""
-        tau = self._tau
-        tau[0] = 0.0
+        return self._aba(q, dq, self._input(u))
+
+    def _input(self, u: np.ndarray) -> np.ndarray:
+        """B u: the generalized force of the motors, joint 1 unactuated (a fresh array)."""
+        tau = np.zeros(self.robot.n)
         tau[1:] = u
+        return tau
+
+    def _aba(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
         if self.friction is not None:
             tau = tau - self.friction.torque(dq)
         return pin.aba(self.robot.model, self._data, q, dq, tau)
@@ -73,16 +78,31 @@ class Plant:
     def step(
         self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, dt: float, substeps: int = 1
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Advance (q, q̇) by ``dt`` [s] holding ``u``, with ``substeps`` RK4 steps."""
+        """Advance (q, q̇) by ``dt`` [s] holding ``u``, with ``substeps`` RK4 steps.
+
+        B u is formed once (u is held over the period); without friction each stage
+        is one ``pinocchio.aba`` call on it.
+        """
         h = dt / substeps
+        tau = self._input(u)
+        if self.friction is None:
+            model, data, aba = self.robot.model, self._data, pin.aba
+
+            def accel(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+                return aba(model, data, q, dq, tau)
+        else:
+
+            def accel(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+                return self._aba(q, dq, tau)
+
         for _ in range(substeps):
-            k1q, k1v = dq, self.acceleration(q, dq, u)
+            k1q, k1v = dq, accel(q, dq)
             k2q = dq + 0.5 * h * k1v
-            k2v = self.acceleration(q + 0.5 * h * k1q, k2q, u)
+            k2v = accel(q + 0.5 * h * k1q, k2q)
             k3q = dq + 0.5 * h * k2v
-            k3v = self.acceleration(q + 0.5 * h * k2q, k3q, u)
+            k3v = accel(q + 0.5 * h * k2q, k3q)
             k4q = dq + h * k3v
-            k4v = self.acceleration(q + h * k3q, k4q, u)
+            k4v = accel(q + h * k3q, k4q)
             q = q + (h / 6.0) * (k1q + 2 * k2q + 2 * k3q + k4q)
             dq = dq + (h / 6.0) * (k1v + 2 * k2v + 2 * k3v + k4v)
         return q, dq
