@@ -1,0 +1,92 @@
+"""pa_osc.bench and ``pa-osc bench``: a smoke run with a tiny iteration count.
+
+Only the structure of the report is checked, never a time: wall-clock numbers
+depend on the machine and its load, and belong in the benchmark's own output.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pa_osc import bench
+from pa_osc.cli import main
+
+CASE_KEYS = {
+    "n",
+    "law",
+    "samples",
+    "step_median",
+    "step_p99",
+    "floor_median",
+    "floor_p99",
+    "pinocchio_median",
+    "proxqp_median",
+    "qp_iterations",
+    "stages",
+    "ratio",
+}
+
+
+def test_cli_prints_the_tables_and_writes_the_json(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "bench.json"
+    code = main(["bench", "--quick", "--iterations", "5", "--sizes", "3,4", "--json", str(out)])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "| N | law | step median | step p99 | floor median | floor p99 | ratio" in printed
+    assert "| N | law | terms | project | law | qp | rest |" in printed
+    assert "rollout pa2_stabilization" in printed
+    report = json.loads(out.read_text())
+    assert set(report) == {"machine", "iterations", "units", "cases", "rollout"}
+    assert report["iterations"] == 5
+    assert report["machine"]["cpu"]
+    cases = report["cases"]
+    assert [(c["n"], c["law"]) for c in cases] == [(3, "pd"), (3, "id"), (4, "pd"), (4, "id")]
+    for case in cases:
+        assert set(case) == CASE_KEYS
+        assert case["samples"] == 5
+        assert set(case["stages"]) == {"terms", "project", "law", "qp", "rest"}
+        for key in ("step_median", "step_p99", "floor_median", "floor_p99", "ratio"):
+            assert math.isfinite(case[key]) and case[key] > 0, key
+        assert case["ratio"] == pytest.approx(case["step_median"] / case["floor_median"])
+    rollout = report["rollout"]
+    assert rollout["scenario"] == "pa2_stabilization"
+    assert rollout["duration"] == pytest.approx(bench_quick_duration())
+    assert rollout["control_steps"] == round(rollout["duration"] / rollout["dt"]) + 1
+    assert len(rollout["wall_times"]) == 1
+
+
+def bench_quick_duration() -> float:
+    from pa_osc.cli.bench import QUICK_ROLLOUT_DURATION
+
+    return QUICK_ROLLOUT_DURATION
+
+
+def test_floor_makes_the_same_pinocchio_calls_as_terms() -> None:
+    # the floor must time exactly the library work of a step: same outputs as Robot.terms
+    scenario = bench.case_scenario(4, "pd", duration=0.01)
+    robot = scenario.robot
+    floor = bench._Floor(robot, scenario.qp, *scenario.torque_limits)
+    rng = np.random.default_rng(3)
+    q, dq = rng.uniform(-np.pi, np.pi, 4), rng.uniform(-1.0, 1.0, 4)
+    H, g = np.eye(3), np.zeros(3)
+    *_, (M, C, x, Jx, dJx) = floor(q, dq, H, g)
+    terms = robot.terms(q, dq)
+    np.testing.assert_array_equal(M, terms.M)
+    np.testing.assert_array_equal(C, terms.C)
+    np.testing.assert_array_equal(x[:2], terms.x)
+    np.testing.assert_array_equal(Jx[:2], terms.Jx)
+    np.testing.assert_array_equal(dJx[:2], terms.dJx)
+
+
+def test_bad_arguments_are_one_line_errors(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--sizes", "2"]) == 2
+    assert "N ≥ 3" in capsys.readouterr().err
+    assert main(["bench", "--iterations", "0"]) == 2
+    assert "--iterations" in capsys.readouterr().err
