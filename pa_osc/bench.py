@@ -325,13 +325,33 @@ def measure_case(n: int, law: str, iterations: int = 2000, warmup: int = 200) ->
     floor = _Floor(scenario.robot, scenario.qp, builder.lower, builder.upper)
 
     controller = scenario.make_controller()
+    stage_law, stage_qp = scenario.make_law(), TorqueQP(n - 1, lower, upper, scenario.qp)
+    robot, task = scenario.robot, scenario.task
     perf = time.perf_counter
+
+    def stage_split(t: float, q: np.ndarray, dq: np.ndarray) -> tuple[float, ...]:
+        # the step's calls one by one, on a pipeline of its own (same warm-start path)
+        t0 = perf()
+        terms = robot.terms(q, dq)
+        t1 = perf()
+        state = project(terms)
+        t2 = perf()
+        tau = stage_law.tau_osc(state, task.reference(t))
+        t3 = perf()
+        stage_qp(state.P, tau)
+        t4 = perf()
+        return t1 - t0, t2 - t1, t3 - t2, t4 - t3
+
     for k in range(min(warmup, count)):  # warm caches and branch predictors, untimed
         controller.step(float(times[k]), qs[k], dqs[k])
         floor(qs[k], dqs[k], problems[k].H, problems[k].g)
+        stage_split(float(times[k]), qs[k], dqs[k])
     controller.reset()
     floor.reset()
+    stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
     step_times, pin_times, qp_times, iters = [], [], [], []
+    stage_times: dict[str, list[float]] = {name: [] for name in _STAGES[:-1]}
+    # interleaved sample by sample, so that load on the machine affects all alike
     for k in range(count):
         t, q, dq = float(times[k]), qs[k], dqs[k]
         start = perf()
@@ -341,30 +361,12 @@ def measure_case(n: int, law: str, iterations: int = 2000, warmup: int = 200) ->
         pin_time, qp_time, _ = floor(q, dq, problems[k].H, problems[k].g)
         pin_times.append(pin_time)
         qp_times.append(qp_time)
+        for name, value in zip(_STAGES, stage_split(t, q, dq), strict=False):
+            stage_times[name].append(value)
     floor_times = [a + b for a, b in zip(pin_times, qp_times, strict=True)]
-
-    # the same step, split into its stages (a controller of its own, same calls)
-    robot, task, law_object = scenario.robot, scenario.task, scenario.make_law()
-    qp = TorqueQP(n - 1, lower, upper, scenario.qp)
-    stage_times: dict[str, list[float]] = {name: [] for name in _STAGES}
-    for k in range(count):
-        t, q, dq = float(times[k]), qs[k], dqs[k]
-        t0 = perf()
-        terms = robot.terms(q, dq)
-        t1 = perf()
-        state = project(terms)
-        t2 = perf()
-        tau = law_object.tau_osc(state, task.reference(t))
-        t3 = perf()
-        qp(state.P, tau)
-        t4 = perf()
-        stage_times["terms"].append(t1 - t0)
-        stage_times["project"].append(t2 - t1)
-        stage_times["law"].append(t3 - t2)
-        stage_times["qp"].append(t4 - t3)
     step_median = statistics.median(step_times)
-    stages = {name: _us(statistics.median(v)) for name, v in stage_times.items() if v}
-    stages["rest"] = max(_us(step_median) - sum(stages.values()), 0.0)
+    stages = {name: _us(statistics.median(v)) for name, v in stage_times.items()}
+    stages["rest"] = _us(step_median) - sum(stages.values())  # reference, err, σ_min, result
     return CaseTiming(
         n=n,
         law=law,

@@ -139,7 +139,7 @@ def _inverse_2x2(matrix: np.ndarray) -> np.ndarray:
     return np.array([[d / det, -b / det], [-c / det, a / det]])
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ControlStep:
     """What one control step computed.
 
@@ -168,6 +168,36 @@ class ControlStep:
     qp: QPResult
     compute_time: float
     state: ProjectedState = field(repr=False)
+
+    def __init__(
+        self,
+        t: float,
+        u: np.ndarray,
+        tau_osc: np.ndarray,
+        x: np.ndarray,
+        x_des: np.ndarray,
+        err: float,
+        sigma_min: float,
+        p1: float,
+        qp: QPResult,
+        compute_time: float,
+        state: ProjectedState,
+    ) -> None:
+        # written straight into __dict__: the same frozen instance the generated
+        # __init__ builds through object.__setattr__, field by field, at twice the cost
+        self.__dict__.update(
+            t=t,
+            u=u,
+            tau_osc=tau_osc,
+            x=x,
+            x_des=x_des,
+            err=err,
+            sigma_min=sigma_min,
+            p1=p1,
+            qp=qp,
+            compute_time=compute_time,
+            state=state,
+        )
 
 
 class OperationalSpaceController:

@@ -27,7 +27,7 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Terms:
     """Everything the controllers need at one state, from one Pinocchio pass.
 
@@ -52,6 +52,22 @@ class Terms:
     x: np.ndarray
     Jx: np.ndarray
     dJx: np.ndarray
+
+    def __init__(
+        self,
+        q: np.ndarray,
+        dq: np.ndarray,
+        M: np.ndarray,
+        h: np.ndarray,
+        C: np.ndarray,
+        Mdot: np.ndarray,
+        x: np.ndarray,
+        Jx: np.ndarray,
+        dJx: np.ndarray,
+    ) -> None:
+        # written straight into __dict__: the same frozen instance the generated
+        # __init__ builds through object.__setattr__, field by field, at twice the cost
+        self.__dict__.update(q=q, dq=dq, M=M, h=h, C=C, Mdot=Mdot, x=x, Jx=Jx, dJx=dJx)
 
     @property
     def n(self) -> int:

@@ -13,7 +13,7 @@ from pa_osc.model import Terms
 __all__ = ["ProjectedState", "project"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class ProjectedState:
     """The constrained dynamics M̄ q̈ + c̄ = P B u at one state, and the task Jacobian.
 
@@ -42,6 +42,36 @@ class ProjectedState:
     J: np.ndarray
     Jdot: np.ndarray
     p1: float
+
+    def __init__(
+        self,
+        terms: Terms,
+        A: np.ndarray,
+        Adot: np.ndarray,
+        A_pinv: np.ndarray,
+        P: np.ndarray,
+        Pdot: np.ndarray,
+        Mbar: np.ndarray,
+        cbar: np.ndarray,
+        J: np.ndarray,
+        Jdot: np.ndarray,
+        p1: float,
+    ) -> None:
+        # written straight into __dict__: the same frozen instance the generated
+        # __init__ builds through object.__setattr__, field by field, at twice the cost
+        self.__dict__.update(
+            terms=terms,
+            A=A,
+            Adot=Adot,
+            A_pinv=A_pinv,
+            P=P,
+            Pdot=Pdot,
+            Mbar=Mbar,
+            cbar=cbar,
+            J=J,
+            Jdot=Jdot,
+            p1=p1,
+        )
 
     @property
     def n(self) -> int:

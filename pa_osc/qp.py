@@ -82,7 +82,7 @@ class QPSettings:
             raise ConfigError(f"qp max_iter must be ≥ 1, got {self.max_iter}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class TorqueQPProblem:
     """One instance of the QP: min ½ uᵀHu + gᵀu s.t. lower ≤ u ≤ upper.
 
@@ -104,8 +104,22 @@ class TorqueQPProblem:
     P: np.ndarray
     mode: str
 
+    def __init__(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        tau_osc: np.ndarray,
+        P: np.ndarray,
+        mode: str,
+    ) -> None:
+        # written straight into __dict__: the same frozen instance the generated
+        # __init__ builds through object.__setattr__, field by field, at twice the cost
+        self.__dict__.update(H=H, g=g, lower=lower, upper=upper, tau_osc=tau_osc, P=P, mode=mode)
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, init=False)
 class QPResult:
     """Solution of one torque QP.
 
@@ -128,6 +142,30 @@ class QPResult:
     dual_residual: float
     realized: np.ndarray
     saturated: np.ndarray
+
+    def __init__(
+        self,
+        u: np.ndarray,
+        status: str,
+        status_code: int,
+        iterations: int,
+        primal_residual: float,
+        dual_residual: float,
+        realized: np.ndarray,
+        saturated: np.ndarray,
+    ) -> None:
+        # written straight into __dict__: the same frozen instance the generated
+        # __init__ builds through object.__setattr__, field by field, at twice the cost
+        self.__dict__.update(
+            u=u,
+            status=status,
+            status_code=status_code,
+            iterations=iterations,
+            primal_residual=primal_residual,
+            dual_residual=dual_residual,
+            realized=realized,
+            saturated=saturated,
+        )
 
     @property
     def realization_error(self) -> float:
@@ -223,9 +261,8 @@ class TorqueQP:
         Raises:
             QPError: the solver did not report success; carries the problem.
         """
-        # NaN and inf propagate into this sum: a cheap screen before the exact test
-        screen = np.add.reduce(problem.H, axis=None) + problem.g.dot(problem.g)
-        if not math.isfinite(screen) and not (
+        # a NaN or inf anywhere in H or g reaches gᵀHg: a cheap screen before the exact test
+        if not math.isfinite(problem.g.dot(problem.H.dot(problem.g))) and not (
             np.isfinite(problem.H).all() and np.isfinite(problem.g).all()
         ):
             raise QPError(
