@@ -51,7 +51,7 @@ def test_notebook_runs_top_to_bottom(
     assert not [out for out in outputs if out.get("output_type") == "error"]
     images = [out for out in outputs if "image/png" in out.get("data", {})]
     assert images, f"{path.name} drew no matplotlib figure"
-    if path.stem in ("01_quickstart", "03_any_n"):
+    if path.stem in ("01_quickstart", "03_any_n", "04_rig"):
         html = [out["data"]["text/html"] for out in outputs if "text/html" in out.get("data", {})]
         assert any("<iframe srcdoc=" in text for text in html), "no inline Meshcat replay"
     assert os.environ["PA_OSC_NOTEBOOK_FAST"] == "1"
