@@ -27,7 +27,7 @@ from pa_osc.sweep import (
 )
 
 # columns that legitimately differ between two runs of the same rows
-VOLATILE = ["wall_time", "worker", "run_id"]
+VOLATILE = ["wall_time", "cpu_time", "worker", "run_id"]
 
 
 def write_spec(tmp_path: Path, repo_root: Path, body: str, name: str = "spec.yaml") -> Path:

@@ -20,7 +20,7 @@ from pa_osc.sweep import SweepSpec, load_results, run_sweep
 
 distributed = pytest.importorskip("distributed")
 
-VOLATILE = ["wall_time", "worker", "run_id"]
+VOLATILE = ["wall_time", "cpu_time", "worker", "run_id"]
 DASK = Path(sys.executable).with_name("dask")
 
 SPEC = """\

@@ -89,6 +89,11 @@ class ResultStore:
                     f"{meta.get('key')}; this spec has key {key}): pass --fresh to start over "
                     "or choose another --out"
                 )
+            if meta.get("columns") != self.types:
+                raise ConfigError(
+                    f"{self.path} was written with other columns (another pa_osc version): "
+                    "pass --fresh to start over or choose another --out"
+                )
         elif self.path.is_dir() and any(self.path.glob("*.parquet")):
             raise ConfigError(
                 f"{self.path} holds Parquet files but no _sweep.json: it is not a pa_osc "

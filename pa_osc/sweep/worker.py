@@ -84,6 +84,7 @@ def columns(n: int) -> dict[str, str]:
             "final_x": "float",
             "final_y": "float",
             "wall_time": "float",
+            "cpu_time": "float",
             "params": "str",
             "worker": "str",
             "run_id": "str",
@@ -278,7 +279,7 @@ def run_row(payload: Mapping[str, Any], index: int) -> dict[str, Any]:
         One value per column of :func:`columns`; a rollout that raised has ``ok``
         False and its error text in ``error``.
     """
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     n = int(payload["n"])
     row = _empty_row(n, index)
     row["tolerance"] = float(payload["tolerance"])
@@ -301,4 +302,5 @@ def run_row(payload: Mapping[str, Any], index: int) -> dict[str, Any]:
         row["ok"] = False
         row["error"] = f"{type(exc).__name__}: {exc}"
     row["wall_time"] = time.perf_counter() - start
+    row["cpu_time"] = time.process_time() - cpu_start
     return row
