@@ -34,11 +34,14 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from pa_osc.errors import ConfigError
+
+if TYPE_CHECKING:
+    from pa_osc.scenario import Scenario
 
 __all__ = [
     "LAWS",
@@ -174,7 +177,7 @@ class BenchReport:
 
 
 # --------------------------------------------------------------------------- cases
-def case_scenario(n: int, law: str, duration: float) -> Any:
+def case_scenario(n: int, law: str, duration: float) -> Scenario:
     """The benchmark scenario for N joints and a law (uniform 1 kg, 1 m links, |u| ≤ 10 N·m).
 
     The arm starts at rest, curled (q1 = 100°, every other joint 20°), ``y_ccw``
@@ -313,7 +316,7 @@ def measure_case(n: int, law: str, iterations: int = 2000, warmup: int = 200) ->
     qs = [np.ascontiguousarray(q) for q in rollout.q[:iterations]]
     dqs = [np.ascontiguousarray(dq) for dq in rollout.dq[:iterations]]
     count = len(times)
-    lower, upper = scenario.torque_limits
+    lower, upper = scenario.torque_limits or scenario.robot.torque_limits
 
     # the QP data of every step, for the floor (built outside any timing)
     controller = scenario.make_controller()
@@ -407,12 +410,10 @@ def measure_rollout(
     if duration is not None:
         scenario = scenario.with_overrides(duration=duration)
     walls = []
-    rollout = None
     for _ in range(max(1, repeats)):
         start = time.perf_counter()
         rollout = simulate(scenario)
         walls.append(time.perf_counter() - start)
-    assert rollout is not None
     return RolloutTiming(
         scenario=scenario.name,
         duration=float(scenario.duration),

@@ -72,7 +72,7 @@ def test_floor_makes_the_same_pinocchio_calls_as_terms() -> None:
     # the floor must time exactly the library work of a step: same outputs as Robot.terms
     scenario = bench.case_scenario(4, "pd", duration=0.01)
     robot = scenario.robot
-    floor = bench._Floor(robot, scenario.qp, *scenario.torque_limits)
+    floor = bench._Floor(robot, scenario.qp, *robot.torque_limits)
     rng = np.random.default_rng(3)
     q, dq = rng.uniform(-np.pi, np.pi, 4), rng.uniform(-1.0, 1.0, 4)
     H, g = np.eye(3), np.zeros(3)
