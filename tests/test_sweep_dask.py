@@ -22,6 +22,9 @@ distributed = pytest.importorskip("distributed")
 
 VOLATILE = ["wall_time", "cpu_time", "worker", "run_id"]
 DASK = Path(sys.executable).with_name("dask")
+pytestmark = pytest.mark.skipif(
+    not DASK.exists(), reason=f"no dask command next to {sys.executable}"
+)
 
 SPEC = """\
 name: dask_tiny
