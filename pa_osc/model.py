@@ -41,6 +41,9 @@ class Terms:
         x: end-effector position (x, y) in the base frame in [m], (2,).
         Jx: translational Jacobian ∂x/∂q in [m/rad], (2, N).
         dJx: its time derivative along q̇, (2, N).
+
+    :meth:`Robot.terms` computes h and Ṁ from C on first access (a law that needs
+    neither does not pay for them); they read the same either way.
     """
 
     q: np.ndarray
@@ -68,6 +71,18 @@ class Terms:
         # written straight into __dict__: the same frozen instance the generated
         # __init__ builds through object.__setattr__, field by field, at twice the cost
         self.__dict__.update(q=q, dq=dq, M=M, h=h, C=C, Mdot=Mdot, x=x, Jx=Jx, dJx=dJx)
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        # called only for attributes not in __dict__: h and Mdot deferred by Robot.terms
+        fields = self.__dict__
+        if name in ("h", "Mdot") and "C" in fields:
+            C, dq = fields["C"], fields["dq"]
+            h, Mdot = C.dot(dq), C + C.T
+            h.setflags(write=False)
+            Mdot.setflags(write=False)
+            fields.update(h=h, Mdot=Mdot)
+            return fields[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def n(self) -> int:
@@ -434,11 +449,11 @@ class Robot:
         if q.shape != (self.n,) or dq.shape != (self.n,):
             raise ValueError(f"q and dq must have shape ({self.n},), got {q.shape} and {dq.shape}")
         M, C, x, Jx, dJx = self._pinocchio_pass(q, dq)
-        h = C.dot(dq)
-        Mdot = C + C.T
-        for array in (q, dq, M, h, C, Mdot, x, Jx, dJx):
+        for array in (q, dq, M, C, x, Jx, dJx):
             array.setflags(write=False)
-        return Terms(q=q, dq=dq, M=M, h=h, C=C, Mdot=Mdot, x=x, Jx=Jx, dJx=dJx)
+        terms = Terms.__new__(Terms)  # h = C q̇ and Ṁ = C + Cᵀ follow on first access
+        terms.__dict__.update(q=q, dq=dq, M=M, C=C, x=x, Jx=Jx, dJx=dJx)
+        return terms
 
     def _pinocchio_pass(
         self, q: np.ndarray, dq: np.ndarray

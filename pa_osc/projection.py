@@ -29,6 +29,11 @@ class ProjectedState:
         J: task Jacobian Jx P, (2, N).
         Jdot: its time derivative J̇x P + Jx Ṗ, (2, N).
         p1: momentum conjugate to q1, A q̇, in [kg·m²/s].
+
+    :func:`project` computes A, P, J and p1 at once and the other fields (Ȧ, A⁺, Ṗ,
+    M̄, c̄, J̇) together on first access, from the same read-only terms: a law that
+    needs only J (PD, eq. 15) does not pay for M̄ and c̄. Every field reads the same
+    either way; constructing the class directly takes all fields.
     """
 
     terms: Terms
@@ -73,6 +78,24 @@ class ProjectedState:
             p1=p1,
         )
 
+    @classmethod
+    def _partial(
+        cls, terms: Terms, A: np.ndarray, P: np.ndarray, J: np.ndarray, p1: float, uu: np.ndarray
+    ) -> ProjectedState:
+        """A state whose remaining fields :meth:`_complete` fills on first access."""
+        state = cls.__new__(cls)
+        state.__dict__.update(terms=terms, A=A, P=P, J=J, p1=p1, _uu=uu)
+        return state
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        # called only for attributes not in __dict__: the deferred fields of project()
+        fields = self.__dict__
+        if name in _DEFERRED and "_uu" in fields:
+            fields.update(_complete(fields["terms"], fields["P"], fields["_uu"]))
+            del fields["_uu"]
+            return fields[name]
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
     @property
     def n(self) -> int:
         """Number of joints N."""
@@ -110,19 +133,35 @@ def _identity(n: int) -> np.ndarray:
     return eye
 
 
+_DEFERRED = frozenset(("Adot", "A_pinv", "Pdot", "Mbar", "cbar", "Jdot"))
+
+
 def project(terms: Terms) -> ProjectedState:
     """Project the dynamics in ``terms`` onto the null space of A (paper §II-B, corrected).
 
     With u = Aᵀ/‖A‖ the constraint's unit normal, P = I − u uᵀ (exactly symmetric)
     and I − P = u uᵀ; every product is a vector or matrix product (no inverse).
+    A, P, J and p1 are computed here, the rest on first access (see
+    :class:`ProjectedState`).
     """
+    M = terms.M
+    a = M[0]  # A as a vector
+    u = a * (1.0 / math.sqrt(float(a.dot(a))))
+    uu = u[:, None] * u  # I − P
+    P = _identity(a.shape[0]) - uu
+    J = terms.Jx.dot(P)
+    A = M[0:1].copy()  # a copy: it must not alias the terms
+    for array in (A, P, J):
+        array.setflags(write=False)
+    return ProjectedState._partial(terms, A, P, J, float(a.dot(terms.dq)), uu)
+
+
+def _complete(terms: Terms, P: np.ndarray, uu: np.ndarray) -> dict[str, np.ndarray]:
+    """Ȧ, A⁺, Ṗ, M̄, c̄ and J̇ for a state whose P = I − uu was computed by :func:`project`."""
     M, Mdot, dq, Jx = terms.M, terms.Mdot, terms.dq, terms.Jx
     a, adot = M[0], Mdot[0]  # A and Ȧ as vectors
     s = float(a.dot(a))  # A Aᵀ
     A_pinv = a[:, None] / s
-    u = a * (1.0 / math.sqrt(s))
-    uu = u[:, None] * u  # I − P
-    P = _identity(a.shape[0]) - uu
     # Ṗ = −(X + Xᵀ), X = A⁺ Ȧ P
     X = A_pinv * adot.dot(P)
     Pdot = X + X.T
@@ -137,22 +176,16 @@ def project(terms: Terms) -> ProjectedState:
     r += terms.h
     cbar = P.dot(r)
     cbar += a * (float(adot.dot(dq)) / s)
-    J = Jx.dot(P)
     Jdot = terms.dJx.dot(P)
     Jdot += Jx.dot(Pdot)
-    A, Adot = M[0:1].copy(), Mdot[0:1].copy()  # copies: they must not alias the terms
-    for array in (A, Adot, A_pinv, P, Pdot, Mbar, cbar, J, Jdot):
+    fields = {
+        "Adot": Mdot[0:1].copy(),  # a copy: it must not alias the terms
+        "A_pinv": A_pinv,
+        "Pdot": Pdot,
+        "Mbar": Mbar,
+        "cbar": cbar,
+        "Jdot": Jdot,
+    }
+    for array in fields.values():
         array.setflags(write=False)
-    return ProjectedState(
-        terms=terms,
-        A=A,
-        Adot=Adot,
-        A_pinv=A_pinv,
-        P=P,
-        Pdot=Pdot,
-        Mbar=Mbar,
-        cbar=cbar,
-        J=J,
-        Jdot=Jdot,
-        p1=float(a.dot(dq)),
-    )
+    return fields
