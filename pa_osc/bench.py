@@ -67,6 +67,7 @@ REFERENCE_ROLLOUT = (
 """The reference rollout: PA² stabilization, 20 s at 1 kHz with RK4."""
 
 _STAGES = ("terms", "project", "law", "qp", "rest")
+_ROUND = 100  # states per case and round
 
 
 @dataclass(frozen=True)
@@ -136,12 +137,18 @@ class RolloutTiming:
         """Median wall time in [s]."""
         return statistics.median(self.wall_times)
 
+    @property
+    def wall_min(self) -> float:
+        """Fastest run in [s]: the machine's capability when nothing else competes."""
+        return min(self.wall_times)
+
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready mapping."""
         return {
             **dataclasses.asdict(self),
             "wall_times": list(self.wall_times),
             "wall_median": self.wall_median,
+            "wall_min": self.wall_min,
         }
 
 
@@ -292,6 +299,107 @@ class _Floor:
         return middle - start, end - middle, (M, C, x, Jx, dJx)
 
 
+class _CaseRun:
+    """One (N, law) case: its states, its QP data, and the samples timed so far."""
+
+    def __init__(self, n: int, law: str, iterations: int, warmup: int) -> None:
+        from pa_osc.projection import project
+        from pa_osc.qp import TorqueQP
+        from pa_osc.simulation import simulate
+
+        if iterations < 1:
+            raise ConfigError(f"benchmark iterations must be ≥ 1, got {iterations}")
+        self.n, self.law = n, law
+        scenario = case_scenario(n, law, duration=max(iterations - 1, 1) * 1e-3)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rollout = simulate(scenario)
+        self.times = [float(t) for t in rollout.t[:iterations]]
+        self.qs = [np.ascontiguousarray(q) for q in rollout.q[:iterations]]
+        self.dqs = [np.ascontiguousarray(dq) for dq in rollout.dq[:iterations]]
+        lower, upper = scenario.torque_limits or scenario.robot.torque_limits
+
+        # the QP data of every step, for the floor (built outside any timing)
+        controller = scenario.make_controller()
+        builder = TorqueQP(n - 1, lower, upper, scenario.qp)
+        self.problems = []
+        for t, q, dq in zip(self.times, self.qs, self.dqs, strict=True):
+            step = controller.step(t, q, dq)
+            self.problems.append(builder.build(step.state.P, step.tau_osc))
+        self.floor = _Floor(scenario.robot, scenario.qp, builder.lower, builder.upper)
+        self.controller = scenario.make_controller()
+        stage_law = scenario.make_law()
+        robot, task = scenario.robot, scenario.task
+        perf = time.perf_counter
+
+        def stage_split(t: float, q: np.ndarray, dq: np.ndarray) -> tuple[float, ...]:
+            # the step's calls one by one, on a pipeline of its own (same warm-start path)
+            t0 = perf()
+            terms = robot.terms(q, dq)
+            t1 = perf()
+            state = project(terms)
+            t2 = perf()
+            tau = stage_law.tau_osc(state, task.reference(t))
+            t3 = perf()
+            self.stage_qp(state.P, tau)
+            t4 = perf()
+            return t1 - t0, t2 - t1, t3 - t2, t4 - t3
+
+        self.stage_split = stage_split
+        self.stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
+        for k in range(min(warmup, len(self.times))):  # warm caches, untimed
+            self.controller.step(self.times[k], self.qs[k], self.dqs[k])
+            self.floor(self.qs[k], self.dqs[k], self.problems[k].H, self.problems[k].g)
+            stage_split(self.times[k], self.qs[k], self.dqs[k])
+        self.controller.reset()
+        self.floor.reset()
+        self.stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
+        self.next = 0
+        self.step_times: list[float] = []
+        self.pin_times: list[float] = []
+        self.qp_times: list[float] = []
+        self.iterations: list[int] = []
+        self.stage_times: dict[str, list[float]] = {name: [] for name in _STAGES[:-1]}
+
+    def sample(self, count: int) -> None:
+        """Time the next ``count`` states: step, floor and stages interleaved per state."""
+        perf = time.perf_counter
+        controller, floor, problems = self.controller, self.floor, self.problems
+        stop = min(self.next + count, len(self.times))
+        for k in range(self.next, stop):
+            t, q, dq = self.times[k], self.qs[k], self.dqs[k]
+            start = perf()
+            result = controller.step(t, q, dq)
+            self.step_times.append(perf() - start)
+            self.iterations.append(result.qp.iterations)
+            pin_time, qp_time, _ = floor(q, dq, problems[k].H, problems[k].g)
+            self.pin_times.append(pin_time)
+            self.qp_times.append(qp_time)
+            for name, value in zip(_STAGES, self.stage_split(t, q, dq), strict=False):
+                self.stage_times[name].append(value)
+        self.next = stop
+
+    def timing(self) -> CaseTiming:
+        """Medians and 99th percentiles of the samples so far, in [µs]."""
+        floor_times = [a + b for a, b in zip(self.pin_times, self.qp_times, strict=True)]
+        step_median = statistics.median(self.step_times)
+        stages = {name: _us(statistics.median(v)) for name, v in self.stage_times.items()}
+        stages["rest"] = _us(step_median) - sum(stages.values())  # reference, err, σ_min, result
+        return CaseTiming(
+            n=self.n,
+            law=self.law,
+            samples=len(self.step_times),
+            step_median=_us(step_median),
+            step_p99=_us(_percentile(self.step_times, 99)),
+            floor_median=_us(statistics.median(floor_times)),
+            floor_p99=_us(_percentile(floor_times, 99)),
+            pinocchio_median=_us(statistics.median(self.pin_times)),
+            proxqp_median=_us(statistics.median(self.qp_times)),
+            qp_iterations=float(np.mean(self.iterations)),
+            stages=stages,
+        )
+
+
 def measure_case(n: int, law: str, iterations: int = 2000, warmup: int = 200) -> CaseTiming:
     """Time the control step and its floor for N joints and a law.
 
@@ -302,87 +410,9 @@ def measure_case(n: int, law: str, iterations: int = 2000, warmup: int = 200) ->
             1 ms periods); the floor is sampled as often.
         warmup: untimed replays of the first states before timing.
     """
-    from pa_osc.projection import project
-    from pa_osc.qp import TorqueQP
-    from pa_osc.simulation import simulate
-
-    if iterations < 1:
-        raise ConfigError(f"benchmark iterations must be ≥ 1, got {iterations}")
-    scenario = case_scenario(n, law, duration=max(iterations - 1, 1) * 1e-3)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        rollout = simulate(scenario)
-    times = rollout.t[:iterations]
-    qs = [np.ascontiguousarray(q) for q in rollout.q[:iterations]]
-    dqs = [np.ascontiguousarray(dq) for dq in rollout.dq[:iterations]]
-    count = len(times)
-    lower, upper = scenario.torque_limits or scenario.robot.torque_limits
-
-    # the QP data of every step, for the floor (built outside any timing)
-    controller = scenario.make_controller()
-    builder = TorqueQP(n - 1, lower, upper, scenario.qp)
-    problems = []
-    for t, q, dq in zip(times, qs, dqs, strict=True):
-        step = controller.step(float(t), q, dq)
-        problems.append(builder.build(step.state.P, step.tau_osc))
-    floor = _Floor(scenario.robot, scenario.qp, builder.lower, builder.upper)
-
-    controller = scenario.make_controller()
-    stage_law, stage_qp = scenario.make_law(), TorqueQP(n - 1, lower, upper, scenario.qp)
-    robot, task = scenario.robot, scenario.task
-    perf = time.perf_counter
-
-    def stage_split(t: float, q: np.ndarray, dq: np.ndarray) -> tuple[float, ...]:
-        # the step's calls one by one, on a pipeline of its own (same warm-start path)
-        t0 = perf()
-        terms = robot.terms(q, dq)
-        t1 = perf()
-        state = project(terms)
-        t2 = perf()
-        tau = stage_law.tau_osc(state, task.reference(t))
-        t3 = perf()
-        stage_qp(state.P, tau)
-        t4 = perf()
-        return t1 - t0, t2 - t1, t3 - t2, t4 - t3
-
-    for k in range(min(warmup, count)):  # warm caches and branch predictors, untimed
-        controller.step(float(times[k]), qs[k], dqs[k])
-        floor(qs[k], dqs[k], problems[k].H, problems[k].g)
-        stage_split(float(times[k]), qs[k], dqs[k])
-    controller.reset()
-    floor.reset()
-    stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
-    step_times, pin_times, qp_times, iters = [], [], [], []
-    stage_times: dict[str, list[float]] = {name: [] for name in _STAGES[:-1]}
-    # interleaved sample by sample, so that load on the machine affects all alike
-    for k in range(count):
-        t, q, dq = float(times[k]), qs[k], dqs[k]
-        start = perf()
-        result = controller.step(t, q, dq)
-        step_times.append(perf() - start)
-        iters.append(result.qp.iterations)
-        pin_time, qp_time, _ = floor(q, dq, problems[k].H, problems[k].g)
-        pin_times.append(pin_time)
-        qp_times.append(qp_time)
-        for name, value in zip(_STAGES, stage_split(t, q, dq), strict=False):
-            stage_times[name].append(value)
-    floor_times = [a + b for a, b in zip(pin_times, qp_times, strict=True)]
-    step_median = statistics.median(step_times)
-    stages = {name: _us(statistics.median(v)) for name, v in stage_times.items()}
-    stages["rest"] = _us(step_median) - sum(stages.values())  # reference, err, σ_min, result
-    return CaseTiming(
-        n=n,
-        law=law,
-        samples=count,
-        step_median=_us(step_median),
-        step_p99=_us(_percentile(step_times, 99)),
-        floor_median=_us(statistics.median(floor_times)),
-        floor_p99=_us(_percentile(floor_times, 99)),
-        pinocchio_median=_us(statistics.median(pin_times)),
-        proxqp_median=_us(statistics.median(qp_times)),
-        qp_iterations=float(np.mean(iters)),
-        stages=stages,
-    )
+    case = _CaseRun(n, law, iterations, warmup)
+    case.sample(iterations)
+    return case.timing()
 
 
 def measure_rollout(
@@ -475,12 +505,20 @@ def run(
         rollout_duration: override the rollout's duration [s] (None: the file's).
         progress: called with a short message before each measurement.
     """
-    cases = []
+    runs = []
     for n in sizes:
         for law in laws:
             if progress is not None:
-                progress(f"N = {n}, {law}")
-            cases.append(measure_case(n, law, iterations, warmup=min(200, iterations)))
+                progress(f"N = {n}, {law}: closed-loop states")
+            runs.append(_CaseRun(n, law, iterations, warmup=min(200, iterations)))
+    # every case in turn, in rounds of 100 states: a burst of load on a shared
+    # machine lands on all cases alike instead of on one
+    if progress is not None:
+        progress("timing")
+    for _ in range(0, iterations, _ROUND):
+        for case in runs:
+            case.sample(_ROUND)
+    cases = [case.timing() for case in runs]
     if progress is not None:
         progress("rollout")
     rollout = measure_rollout(rollout_path, rollout_repeats, rollout_duration)
@@ -518,7 +556,8 @@ def format_table(report: BenchReport) -> str:
     lines += [
         "",
         f"rollout {r.scenario}: {r.duration:g} s at {1 / r.dt:g} Hz, RK4 × {r.substeps}, "
-        f"{r.control_steps} control steps: median {r.wall_median:.3f} s (runs: {walls} s), "
+        f"{r.control_steps} control steps: median {r.wall_median:.3f} s, "
+        f"fastest {r.wall_min:.3f} s (runs: {walls} s), "
         f"final ‖e‖ = {r.final_error:.3g} m",
     ]
     return "\n".join(lines)
