@@ -90,3 +90,29 @@ def test_bad_arguments_are_one_line_errors(capsys: pytest.CaptureFixture[str]) -
     assert "N ≥ 3" in capsys.readouterr().err
     assert main(["bench", "--iterations", "0"]) == 2
     assert "--iterations" in capsys.readouterr().err
+
+
+def test_deferred_fields_are_the_same_however_they_are_reached() -> None:
+    # project() and Robot.terms() compute some fields on first access (for speed);
+    # a copy taken before that access must read the same values, read-only
+    import copy
+    import pickle
+
+    from pa_osc import Robot, project
+
+    robot = Robot.uniform(4, convention="y_ccw")
+    q, dq = np.array([0.1, 0.5, -0.4, 0.9]), np.array([0.3, -0.2, 0.5, 0.1])
+    fresh = [project(robot.terms(q, dq)) for _ in range(3)]
+    copies = [pickle.loads(pickle.dumps(fresh[1])), copy.deepcopy(fresh[2])]
+    reference = fresh[0]
+    for state in copies:
+        for name in ("Adot", "A_pinv", "Pdot", "Mbar", "cbar", "Jdot"):
+            value = getattr(state, name)
+            np.testing.assert_array_equal(value, getattr(reference, name))
+            assert not value.flags.writeable, name
+        for name in ("h", "Mdot"):
+            np.testing.assert_array_equal(
+                getattr(state.terms, name), getattr(reference.terms, name)
+            )
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        _ = reference.nothing  # type: ignore[attr-defined]
