@@ -106,26 +106,41 @@ class InverseDynamicsLaw(Law):
             raise ConfigError(f"secondary-task kv must be ≥ 0 [1/s], got {self.kv}")
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
-        """Eq. 20 with τ0 from eq. 22."""
-        J, dq = state.J, state.terms.dq
-        # M̄⁻¹ [Jᵀ c̄] in one LU solve: for N−1 ≤ 29 motors a single LAPACK call costs
-        # less than a Cholesky factorization followed by two triangular solves
-        sol = np.linalg.solve(state.Mbar, np.concatenate((J, state.cbar[None, :])).T)
-        J_sol = J.dot(sol)  # [J M̄⁻¹ Jᵀ | J M̄⁻¹ c̄], (2, 3)
-        Lambda = _inverse_2x2(J_sol[:, :2])
+        """Eq. 20 with τ0 from eq. 22.
+
+        M̄⁻¹ is never formed. Because A = e₁ᵀM, the constrained inverse inertia
+        N_c = M⁻¹ − e₁e₁ᵀ/M₁₁ satisfies A N_c = 0, N_c = P N_c P and M̄ N_c b = b for
+        every b in the range of P, while M̄ is the identity on the span of A⁺ (which J
+        annihilates). Hence J M̄⁻¹ Jᵀ = Jx N_c Jxᵀ, J M̄⁻¹ c̄ = Jx N_c (h + M Ṗ q̇) and
+        J M̄⁻¹ P = Jx N_c: one solve with M, no N×N products.
+        """
+        terms = state.terms
+        M, dq, Jx, P = terms.M, terms.dq, terms.Jx, state.P
+        a, adot = M[0], terms.Mdot[0]  # A and Ȧ as vectors
+        inv_s = 1.0 / float(a.dot(a))  # 1 / (A Aᵀ)
+        w = P.dot(dq)  # P q̇ (= q̇ along admissible motion)
+        # Ṗ q̇ = −A⁺ (Ȧ P q̇) − P Ȧᵀ (A⁺ q̇)
+        Pdot_dq = a * (-float(adot.dot(w)) * inv_s)
+        Pdot_dq -= P.dot(adot) * (float(a.dot(dq)) * inv_s)
+        JN = np.linalg.solve(M, Jx.T).T  # Jx M⁻¹ (M symmetric)
+        JN[:, 0] -= Jx[:, 0] * (1.0 / M[0, 0])  # Jx N_c
+        Lambda = _inverse_2x2(JN.dot(Jx.T))
+        b = M.dot(Pdot_dq)
+        b += terms.h
+        Jdot_dq = terms.dJx.dot(w)
+        Jdot_dq += Jx.dot(Pdot_dq)
+        J = state.J
         e = ref.x - state.x
         de = ref.dx - J.dot(dq)
-        F = Lambda.dot(
-            ref.ddx + self.kd.dot(de) + self.kp.dot(e) + J_sol[:, 2] - state.Jdot.dot(dq)
-        )
+        F = Lambda.dot(ref.ddx + self.kd.dot(de) + self.kp.dot(e) + JN.dot(b) - Jdot_dq)
         tau = J.T.dot(F)
         if self.secondary is not None:
-            dq0, ddq0 = self.secondary.desired_motion(state.terms.q, dq)
+            dq0, ddq0 = self.secondary.desired_motion(terms.q, dq)
             if self.kv > 0:
                 ddq0 = ddq0 + self.kv * (dq0 - dq)
             tau0 = state.Mbar.dot(ddq0) + state.cbar
-            Jt_sharp = Lambda.dot(sol[:, :2].T.dot(state.P))  # Λ J M̄⁻¹ P (M̄ symmetric)
-            tau = tau + tau0 - J.T.dot(Jt_sharp.dot(tau0))
+            # (I − Jᵀ J^T#) τ0 with J^T# = Λ J M̄⁻¹ P = Λ Jx N_c
+            tau = tau + tau0 - J.T.dot(Lambda.dot(JN.dot(tau0)))
         return tau
 
 
