@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import proxsuite
@@ -193,8 +194,19 @@ class TorqueQP:
         self.settings = settings or QPSettings()
         self.n_active = n_active
         self.lower, self.upper = self._check_limits(lower, upper, n_active)
-        self._solver = proxsuite.proxqp.dense.QP(n_active, 0, 0, True)
-        solver_settings = self._solver.settings
+        self._solver = self._new_solver()
+        self._initialized = False
+        self._solver_lower, self._solver_upper = self.lower, self.upper
+        self._B = np.vstack([np.zeros((1, n_active)), np.eye(n_active)])
+        self._eye = np.eye(n_active)
+        self._two_r = 2.0 * self.settings.r
+        tol = 10 * self.settings.eps_abs + 1e-12
+        self._saturation_bounds = (self.lower + tol, self.upper - tol)
+
+    def _new_solver(self) -> Any:
+        """A ProxQP dense solver with box constraints and this QP's settings."""
+        solver = proxsuite.proxqp.dense.QP(self.n_active, 0, 0, True)
+        solver_settings = solver.settings
         solver_settings.eps_abs = self.settings.eps_abs
         solver_settings.eps_rel = self.settings.eps_rel
         solver_settings.max_iter = int(self.settings.max_iter)
@@ -203,12 +215,7 @@ class TorqueQP:
             solver_settings.initial_guess = (
                 proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
             )
-        self._initialized = False
-        self._B = np.vstack([np.zeros((1, n_active)), np.eye(n_active)])
-        self._eye = np.eye(n_active)
-        self._two_r = 2.0 * self.settings.r
-        tol = 10 * self.settings.eps_abs + 1e-12
-        self._saturation_bounds = (self.lower + tol, self.upper - tol)
+        return solver
 
     @staticmethod
     def _check_limits(
@@ -272,14 +279,22 @@ class TorqueQP:
                 problem=problem,
                 status="INVALID_DATA",
             )
-        solver = self._solver
-        if not self._initialized:
+        same_box = problem.lower is self._solver_lower and problem.upper is self._solver_upper
+        if self._initialized and same_box:
+            solver = self._solver
+            solver.update(H=problem.H, g=problem.g, update_preconditioner=False)
+        else:
+            # First solve, or a problem built with other limits: a fresh solver. Updating
+            # the box in place is not enough: a warm start keeps the old active set's
+            # multipliers, which pass ProxQP's residual test at the old solution.
+            if self._initialized:
+                self._solver = self._new_solver()
+            solver = self._solver
             solver.init(
                 problem.H, problem.g, None, None, None, None, None, problem.lower, problem.upper
             )
             self._initialized = True
-        else:
-            solver.update(H=problem.H, g=problem.g, update_preconditioner=False)
+            self._solver_lower, self._solver_upper = problem.lower, problem.upper
         solver.solve()
         results = solver.results
         info = results.info

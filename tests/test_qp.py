@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import itertools
 from pathlib import Path
@@ -251,3 +252,25 @@ def test_equilibrium_gives_zero_tau_and_zero_torque(name: str, law: str, mode: s
         assert step.err == pytest.approx(0.0, abs=1e-12)
         np.testing.assert_allclose(step.tau_osc, 0.0, atol=1e-12)
         np.testing.assert_allclose(step.u, 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("mode", ["paper", "exact"])
+def test_a_problem_with_other_limits_is_solved_within_its_own_box(mode: str) -> None:
+    """Solving problems with different boxes on one QP: each result honours its own box.
+
+    A warm start across a box change once returned the previous box's solution,
+    because the old multipliers still passed ProxQP's residual test.
+    """
+    for P, tau, B in random_cases("pa3", seed=11, count=3):
+        n_active = B.shape[1]
+        qp = TorqueQP(n_active, *box(n_active, 10.0), QPSettings(mode=mode))
+        wide = qp.build(P, 50.0 * tau)
+        narrow = dataclasses.replace(
+            wide, lower=-np.full(n_active, 0.5), upper=np.full(n_active, 0.5)
+        )
+        for problem in (wide, narrow, wide, narrow):
+            result = qp.solve(problem)
+            expected, _ = solve_box_qp_by_enumeration(
+                problem.H, problem.g, problem.lower, problem.upper
+            )
+            np.testing.assert_allclose(result.u, expected, atol=1e-7)
