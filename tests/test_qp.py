@@ -263,14 +263,15 @@ def test_a_problem_with_other_limits_is_solved_within_its_own_box(mode: str) -> 
     """
     for P, tau, B in random_cases("pa3", seed=11, count=3):
         n_active = B.shape[1]
-        qp = TorqueQP(n_active, *box(n_active, 10.0), QPSettings(mode=mode))
-        wide = qp.build(P, 50.0 * tau)
-        narrow = dataclasses.replace(
-            wide, lower=-np.full(n_active, 0.5), upper=np.full(n_active, 0.5)
-        )
-        for problem in (wide, narrow, wide, narrow):
+        qp = TorqueQP(n_active, *box(n_active, HUGE), QPSettings(mode=mode))
+        wide = qp.build(P, tau)
+        free = qp.solve(wide).u
+        half = np.abs(free) * np.array([0.5, 2.0, 2.0]) + 1e-3  # only the first bound binds
+        narrow = dataclasses.replace(wide, lower=-half, upper=half)
+        for problem in (narrow, wide, narrow, wide):
             result = qp.solve(problem)
-            expected, _ = solve_box_qp_by_enumeration(
+            expected, active = solve_box_qp_by_enumeration(
                 problem.H, problem.g, problem.lower, problem.upper
             )
             np.testing.assert_allclose(result.u, expected, atol=1e-7)
+            assert active.any() == (problem is narrow)
