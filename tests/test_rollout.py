@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import zipfile
 from pathlib import Path
@@ -220,3 +221,12 @@ def test_inconsistent_channels_and_a_full_buffer_raise() -> None:
     with pytest.raises(RolloutError, match="buffer is full"):
         buffer.append(**row)
     assert len(buffer.freeze()) == 1
+
+
+def test_metadata_that_is_not_json_is_refused_with_rollout_error(tmp_path: Path) -> None:
+    scenario = Scenario.from_yaml(ROOT / "configs" / "scenarios" / "pa2_stabilization.yaml")
+    rollout = simulate(scenario.with_overrides(duration=0.01))
+    odd = dataclasses.replace(rollout, meta={**rollout.meta, "callback": print})
+    with pytest.raises(RolloutError, match="cannot be stored as JSON"):
+        odd.save(tmp_path / "odd.npz")
+    assert not list(tmp_path.iterdir())

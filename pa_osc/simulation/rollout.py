@@ -152,7 +152,13 @@ class Rollout:
         for name, value in self.extra.items():
             arrays[f"extra/{name}"] = value
         meta = {"format": FORMAT, "version": VERSION, **self.meta}
-        arrays["meta"] = np.array(json.dumps(meta, default=_json_default))
+        try:
+            arrays["meta"] = np.array(json.dumps(meta, default=_json_default))
+        except (TypeError, ValueError) as exc:
+            raise RolloutError(
+                f"{path}: the rollout's metadata cannot be stored as JSON ({exc}); "
+                "keep meta to numbers, strings, lists, dicts and numpy arrays"
+            ) from exc
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
         return atomic_write_bytes(path, buffer.getvalue())
