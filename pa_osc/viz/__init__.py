@@ -24,9 +24,9 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from pa_osc.simulation.rollout import Rollout
+    from pa_osc.viz.html_export import replay_html, show_replay, write_replay_html
     from pa_osc.viz.meshcat_scene import ReplayScene, build_replay_scene
     from pa_osc.viz.plots import plot_rollout
-    from pa_osc.viz.replay_html import replay_html, show_replay, write_replay_html
     from pa_osc.viz.server import ReplayServer, serve_replay
 
 __all__ = [
@@ -47,9 +47,9 @@ _LOOPBACK = ("127.0.0.1", "::1", "localhost")
 _LAZY = {
     "ReplayScene": "pa_osc.viz.meshcat_scene",
     "build_replay_scene": "pa_osc.viz.meshcat_scene",
-    "replay_html": "pa_osc.viz.replay_html",
-    "show_replay": "pa_osc.viz.replay_html",
-    "write_replay_html": "pa_osc.viz.replay_html",
+    "replay_html": "pa_osc.viz.html_export",
+    "show_replay": "pa_osc.viz.html_export",
+    "write_replay_html": "pa_osc.viz.html_export",
     "ReplayServer": "pa_osc.viz.server",
     "serve_replay": "pa_osc.viz.server",
     "plot_rollout": "pa_osc.viz.plots",
@@ -153,7 +153,7 @@ def run_viz_from_args(rollout: Rollout, args: argparse.Namespace) -> int:
 
     scene = build_replay_scene(rollout, fps=fps, speed=speed)
     if html_path:
-        from pa_osc.viz.replay_html import write_replay_html
+        from pa_osc.viz.html_export import write_replay_html
 
         written = write_replay_html(scene, html_path)
         print(f"wrote {written} (open it in any browser; works offline)")

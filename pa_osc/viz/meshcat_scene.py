@@ -3,7 +3,7 @@
 The scene is a list of Meshcat viewer commands (the msgpack messages the browser
 viewer executes), built without any server: the same list feeds the live server
 (:mod:`pa_osc.viz.server`) and the self-contained HTML file
-(:mod:`pa_osc.viz.replay_html`).
+(:mod:`pa_osc.viz.html_export`).
 
 What is drawn, under ``/meshcat/pa_osc``:
 

@@ -20,8 +20,8 @@ import webbrowser
 from typing import TYPE_CHECKING, Any
 
 from pa_osc.errors import ConfigError
+from pa_osc.viz.html_export import page_html, viewer_js_path
 from pa_osc.viz.meshcat_scene import ReplayScene, build_replay_scene
-from pa_osc.viz.replay_html import page_html, viewer_js_path
 
 if TYPE_CHECKING:
     from types import TracebackType
