@@ -8,7 +8,8 @@ For each joint count N and each law the benchmark
    :meth:`OperationalSpaceController.step <pa_osc.controllers.OperationalSpaceController.step>`
    call from the outside: terms, projection, reference, law, QP, result objects;
 3. interleaved with 2, times the **floor** at the same states: the Pinocchio calls that
-   :meth:`Robot.terms <pa_osc.model.Robot.terms>` makes and the ProxQP update, solve and
+   :meth:`Robot.terms <pa_osc.model.Robot.terms>` makes (with ``computeMinverse`` for the
+   inverse-dynamics law, which reads M⁻¹) and the ProxQP update, solve and
    result reads that :class:`~pa_osc.qp.TorqueQP` makes, on the same QP data (H, g) in the
    same order (so the floor's warm starts follow the controller's), with nothing else;
 4. times the same step split into its stages (terms, projection, law, QP, the rest).
@@ -235,7 +236,9 @@ def _us(seconds: float) -> float:
 class _Floor:
     """The floor at one state: exactly the library calls one control step makes.
 
-    Pinocchio: the calls of :meth:`Robot._pinocchio_pass <pa_osc.model.Robot>`;
+    Pinocchio: the calls of :meth:`Robot._pinocchio_pass <pa_osc.model.Robot>`, and
+    ``computeMinverse`` when ``minverse`` is set (the inverse-dynamics law reads
+    :attr:`Terms.Minv <pa_osc.model.Terms>`, which makes that call; PD does not);
     ProxQP: the ``init`` (first step) or ``update`` with ``update_preconditioner=False``,
     the ``solve`` and the result reads of :meth:`TorqueQP.solve <pa_osc.qp.TorqueQP.solve>`,
     on a solver of its own with the same settings, fed the controller's H and g in the
@@ -243,7 +246,14 @@ class _Floor:
     :meth:`Robot.terms <pa_osc.model.Robot.terms>`.
     """
 
-    def __init__(self, robot: Any, settings: Any, lower: np.ndarray, upper: np.ndarray) -> None:
+    def __init__(
+        self,
+        robot: Any,
+        settings: Any,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        minverse: bool = False,
+    ) -> None:
         import pinocchio as pin
 
         self.pin = pin
@@ -254,6 +264,7 @@ class _Floor:
         self.settings = settings
         self.lower, self.upper = lower, upper
         self.n_active = robot.n - 1
+        self.minverse = minverse
         self.reset()
 
     def reset(self) -> None:
@@ -285,6 +296,7 @@ class _Floor:
         x = pin.updateFramePlacement(model, data, ee).translation
         Jx = pin.getFrameJacobian(model, data, ee, frame)
         dJx = pin.getFrameJacobianTimeVariation(model, data, ee, frame)
+        Minv = pin.computeMinverse(model, data, q) if self.minverse else None
         middle = perf()
         if self.initialized:
             solver.update(H=H, g=g, update_preconditioner=False)
@@ -296,7 +308,7 @@ class _Floor:
         info = results.info
         _ = (info.status.name, results.x, info.iter, info.pri_res, info.dua_res)
         end = perf()
-        return middle - start, end - middle, (M, C, x, Jx, dJx)
+        return middle - start, end - middle, (M, C, x, Jx, dJx, Minv)
 
 
 class _CaseRun:
@@ -326,7 +338,9 @@ class _CaseRun:
         for t, q, dq in zip(self.times, self.qs, self.dqs, strict=True):
             step = controller.step(t, q, dq)
             self.problems.append(builder.build(step.state.P, step.tau_osc))
-        self.floor = _Floor(scenario.robot, scenario.qp, builder.lower, builder.upper)
+        self.floor = _Floor(
+            scenario.robot, scenario.qp, builder.lower, builder.upper, minverse=law == "id"
+        )
         self.controller = scenario.make_controller()
         stage_law = scenario.make_law()
         robot, task = scenario.robot, scenario.task

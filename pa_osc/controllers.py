@@ -98,12 +98,17 @@ class InverseDynamicsLaw(Law):
     kd: np.ndarray
     secondary: JointRangeObjective | None = None
     kv: float = 0.0
+    _gains: tuple[tuple[float, ...], ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
         object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
         if self.kv < 0:
             raise ConfigError(f"secondary-task kv must be ≥ 0 [1/s], got {self.kv}")
+        # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for tau_osc
+        object.__setattr__(
+            self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
+        )
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """Eq. 20 with τ0 from eq. 22.
@@ -112,46 +117,66 @@ class InverseDynamicsLaw(Law):
         N_c = M⁻¹ − e₁e₁ᵀ/M₁₁ satisfies A N_c = 0, N_c = P N_c P and M̄ N_c b = b for
         every b in the range of P, while M̄ is the identity on the span of A⁺ (which J
         annihilates). Hence J M̄⁻¹ Jᵀ = Jx N_c Jxᵀ, J M̄⁻¹ c̄ = Jx N_c (h + M Ṗ q̇) and
-        J M̄⁻¹ P = Jx N_c: one solve with M, no N×N products.
+        J M̄⁻¹ P = Jx N_c, with M⁻¹ from the terms (Pinocchio's ``computeMinverse``).
+
+        Ṗ and J̇ are not formed either. With w = P q̇, J̇ q̇ = J̇x w + Jx Ṗ q̇, and
+        N_c M = I − e₁A/M₁₁ with A Ṗ q̇ = −Ȧ w (A P = 0), so the bias term is
+        J M̄⁻¹ c̄ − J̇ q̇ = Jx M⁻¹ h − J̇x w + Jx e₁ (Ȧ w − h₁)/M₁₁ with
+        Ȧ w = (C w)₁ + (Cᵀ w)₁ (Ṁ = C + Cᵀ). Everything past the three N-vector
+        products is 2-vector arithmetic, done on Python floats: at small N a numpy call
+        on a (2,) array costs more than the arithmetic.
         """
         terms = state.terms
-        M, dq, Jx, P = terms.M, terms.dq, terms.Jx, state.P
-        a, adot = M[0], terms.Mdot[0]  # A and Ȧ as vectors
-        inv_s = 1.0 / float(a.dot(a))  # 1 / (A Aᵀ)
-        w = P.dot(dq)  # P q̇ (= q̇ along admissible motion)
-        # Ṗ q̇ = −A⁺ (Ȧ P q̇) − P Ȧᵀ (A⁺ q̇)
-        Pdot_dq = a * (-float(adot.dot(w)) * inv_s)
-        Pdot_dq -= P.dot(adot) * (float(a.dot(dq)) * inv_s)
-        JN = np.linalg.solve(M, Jx.T).T  # Jx M⁻¹ (M symmetric)
-        JN[:, 0] -= Jx[:, 0] * (1.0 / M[0, 0])  # Jx N_c
-        Lambda = _inverse_2x2(JN.dot(Jx.T))
-        b = M.dot(Pdot_dq)
-        b += terms.h
-        Jdot_dq = terms.dJx.dot(w)
-        Jdot_dq += Jx.dot(Pdot_dq)
+        C, dq, Jx = terms.C, terms.dq, terms.Jx
+        h = terms.h
+        w = state.P.dot(dq)  # P q̇ (= q̇ along admissible motion)
+        JM = Jx.dot(terms.Minv)  # Jx M⁻¹
+        (r00, r01), (r10, r11) = JM.dot(Jx.T).tolist()  # Jx M⁻¹ Jxᵀ
+        jx, jy = Jx.item(0, 0), Jx.item(1, 0)  # Jx e₁
+        inv_m11 = 1.0 / terms.M.item(0, 0)
+        # Λ = (Jx N_c Jxᵀ)⁻¹
+        l00, l01, l10, l11 = _inverse_2x2(
+            r00 - jx * jx * inv_m11,
+            r01 - jx * jy * inv_m11,
+            r10 - jy * jx * inv_m11,
+            r11 - jy * jy * inv_m11,
+        )
+        k = (C.dot(w).item(0) + w.dot(C).item(0) - h.item(0)) * inv_m11  # (Ȧ w − h₁)/M₁₁
+        bx, by = JM.dot(h).tolist()  # Jx M⁻¹ h
+        djx, djy = terms.dJx.dot(w).tolist()  # J̇x w
+        vx, vy = Jx.dot(w).tolist()  # J q̇ = Jx P q̇
+        ex, ey = (ref.x - state.x).tolist()  # e
+        dex, dey = ref.dx.tolist()
+        dex -= vx  # ė = ẋ_d − J q̇
+        dey -= vy
+        ax, ay = ref.ddx.tolist()
+        kp00, kp01, kp10, kp11, kd00, kd01, kd10, kd11 = self._gains
+        # ẍ_d + Kd ė + Kp e + J M̄⁻¹ c̄ − J̇ q̇
+        fx = ax + kd00 * dex + kd01 * dey + kp00 * ex + kp01 * ey + bx - djx + jx * k
+        fy = ay + kd10 * dex + kd11 * dey + kp10 * ex + kp11 * ey + by - djy + jy * k
         J = state.J
-        e = ref.x - state.x
-        de = ref.dx - J.dot(dq)
-        F = Lambda.dot(ref.ddx + self.kd.dot(de) + self.kp.dot(e) + JN.dot(b) - Jdot_dq)
-        tau = J.T.dot(F)
+        tau = J.T.dot((l00 * fx + l01 * fy, l10 * fx + l11 * fy))  # Jᵀ Λ (…)
         if self.secondary is not None:
             dq0, ddq0 = self.secondary.desired_motion(terms.q, dq)
             if self.kv > 0:
                 ddq0 = ddq0 + self.kv * (dq0 - dq)
             tau0 = state.Mbar.dot(ddq0) + state.cbar
             # (I − Jᵀ J^T#) τ0 with J^T# = Λ J M̄⁻¹ P = Λ Jx N_c
+            JN = JM.copy()
+            JN[:, 0] -= Jx[:, 0] * inv_m11  # Jx N_c
+            Lambda = np.array([[l00, l01], [l10, l11]])
             tau = tau + tau0 - J.T.dot(Lambda.dot(JN.dot(tau0)))
         return tau
 
 
-def _inverse_2x2(matrix: np.ndarray) -> np.ndarray:
-    """Inverse of a 2×2 matrix; the pseudo-inverse when it is numerically singular."""
-    (a, b), (c, d) = matrix.tolist()
+def _inverse_2x2(a: float, b: float, c: float, d: float) -> tuple[float, float, float, float]:
+    """Inverse of [[a, b], [c, d]] as four floats; the pseudo-inverse when it is singular."""
     det = a * d - b * c
     scale = max(abs(a), abs(d), 1e-300)
     if abs(det) < 1e-12 * scale * scale:
-        return np.linalg.pinv(matrix, rcond=1e-10)
-    return np.array([[d / det, -b / det], [-c / det, a / det]])
+        (a, b), (c, d) = np.linalg.pinv(np.array([[a, b], [c, d]]), rcond=1e-10).tolist()
+        return a, b, c, d
+    return d / det, -b / det, -c / det, a / det
 
 
 @dataclass(frozen=True, init=False)

@@ -41,9 +41,12 @@ class Terms:
         x: end-effector position (x, y) in the base frame in [m], (2,).
         Jx: translational Jacobian ∂x/∂q in [m/rad], (2, N).
         dJx: its time derivative along q̇, (2, N).
+        Minv: inverse inertia M⁻¹ in [1/(kg·m²)], (N, N), symmetric.
 
-    :meth:`Robot.terms` computes h and Ṁ from C on first access (a law that needs
-    neither does not pay for them); they read the same either way.
+    :meth:`Robot.terms` computes h and Ṁ from C, and M⁻¹ with Pinocchio's
+    ``computeMinverse``, each on first access (a law that needs none of them does not
+    pay for them); they read the same either way. Pickling or copying takes every
+    field, deferred ones included.
     """
 
     q: np.ndarray
@@ -55,6 +58,7 @@ class Terms:
     x: np.ndarray
     Jx: np.ndarray
     dJx: np.ndarray
+    Minv: np.ndarray
 
     def __init__(
         self,
@@ -67,22 +71,34 @@ class Terms:
         x: np.ndarray,
         Jx: np.ndarray,
         dJx: np.ndarray,
+        Minv: np.ndarray,
     ) -> None:
         # written straight into __dict__: the same frozen instance the generated
         # __init__ builds through object.__setattr__, field by field, at twice the cost
-        self.__dict__.update(q=q, dq=dq, M=M, h=h, C=C, Mdot=Mdot, x=x, Jx=Jx, dJx=dJx)
+        self.__dict__.update(q=q, dq=dq, M=M, h=h, C=C, Mdot=Mdot, x=x, Jx=Jx, dJx=dJx, Minv=Minv)
 
     def __getattr__(self, name: str) -> np.ndarray:
-        # called only for attributes not in __dict__: h and Mdot deferred by Robot.terms
+        # called only for attributes not in __dict__: h, Mdot and Minv deferred by
+        # Robot.terms (which leaves C, q and the Pinocchio model and data behind)
         fields = self.__dict__
-        if name in ("h", "Mdot") and "C" in fields:
-            C, dq = fields["C"], fields["dq"]
-            h, Mdot = C.dot(dq), C + C.T
-            h.setflags(write=False)
-            Mdot.setflags(write=False)
-            fields.update(h=h, Mdot=Mdot)
-            return fields[name]
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        if name == "h" and "C" in fields:
+            value = fields["C"].dot(fields["dq"])
+        elif name == "Mdot" and "C" in fields:
+            C = fields["C"]
+            value = C + C.T
+        elif name == "Minv" and "_pinocchio" in fields:
+            model, data = fields.pop("_pinocchio")
+            value = pin.computeMinverse(model, data, fields["q"])  # a fresh, symmetric array
+        else:
+            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+        value.setflags(write=False)
+        fields[name] = value
+        return value
+
+    def __getstate__(self) -> dict[str, np.ndarray]:
+        # pickle and copy take the fields, deferred ones computed: the Pinocchio model
+        # and data behind a pending M⁻¹ are not part of the value
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
 
     @property
     def n(self) -> int:
@@ -438,7 +454,7 @@ class Robot:
         return str(self.model.name)
 
     def terms(self, q: np.ndarray, dq: np.ndarray) -> Terms:
-        """M, h, C, Ṁ, x, Jx, J̇x at (q, q̇), in one Pinocchio pass.
+        """M, h, C, Ṁ, x, Jx, J̇x (and M⁻¹ on first access) at (q, q̇), in one Pinocchio pass.
 
         Args:
             q: joint angles in [rad], shape (N,).
@@ -451,8 +467,11 @@ class Robot:
         M, C, x, Jx, dJx = self._pinocchio_pass(q, dq)
         for array in (q, dq, M, C, x, Jx, dJx):
             array.setflags(write=False)
-        terms = Terms.__new__(Terms)  # h = C q̇ and Ṁ = C + Cᵀ follow on first access
-        terms.__dict__.update(q=q, dq=dq, M=M, C=C, x=x, Jx=Jx, dJx=dJx)
+        # h = C q̇, Ṁ = C + Cᵀ and M⁻¹ follow on first access (see Terms)
+        terms = Terms.__new__(Terms)
+        terms.__dict__.update(
+            q=q, dq=dq, M=M, C=C, x=x, Jx=Jx, dJx=dJx, _pinocchio=(self.model, self.data)
+        )
         return terms
 
     def _pinocchio_pass(

@@ -70,14 +70,16 @@ def bench_quick_duration() -> float:
 
 def test_floor_makes_the_same_pinocchio_calls_as_terms() -> None:
     # the floor must time exactly the library work of a step: same outputs as Robot.terms
-    scenario = bench.case_scenario(4, "pd", duration=0.01)
+    # (with M⁻¹ for the inverse-dynamics law, which reads it)
+    scenario = bench.case_scenario(4, "id", duration=0.01)
     robot = scenario.robot
-    floor = bench._Floor(robot, scenario.qp, *robot.torque_limits)
+    floor = bench._Floor(robot, scenario.qp, *robot.torque_limits, minverse=True)
     rng = np.random.default_rng(3)
     q, dq = rng.uniform(-np.pi, np.pi, 4), rng.uniform(-1.0, 1.0, 4)
     H, g = np.eye(3), np.zeros(3)
-    *_, (M, C, x, Jx, dJx) = floor(q, dq, H, g)
+    *_, (M, C, x, Jx, dJx, Minv) = floor(q, dq, H, g)
     terms = robot.terms(q, dq)
+    np.testing.assert_array_equal(Minv, terms.Minv)
     np.testing.assert_array_equal(M, terms.M)
     np.testing.assert_array_equal(C, terms.C)
     np.testing.assert_array_equal(x[:2], terms.x)
@@ -110,7 +112,7 @@ def test_deferred_fields_are_the_same_however_they_are_reached() -> None:
             value = getattr(state, name)
             np.testing.assert_array_equal(value, getattr(reference, name))
             assert not value.flags.writeable, name
-        for name in ("h", "Mdot"):
+        for name in ("h", "Mdot", "Minv"):
             np.testing.assert_array_equal(
                 getattr(state.terms, name), getattr(reference.terms, name)
             )

@@ -105,6 +105,22 @@ def test_coriolis_matrix_structure(n: int) -> None:
         assert np.linalg.eigvalsh(terms.M)[0] > 0
 
 
+@pytest.mark.parametrize("n", [3, 6, 30])
+def test_inverse_inertia_is_the_inverse_of_M(n: int) -> None:
+    # M⁻¹ comes from Pinocchio's computeMinverse on first access, after the Jacobians
+    # were read from the same data: it must be M's inverse at this q, read-only
+    _, robot = random_chain(n, "y_ccw")
+    for q, dq in random_states(n, seed=6):
+        terms = robot.terms(q, dq)
+        other = robot.terms(-q, dq)  # the shared Pinocchio data now holds another state
+        Minv = terms.Minv
+        assert relative_error(Minv, np.linalg.inv(terms.M)) <= 1e-9
+        np.testing.assert_array_equal(Minv, Minv.T)
+        assert not Minv.flags.writeable
+        assert terms.Minv is Minv
+        assert relative_error(other.Minv @ other.M, np.eye(n)) <= 1e-9
+
+
 def test_kinetic_energy_does_not_depend_on_q1() -> None:
     # the property the whole method rests on: q1 is cyclic, so M(q) ignores q1
     _, robot = random_chain(5, "standard")
