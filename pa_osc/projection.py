@@ -30,10 +30,11 @@ class ProjectedState:
         Jdot: its time derivative J̇x P + Jx Ṗ, (2, N).
         p1: momentum conjugate to q1, A q̇, in [kg·m²/s].
 
-    :func:`project` computes A, P, J and p1 at once and the other fields (Ȧ, A⁺, Ṗ,
-    M̄, c̄, J̇) together on first access, from the same read-only terms: a law that
-    needs only J (PD, eq. 15) does not pay for M̄ and c̄. Every field reads the same
-    either way; constructing the class directly takes all fields.
+    :func:`project` computes P, J and p1 at once, A (a copy of M's first row) on first
+    access, and the other fields (Ȧ, A⁺, Ṗ, M̄, c̄, J̇) together on first access, from
+    the same read-only terms: a law that needs only J (PD, eq. 15) does not pay for M̄
+    and c̄. Every field reads the same either way; constructing the class directly
+    takes all fields.
     """
 
     terms: Terms
@@ -80,16 +81,21 @@ class ProjectedState:
 
     @classmethod
     def _partial(
-        cls, terms: Terms, A: np.ndarray, P: np.ndarray, J: np.ndarray, p1: float, uu: np.ndarray
+        cls, terms: Terms, P: np.ndarray, J: np.ndarray, p1: float, uu: np.ndarray
     ) -> ProjectedState:
         """A state whose remaining fields :meth:`_complete` fills on first access."""
         state = cls.__new__(cls)
-        state.__dict__.update(terms=terms, A=A, P=P, J=J, p1=p1, _uu=uu)
+        state.__dict__.update(terms=terms, P=P, J=J, p1=p1, _uu=uu)
         return state
 
     def __getattr__(self, name: str) -> np.ndarray:
         # called only for attributes not in __dict__: the deferred fields of project()
         fields = self.__dict__
+        if name == "A" and "terms" in fields:
+            A = fields["terms"].M[0:1].copy()  # a copy: it must not alias the terms
+            A.setflags(write=False)
+            fields["A"] = A
+            return A
         if name in _DEFERRED and "_uu" in fields:
             fields.update(_complete(fields["terms"], fields["P"], fields["_uu"]))
             del fields["_uu"]
@@ -141,7 +147,7 @@ def project(terms: Terms) -> ProjectedState:
 
     With u = Aᵀ/‖A‖ the constraint's unit normal, P = I − u uᵀ (exactly symmetric)
     and I − P = u uᵀ; every product is a vector or matrix product (no inverse).
-    A, P, J and p1 are computed here, the rest on first access (see
+    P, J and p1 are computed here, the rest on first access (see
     :class:`ProjectedState`).
     """
     M = terms.M
@@ -150,10 +156,9 @@ def project(terms: Terms) -> ProjectedState:
     uu = u[:, None] * u  # I − P
     P = _identity(a.shape[0]) - uu
     J = terms.Jx.dot(P)
-    A = M[0:1].copy()  # a copy: it must not alias the terms
-    for array in (A, P, J):
-        array.setflags(write=False)
-    return ProjectedState._partial(terms, A, P, J, float(a.dot(terms.dq)), uu)
+    P.setflags(write=False)
+    J.setflags(write=False)
+    return ProjectedState._partial(terms, P, J, float(a.dot(terms.dq)), uu)
 
 
 def _complete(terms: Terms, P: np.ndarray, uu: np.ndarray) -> dict[str, np.ndarray]:

@@ -31,7 +31,7 @@ def _vec2(value: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Reference:
     """The desired end-effector motion at one instant.
 
@@ -44,6 +44,11 @@ class Reference:
     x: np.ndarray
     dx: np.ndarray
     ddx: np.ndarray
+
+    def __init__(self, x: np.ndarray, dx: np.ndarray, ddx: np.ndarray) -> None:
+        # written straight into __dict__: the same frozen instance the generated
+        # __init__ builds through object.__setattr__, field by field, at twice the cost
+        self.__dict__.update(x=x, dx=dx, ddx=ddx)
 
 
 _ZERO2 = np.zeros(2)
@@ -105,6 +110,7 @@ class Sinusoid(Task):
     amplitude: np.ndarray
     omega: float
     phase: float = 0.0
+    _floats: tuple[float, float, float, float] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vec2(self.center, "sinusoid center"))
@@ -114,15 +120,20 @@ class Sinusoid(Task):
                 f"sinusoid omega [rad/s] and phase [rad] must be finite, got {self.omega!r} "
                 f"and {self.phase!r}"
             )
+        # center and amplitude as Python floats, for reference()
+        object.__setattr__(self, "_floats", (*self.center.tolist(), *self.amplitude.tolist()))
 
     def reference(self, t: float) -> Reference:
         """Position, velocity and acceleration of the sinusoid at ``t`` [s]."""
+        # on Python floats: three small arrays built once cost less than six numpy ops
+        cx, cy, ax, ay = self._floats
         w, arg = self.omega, self.omega * t + self.phase
         s, c = math.sin(arg), math.cos(arg)
+        wc, wws = w * c, -w * w * s
         return Reference(
-            self.center + self.amplitude * s,
-            self.amplitude * (w * c),
-            self.amplitude * (-w * w * s),
+            np.array((cx + ax * s, cy + ay * s)),
+            np.array((ax * wc, ay * wc)),
+            np.array((ax * wws, ay * wws)),
         )
 
 

@@ -108,7 +108,7 @@ def test_deferred_fields_are_the_same_however_they_are_reached() -> None:
     copies = [pickle.loads(pickle.dumps(fresh[1])), copy.deepcopy(fresh[2])]
     reference = fresh[0]
     for state in copies:
-        for name in ("Adot", "A_pinv", "Pdot", "Mbar", "cbar", "Jdot"):
+        for name in ("A", "Adot", "A_pinv", "Pdot", "Mbar", "cbar", "Jdot"):
             value = getattr(state, name)
             np.testing.assert_array_equal(value, getattr(reference, name))
             assert not value.flags.writeable, name
