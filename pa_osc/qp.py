@@ -133,6 +133,10 @@ class QPResult:
         dual_residual: ProxQP's dual residual.
         realized: P(Bu − τ_osc) in [N·m], (N,): zero when the law is realized exactly.
         saturated: which torques sit at a limit (within tolerance), (N−1,) bool.
+
+    :meth:`TorqueQP.solve` computes ``realized`` on first access (the control loop does
+    not read it); it reads the same either way. Constructing the class directly takes
+    all fields.
     """
 
     u: np.ndarray
@@ -167,6 +171,16 @@ class QPResult:
             realized=realized,
             saturated=saturated,
         )
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        # called only for attributes not in __dict__: realized, deferred by TorqueQP.solve
+        fields = self.__dict__
+        if name == "realized" and "_realize" in fields:
+            P, B, tau_osc = fields.pop("_realize")
+            realized = P.dot(B.dot(fields["u"]) - tau_osc)
+            fields["realized"] = realized
+            return realized
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
 
     @property
     def realization_error(self) -> float:
@@ -310,23 +324,24 @@ class TorqueQP:
             )
         u = np.maximum(results.x, problem.lower)  # a fresh array, clipped in place
         np.minimum(u, problem.upper, out=u)
-        realized = problem.P.dot(self._B.dot(u) - problem.tau_osc)
         if problem.lower is self.lower and problem.upper is self.upper:
             lower_tol, upper_tol = self._saturation_bounds
         else:
             tol = 10 * self.settings.eps_abs + 1e-12
             lower_tol, upper_tol = problem.lower + tol, problem.upper - tol
         saturated = (u <= lower_tol) | (u >= upper_tol)
-        return QPResult(
+        result = QPResult.__new__(QPResult)  # realized = P(Bu − τ_osc) follows on first access
+        result.__dict__.update(
             u=u,
             status=status,
             status_code=_STATUS_CODES.get(status, -1),
             iterations=int(info.iter),
             primal_residual=float(info.pri_res),
             dual_residual=float(info.dua_res),
-            realized=realized,
             saturated=saturated,
+            _realize=(problem.P, self._B, problem.tau_osc),
         )
+        return result
 
     def __call__(self, P: np.ndarray, tau_osc: np.ndarray) -> QPResult:
         """Build and solve in one call."""

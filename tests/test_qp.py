@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import functools
 import itertools
@@ -67,9 +68,11 @@ def test_exact_mode_without_limits_realizes_p_tau(name: str) -> None:
     for P, tau, B in random_cases(name, seed=2):
         qp = TorqueQP(B.shape[1], *box(B.shape[1], HUGE), QPSettings(mode="exact"))
         result = qp(P, tau)
+        copied = copy.deepcopy(result)  # taken before realized (deferred) is first read
         residual = np.linalg.norm(P @ B @ result.u - P @ tau)
         assert residual <= 1e-9
         np.testing.assert_allclose(result.realized, P @ (B @ result.u - tau), atol=1e-12)
+        np.testing.assert_array_equal(copied.realized, result.realized)
         assert result.realization_error == pytest.approx(residual, abs=1e-12)
         assert result.status == "PROXQP_SOLVED" and result.status_code == 0
         assert not np.any(result.saturated)
