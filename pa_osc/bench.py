@@ -237,8 +237,8 @@ class _Floor:
     """The floor at one state: exactly the library calls one control step makes.
 
     Pinocchio: the calls of :meth:`Robot._pinocchio_pass <pa_osc.model.Robot>`, and
-    ``computeMinverse`` when ``minverse`` is set (the inverse-dynamics law reads
-    :attr:`Terms.Minv <pa_osc.model.Terms>`, which makes that call; PD does not);
+    ``computeMinverse`` when ``minverse`` is set (for a law that reads
+    :attr:`Terms.Minv <pa_osc.model.Terms>`, as the inverse-dynamics law does);
     ProxQP: the ``init`` (first step) or ``update`` with ``update_preconditioner=False``,
     the ``solve`` and the result reads of :meth:`TorqueQP.solve <pa_osc.qp.TorqueQP.solve>`,
     on a solver of its own with the same settings, fed the controller's H and g in the
@@ -339,7 +339,11 @@ class _CaseRun:
             step = controller.step(t, q, dq)
             self.problems.append(builder.build(step.state.P, step.tau_osc))
         self.floor = _Floor(
-            scenario.robot, scenario.qp, builder.lower, builder.upper, minverse=law == "id"
+            scenario.robot,
+            scenario.qp,
+            builder.lower,
+            builder.upper,
+            minverse=scenario.make_law().uses_inverse_inertia,
         )
         self.controller = scenario.make_controller()
         stage_law = scenario.make_law()
@@ -349,7 +353,7 @@ class _CaseRun:
         def stage_split(t: float, q: np.ndarray, dq: np.ndarray) -> tuple[float, ...]:
             # the step's calls one by one, on a pipeline of its own (same warm-start path)
             t0 = perf()
-            terms = robot.terms(q, dq)
+            terms = robot.terms(q, dq, inverse_inertia=stage_law.uses_inverse_inertia)
             t1 = perf()
             state = project(terms)
             t2 = perf()

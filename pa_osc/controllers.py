@@ -11,6 +11,7 @@ import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -48,7 +49,15 @@ def gain_matrix(value: float | list[float] | np.ndarray, name: str = "gain") -> 
 
 
 class Law(ABC):
-    """An operational-space law: projected state + reference → τ_osc (N,) in [N·m]."""
+    """An operational-space law: projected state + reference → τ_osc (N,) in [N·m].
+
+    Attributes:
+        uses_inverse_inertia: the law reads ``state.terms.Minv`` at every step, so the
+            controller has :meth:`Robot.terms <pa_osc.model.Robot.terms>` compute M⁻¹
+            in its pass rather than on first access.
+    """
+
+    uses_inverse_inertia: ClassVar[bool] = False
 
     @abstractmethod
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
@@ -98,7 +107,8 @@ class InverseDynamicsLaw(Law):
     kd: np.ndarray
     secondary: JointRangeObjective | None = None
     kv: float = 0.0
-    _gains: tuple[tuple[float, ...], ...] = field(init=False, repr=False, compare=False)
+    _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    uses_inverse_inertia: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
@@ -128,7 +138,7 @@ class InverseDynamicsLaw(Law):
         """
         terms = state.terms
         C, dq, Jx = terms.C, terms.dq, terms.Jx
-        h = terms.h
+        h = C.dot(dq)  # = terms.h, without the deferred-field lookup
         w = state.P.dot(dq)  # P q̇ (= q̇ along admissible motion)
         JM = Jx.dot(terms.Minv)  # Jx M⁻¹
         (r00, r01), (r10, r11) = JM.dot(Jx.T).tolist()  # Jx M⁻¹ Jxᵀ
@@ -266,6 +276,7 @@ class OperationalSpaceController:
         lower, upper = torque_limits if torque_limits is not None else robot.torque_limits
         self.torque_limits = (np.asarray(lower, float), np.asarray(upper, float))
         self._qp = TorqueQP(robot.n - 1, lower, upper, self.qp_settings)
+        self._inverse_inertia = law.uses_inverse_inertia
         self.last: ControlStep | None = None
 
     def reset(self) -> None:
@@ -277,7 +288,7 @@ class OperationalSpaceController:
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> ControlStep:
         """One control step at time ``t`` [s], state ``q`` [rad], ``dq`` [rad/s]."""
         start = time.perf_counter()
-        state = project(self.robot.terms(q, dq))
+        state = project(self.robot.terms(q, dq, inverse_inertia=self._inverse_inertia))
         ref = self.task.reference(t)
         tau = self.law.tau_osc(state, ref)
         result = self._qp(state.P, tau)

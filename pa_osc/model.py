@@ -44,9 +44,9 @@ class Terms:
         Minv: inverse inertia M⁻¹ in [1/(kg·m²)], (N, N), symmetric.
 
     :meth:`Robot.terms` computes h and Ṁ from C, and M⁻¹ with Pinocchio's
-    ``computeMinverse``, each on first access (a law that needs none of them does not
-    pay for them); they read the same either way. Pickling or copying takes every
-    field, deferred ones included.
+    ``computeMinverse`` (unless asked for it at once), each on first access (a law that
+    needs none of them does not pay for them); they read the same either way. Pickling
+    or copying takes every field, deferred ones included.
     """
 
     q: np.ndarray
@@ -453,12 +453,14 @@ class Robot:
         """The URDF robot name."""
         return str(self.model.name)
 
-    def terms(self, q: np.ndarray, dq: np.ndarray) -> Terms:
-        """M, h, C, Ṁ, x, Jx, J̇x (and M⁻¹ on first access) at (q, q̇), in one Pinocchio pass.
+    def terms(self, q: np.ndarray, dq: np.ndarray, *, inverse_inertia: bool = False) -> Terms:
+        """M, h, C, Ṁ, x, Jx, J̇x and M⁻¹ at (q, q̇), in one Pinocchio pass.
 
         Args:
             q: joint angles in [rad], shape (N,).
             dq: joint velocities in [rad/s], shape (N,).
+            inverse_inertia: compute M⁻¹ now (for a law that reads it) rather than on
+                first access; the value is the same either way.
         """
         q = np.array(q, dtype=float)  # own copies: they are handed out read-only
         dq = np.array(dq, dtype=float)
@@ -467,11 +469,17 @@ class Robot:
         M, C, x, Jx, dJx = self._pinocchio_pass(q, dq)
         for array in (q, dq, M, C, x, Jx, dJx):
             array.setflags(write=False)
-        # h = C q̇, Ṁ = C + Cᵀ and M⁻¹ follow on first access (see Terms)
+        # h = C q̇, Ṁ = C + Cᵀ and (unless computed now) M⁻¹ follow on first access
         terms = Terms.__new__(Terms)
-        terms.__dict__.update(
-            q=q, dq=dq, M=M, C=C, x=x, Jx=Jx, dJx=dJx, _pinocchio=(self.model, self.data)
-        )
+        fields = terms.__dict__
+        fields.update(q=q, dq=dq, M=M, C=C, x=x, Jx=Jx, dJx=dJx)
+        if inverse_inertia:
+            # after the Jacobian reads: computeMinverse runs a pass of its own on the data
+            Minv = pin.computeMinverse(self.model, self.data, q)
+            Minv.setflags(write=False)
+            fields["Minv"] = Minv
+        else:
+            fields["_pinocchio"] = (self.model, self.data)
         return terms
 
     def _pinocchio_pass(

@@ -119,6 +119,7 @@ def test_inverse_inertia_is_the_inverse_of_M(n: int) -> None:
         assert not Minv.flags.writeable
         assert terms.Minv is Minv
         assert relative_error(other.Minv @ other.M, np.eye(n)) <= 1e-9
+        np.testing.assert_array_equal(robot.terms(q, dq, inverse_inertia=True).Minv, Minv)
 
 
 def test_kinetic_energy_does_not_depend_on_q1() -> None:
