@@ -155,10 +155,10 @@ class InverseDynamicsLaw(Law):
         bx, by = JM.dot(h).tolist()  # Jx M⁻¹ h
         djx, djy = terms.dJx.dot(w).tolist()  # J̇x w
         vx, vy = Jx.dot(w).tolist()  # J q̇ = Jx P q̇
-        ex, ey = (ref.x - state.x).tolist()  # e
-        dex, dey = ref.dx.tolist()
-        dex -= vx  # ė = ẋ_d − J q̇
-        dey -= vy
+        (xdx, xdy), (xx, xy) = ref.x.tolist(), terms.x.tolist()
+        ex, ey = xdx - xx, xdy - xy  # e = x_d − x
+        dxdx, dxdy = ref.dx.tolist()
+        dex, dey = dxdx - vx, dxdy - vy  # ė = ẋ_d − J q̇
         ax, ay = ref.ddx.tolist()
         kp00, kp01, kp10, kp11, kd00, kd01, kd10, kd11 = self._gains
         # ẍ_d + Kd ė + Kp e + J M̄⁻¹ c̄ − J̇ q̇
@@ -288,18 +288,21 @@ class OperationalSpaceController:
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> ControlStep:
         """One control step at time ``t`` [s], state ``q`` [rad], ``dq`` [rad/s]."""
         start = time.perf_counter()
-        state = project(self.robot.terms(q, dq, inverse_inertia=self._inverse_inertia))
+        terms = self.robot.terms(q, dq, inverse_inertia=self._inverse_inertia)
+        state = project(terms)
         ref = self.task.reference(t)
         tau = self.law.tau_osc(state, ref)
         result = self._qp(state.P, tau)
-        err = math.hypot(*(ref.x - state.x).tolist())
+        x = terms.x
+        (xdx, xdy), (xx, xy) = ref.x.tolist(), x.tolist()
+        err = math.hypot(xdx - xx, xdy - xy)
         sigma_min = state.sigma_min()
         elapsed = time.perf_counter() - start
         step = ControlStep(
             t=t,
             u=result.u,
             tau_osc=tau,
-            x=state.x,
+            x=x,
             x_des=ref.x,
             err=err,
             sigma_min=sigma_min,

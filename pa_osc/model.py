@@ -241,6 +241,7 @@ class Robot:
         self._validate_chain()
         self.joint_names = tuple(self.model.names[1:])
         self.n = self.model.nv
+        self._shape = (self.n,)
         self.passive_joint = self._find_passive_joint(passive_joint)
         self.ee_frame = self._find_ee_frame(ee_frame)
         self._ee_id = self.model.getFrameId(self.ee_frame)
@@ -464,7 +465,7 @@ class Robot:
         """
         q = np.array(q, dtype=float)  # own copies: they are handed out read-only
         dq = np.array(dq, dtype=float)
-        if q.shape != (self.n,) or dq.shape != (self.n,):
+        if q.shape != self._shape or dq.shape != self._shape:
             raise ValueError(f"q and dq must have shape ({self.n},), got {q.shape} and {dq.shape}")
         M, C, x, Jx, dJx = self._pinocchio_pass(q, dq)
         for array in (q, dq, M, C, x, Jx, dJx):

@@ -266,15 +266,7 @@ class TorqueQP:
         else:
             H = BtPB.copy()
             g = np.negative(BtPtau, out=BtPtau)
-        return TorqueQPProblem(
-            H=H,
-            g=g,
-            lower=self.lower,
-            upper=self.upper,
-            tau_osc=tau_osc,
-            P=P,
-            mode=self.settings.mode,
-        )
+        return TorqueQPProblem(H, g, self.lower, self.upper, tau_osc, P, self.settings.mode)
 
     def solve(self, problem: TorqueQPProblem) -> QPResult:
         """Solve ``problem`` with ProxQP, warm-started from the previous solve.
