@@ -213,7 +213,10 @@ class TorqueQP:
         self._solver_lower, self._solver_upper = self.lower, self.upper
         self._B = np.vstack([np.zeros((1, n_active)), np.eye(n_active)])
         self._eye = np.eye(n_active)
-        self._two_r = 2.0 * self.settings.r
+        # ±2r as 0-d arrays: numpy multiplies an array by a 0-d array faster than by a
+        # Python float (no scalar conversion), with the same IEEE product
+        self._two_r = np.array(2.0 * self.settings.r)
+        self._minus_two_r = np.array(-2.0 * self.settings.r)
         tol = 10 * self.settings.eps_abs + 1e-12
         self._saturation_bounds = (self.lower + tol, self.upper - tol)
 
@@ -262,7 +265,7 @@ class TorqueQP:
             H = self._two_r * BtPB
             H += self._eye
             g = BtPtau
-            g *= -self._two_r
+            g *= self._minus_two_r
         else:
             H = BtPB.copy()
             g = np.negative(BtPtau, out=BtPtau)
