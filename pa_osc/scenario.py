@@ -34,7 +34,13 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.controllers import InverseDynamicsLaw, Law, OperationalSpaceController, PDLaw
+from pa_osc.controllers import (
+    InverseDynamicsLaw,
+    Law,
+    OperationalSpaceController,
+    PDLaw,
+    gain_matrix,
+)
 from pa_osc.description import check_keys, load_yaml_mapping
 from pa_osc.errors import ConfigError
 from pa_osc.model import Robot
@@ -350,8 +356,6 @@ class Scenario:
             changes["torque_limits"] = (-limit, limit)
         for key in ("kp", "kd"):
             if key in changes:
-                from pa_osc.controllers import gain_matrix
-
                 changes[key] = gain_matrix(changes[key], key)
         unknown = [k for k in changes if k not in {f.name for f in dataclasses.fields(self)}]
         if unknown:
@@ -370,8 +374,6 @@ class Scenario:
         cls, data: Mapping[str, Any], *, base_dir: Path | None = None, source: str = "scenario"
     ) -> Scenario:
         """Validate a parsed scenario mapping (see the module docstring)."""
-        from pa_osc.controllers import gain_matrix
-
         check_keys(data, required=_SCENARIO_REQUIRED, optional=_SCENARIO_OPTIONAL, where=source)
         robot_path = Path(str(data["robot"]))
         if not robot_path.is_absolute() and base_dir is not None:
