@@ -1,14 +1,14 @@
 """pa_osc: operational-space control of planar PA^(N-1) underactuated manipulators.
 
 The modelling layer (:class:`Robot`, :func:`project`) follows Chu et al., ICRA 2021,
-with the corrections recorded in DESIGN.md. Nothing heavy runs at import time.
+with the corrections recorded in docs/mathematics.md. Nothing heavy runs at import time.
 """
 
-from pa_osc.description import RobotConfig
+from pa_osc.config.robot import Robot, RobotConfig
+from pa_osc.config.scenario import Scenario
+from pa_osc.core.model import Terms
+from pa_osc.core.projection import ProjectedState, project
 from pa_osc.errors import ConfigError, ModelError, PaOscError, QPError, RolloutError, TargetError
-from pa_osc.model import Robot, Terms
-from pa_osc.projection import ProjectedState, project
-from pa_osc.scenario import Scenario
 from pa_osc.simulation import Plant, Rollout, simulate
 
 __version__ = "0.1.0"

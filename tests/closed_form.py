@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pa_osc.description import LinkParams, RobotConfig
+from pa_osc.config.robot import LinkParams, RobotConfig
 
 
 def direction(convention: str, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:

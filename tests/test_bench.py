@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pa_osc import bench
 from pa_osc.cli import main
+from pa_osc.tools import bench
 
 CASE_KEYS = {
     "n",

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from pa_osc.scenario import Scenario
+from pa_osc.config.scenario import Scenario
 from pa_osc.simulation.rollout import Rollout
 from pa_osc.simulation.simulate import simulate
 from pa_osc.viz import serve_replay, write_replay_html

@@ -12,7 +12,7 @@ import pytest
 
 from pa_osc import Rollout
 from pa_osc.cli import main
-from pa_osc.paper import CaseResult, format_comparison, run_cases
+from pa_osc.tools.paper import CaseResult, format_comparison, run_cases
 
 REPO = Path(__file__).resolve().parents[1]
 SCENARIOS = REPO / "configs" / "scenarios"

@@ -9,14 +9,10 @@ import numpy as np
 import pytest
 
 from pa_osc import ConfigError, Robot, project
-from pa_osc.controllers import (
-    InverseDynamicsLaw,
-    OperationalSpaceController,
-    PDLaw,
-    gain_matrix,
-)
-from pa_osc.qp import QPSettings
-from pa_osc.tasks import JointRangeObjective, Reference, SetPoint, Sinusoid
+from pa_osc.core.controller import OperationalSpaceController
+from pa_osc.core.laws import InverseDynamicsLaw, PDLaw, gain_matrix
+from pa_osc.core.qp import QPSettings
+from pa_osc.core.tasks import JointRangeObjective, Reference, SetPoint, Sinusoid
 
 ROOT = Path(__file__).resolve().parent.parent
 KP = np.array([[40.0, 5.0], [5.0, 25.0]])  # symmetric, not diagonal: catches transposes

@@ -14,13 +14,9 @@ import yaml
 import yourdfpy
 
 from pa_osc import Robot, RobotConfig
-from pa_osc.description import (
-    LinkParams,
-    atomic_write_bytes,
-    atomic_write_text,
-    render_urdf,
-    write_urdf,
-)
+from pa_osc.config.io import atomic_write_bytes, atomic_write_text
+from pa_osc.config.robot import LinkParams
+from pa_osc.config.urdf import render_urdf, write_urdf
 
 # (file, N, convention) as the configs are documented (DESIGN §7–8)
 SHIPPED = [

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
+from pa_osc.config.rig import load_rig
 from pa_osc.errors import ConfigError
-from pa_osc.hardware.config import load_rig
 
 ROOT = Path(__file__).resolve().parents[1]
 RIG = ROOT / "configs" / "rigs" / "pa2_rig.yaml"

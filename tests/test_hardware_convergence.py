@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from pa_osc.hardware.config import RigConfig, load_rig
+from pa_osc.config.rig import RigConfig, load_rig
 from pa_osc.hardware.runner import open_session
 
 pytest.importorskip("can")

@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pa_osc.config.rig import RigConfig, load_rig
 from pa_osc.hardware import vesc
-from pa_osc.hardware.config import RigConfig, load_rig
 from pa_osc.hardware.emulator import RigTwin
 from pa_osc.simulation import Plant
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pa_osc.hardware.config import EncoderSpec, MotorSpec
+from pa_osc.config.rig import EncoderSpec, MotorSpec
 from pa_osc.hardware.mapping import (
     CurrentCommand,
     TurnTracker,

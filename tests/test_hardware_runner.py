@@ -16,10 +16,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from pa_osc.config.rig import RigConfig, load_rig
 from pa_osc.errors import QPError
 from pa_osc.hardware import vesc
 from pa_osc.hardware.clock import Clock
-from pa_osc.hardware.config import RigConfig, load_rig
 from pa_osc.hardware.runner import RigRunner, RigSession, open_session
 from pa_osc.hardware.transport import VescBus
 from pa_osc.simulation import Rollout

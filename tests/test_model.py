@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from pa_osc import Robot, Terms
-from pa_osc.description import CONVENTIONS
+from pa_osc.config.robot import CONVENTIONS
 
 from closed_form import ChainParams
 

@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from pa_osc import ProjectedState, Robot, project
-from pa_osc.description import CONVENTIONS
+from pa_osc.config.robot import CONVENTIONS
 
 from closed_form import ChainParams
 

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 from pa_osc import ConfigError, QPError, Robot, project
-from pa_osc.controllers import InverseDynamicsLaw, OperationalSpaceController, PDLaw
-from pa_osc.qp import QPSettings, TorqueQP, TorqueQPProblem
-from pa_osc.tasks import JointRangeObjective, SetPoint
+from pa_osc.core.controller import OperationalSpaceController
+from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
+from pa_osc.core.qp import QPSettings, TorqueQP, TorqueQPProblem
+from pa_osc.core.tasks import JointRangeObjective, SetPoint
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = {

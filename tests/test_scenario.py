@@ -12,9 +12,10 @@ import pytest
 import yaml
 
 from pa_osc import ConfigError, Robot, Scenario
-from pa_osc.controllers import InverseDynamicsLaw, OperationalSpaceController, PDLaw
-from pa_osc.scenario import parse_angle
-from pa_osc.tasks import JointRangeObjective, SetPoint, Sinusoid
+from pa_osc.config.scenario import parse_angle
+from pa_osc.core.controller import OperationalSpaceController
+from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
+from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted((ROOT / "configs/scenarios").glob("*.yaml"))

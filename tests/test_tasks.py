@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from pa_osc import ConfigError, Robot, RobotConfig, Scenario, TargetError
-from pa_osc.description import LinkParams
-from pa_osc.tasks import SetPoint, Sinusoid, Waypoints, check_reachable
+from pa_osc.config.robot import LinkParams
+from pa_osc.core.tasks import SetPoint, Sinusoid, Waypoints, check_reachable
 
 ROOT = Path(__file__).resolve().parent.parent
 FD_STEP = 1e-5  # [s]

@@ -13,7 +13,8 @@ import pytest
 import yaml
 
 from pa_osc import ConfigError, ModelError, PaOscError, Robot, RobotConfig
-from pa_osc.description import LinkParams, render_urdf
+from pa_osc.config.robot import LinkParams
+from pa_osc.config.urdf import render_urdf
 
 ROD: dict[str, Any] = {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia": 0.08}
 

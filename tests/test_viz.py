@@ -22,8 +22,8 @@ pytest.importorskip("meshcat")
 import umsgpack
 
 from pa_osc.cli import main as cli_main
+from pa_osc.config.robot import Robot
 from pa_osc.errors import ConfigError, RolloutError
-from pa_osc.model import Robot
 from pa_osc.simulation import Plant, RolloutBuffer
 from pa_osc.simulation.rollout import Rollout
 from pa_osc.viz import (

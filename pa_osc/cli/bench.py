@@ -56,9 +56,9 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Measure, print the tables, optionally write the JSON."""
-    from pa_osc import bench
-    from pa_osc.description import atomic_write_text
+    from pa_osc.config.io import atomic_write_text
     from pa_osc.errors import ConfigError
+    from pa_osc.tools import bench
 
     try:
         sizes = tuple(int(item) for item in str(args.sizes).split(",") if item.strip())

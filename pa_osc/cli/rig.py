@@ -144,7 +144,7 @@ def register(subparsers: Any) -> None:
 
 
 def _load(args: argparse.Namespace) -> Any:
-    from pa_osc.hardware.config import load_rig
+    from pa_osc.config.rig import load_rig
 
     return load_rig(args.config)
 

@@ -6,8 +6,6 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-DEFAULT_SCENARIO_DIR = Path("configs/scenarios")
-
 
 def register(subparsers: Any) -> None:
     """Add the ``simulate`` and ``paper`` subcommands."""
@@ -17,7 +15,10 @@ def register(subparsers: Any) -> None:
         description="Simulate SCENARIO.yaml in closed loop against the original dynamics "
         "(ABA, RK4, zero-order hold) and print a summary.",
     )
-    parser.add_argument("scenario", type=Path, help="scenario YAML (configs/scenarios/*.yaml)")
+    parser.add_argument(
+        "scenario",
+        help="scenario YAML, or the name of a shipped one (e.g. pa2_stabilization)",
+    )
     parser.add_argument("--out", type=Path, help="save the rollout here (.npz)")
     parser.add_argument("--plot", type=Path, help="write the paper-style figure here (.png)")
     parser.add_argument("--duration", type=float, help="override the duration [s]")
@@ -35,7 +36,10 @@ def register(subparsers: Any) -> None:
         "exact-realization variant, and print a Markdown table next to the published figures.",
     )
     paper.add_argument(
-        "--scenarios", type=Path, default=DEFAULT_SCENARIO_DIR, help="scenario folder"
+        "--scenarios",
+        type=Path,
+        default=None,
+        help="scenario folder (default: the shipped reference scenarios)",
     )
     paper.add_argument(
         "--variants",
@@ -88,10 +92,11 @@ def run_simulate(args: argparse.Namespace) -> int:
     import sys
     import warnings
 
-    from pa_osc.scenario import Scenario
+    from pa_osc.config.reference import resolve
+    from pa_osc.config.scenario import Scenario
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
-    scenario = Scenario.from_yaml(args.scenario)
+    scenario = Scenario.from_yaml(resolve(args.scenario, "scenarios"))
     overrides: dict[str, Any] = {}
     if args.duration is not None:
         overrides["duration"] = args.duration
@@ -125,16 +130,18 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 def run_paper(args: argparse.Namespace) -> int:
     """Run the four cases in each variant and print the table."""
-    from pa_osc.paper import CASES, format_comparison, format_table, run_cases
+    from pa_osc.config.reference import reference_dir
+    from pa_osc.tools.paper import CASES, format_comparison, format_table, run_cases
 
+    scenarios = args.scenarios if args.scenarios is not None else reference_dir("scenarios")
     suffixes = [s.strip() for s in args.variants.split(",")]
     names = [
         f"{case}{suffix}"
         for case in CASES
         for suffix in suffixes
-        if suffix == "" or (args.scenarios / f"{case}{suffix}.yaml").is_file()
+        if suffix == "" or (scenarios / f"{case}{suffix}.yaml").is_file()
     ]
-    results = run_cases(args.scenarios, names, workers=args.workers, out_dir=args.out)
+    results = run_cases(scenarios, names, workers=args.workers, out_dir=args.out)
     print(format_comparison(results))
     print()
     print(format_table(results))

@@ -33,8 +33,9 @@ def run(args: argparse.Namespace) -> int:
     """Render the URDF, validate it by loading it, write it, print the summary."""
     import sys
 
-    from pa_osc.description import RobotConfig, atomic_write_text, render_urdf
-    from pa_osc.model import Robot
+    from pa_osc.config.io import atomic_write_text
+    from pa_osc.config.robot import Robot, RobotConfig
+    from pa_osc.config.urdf import render_urdf
 
     if args.config is not None:
         config = RobotConfig.from_yaml(args.config)

@@ -34,9 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from pa_osc.config.rig import EmulatorSpec, MotorSpec, RigConfig
 from pa_osc.hardware import vesc
 from pa_osc.hardware.clock import Clock
-from pa_osc.hardware.config import EmulatorSpec, MotorSpec, RigConfig
 from pa_osc.hardware.mapping import (
     counts_from_angle,
     erpm_from_joint_velocity,

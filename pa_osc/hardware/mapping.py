@@ -24,7 +24,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pa_osc.hardware.config import EncoderSpec, MotorSpec
+from pa_osc.config.rig import EncoderSpec, MotorSpec
 
 __all__ = [
     "CurrentCommand",

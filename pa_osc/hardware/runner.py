@@ -30,9 +30,9 @@ from typing import Any
 
 import numpy as np
 
+from pa_osc.config.rig import EmulatorSpec, RigConfig
 from pa_osc.errors import PaOscError, QPError
 from pa_osc.hardware.clock import Clock, SteppedClock, WallClock
-from pa_osc.hardware.config import EmulatorSpec, RigConfig
 from pa_osc.hardware.encoders import BusEncoders, EmulatedEncoders, EncoderSource, SpiAS5047D
 from pa_osc.hardware.errors import RigError, RigFault
 from pa_osc.hardware.mapping import CurrentCommand, TurnTracker, VelocityFilter
@@ -141,7 +141,7 @@ def check_target(config: RigConfig, target: Sequence[float]) -> None:
     Raises:
         TargetError: naming the target and the annulus.
     """
-    from pa_osc.tasks import SetPoint, check_reachable
+    from pa_osc.core.tasks import SetPoint, check_reachable
 
     check_reachable(SetPoint(np.asarray(target, dtype=float)), config.robot.reach(), 0.0)
 
@@ -180,9 +180,10 @@ class RigRunner:
     # ------------------------------------------------------------- controller
     def make_controller(self, target: Sequence[float]) -> Any:
         """The PD law (eq. 15) + torque QP with the rig's gains and torque envelope."""
-        from pa_osc.controllers import OperationalSpaceController, PDLaw
-        from pa_osc.qp import QPSettings
-        from pa_osc.tasks import SetPoint
+        from pa_osc.core.controller import OperationalSpaceController
+        from pa_osc.core.laws import PDLaw
+        from pa_osc.core.qp import QPSettings
+        from pa_osc.core.tasks import SetPoint
 
         spec = self.config.controller
         task = SetPoint(np.asarray(target, dtype=float))

@@ -14,9 +14,9 @@ from typing import Any
 
 import numpy as np
 
+from pa_osc.config.rig import MotorSpec
 from pa_osc.hardware import vesc
 from pa_osc.hardware.clock import Clock
-from pa_osc.hardware.config import MotorSpec
 from pa_osc.hardware.errors import RigError
 
 __all__ = ["MotorState", "VescBus", "open_bus"]

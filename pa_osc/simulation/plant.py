@@ -7,8 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from pa_osc.config.robot import Robot
 from pa_osc.errors import ConfigError
-from pa_osc.model import Robot
 
 __all__ = ["Friction", "Plant"]
 

@@ -146,7 +146,7 @@ class Rollout:
     # --------------------------------------------------------------------- I/O
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the rollout to ``path`` (``.npz``) atomically; return the path."""
-        from pa_osc.description import atomic_write_bytes
+        from pa_osc.config.io import atomic_write_bytes
 
         arrays: dict[str, np.ndarray] = {name: getattr(self, name) for name in CHANNELS}
         for name, value in self.extra.items():

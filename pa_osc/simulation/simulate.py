@@ -13,8 +13,8 @@ from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 if TYPE_CHECKING:
-    from pa_osc.controllers import ControlStep
-    from pa_osc.scenario import Scenario
+    from pa_osc.config.scenario import Scenario
+    from pa_osc.core.controller import ControlStep
 
 __all__ = ["SingularityWarning", "simulate", "singular_stall"]
 

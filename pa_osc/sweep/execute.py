@@ -17,9 +17,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from pa_osc.config.sweep import SweepSpec
 from pa_osc.errors import ConfigError
 from pa_osc.sweep.results import ResultStore
-from pa_osc.sweep.spec import SweepSpec
 from pa_osc.sweep.worker import columns, failed_row, run_row
 
 __all__ = ["POOL_CONTEXT", "SweepSummary", "run_sweep"]

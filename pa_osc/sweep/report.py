@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.description import atomic_write_bytes, atomic_write_text
+from pa_osc.config.io import atomic_write_bytes, atomic_write_text
 
 __all__ = ["group_columns", "summary_table", "write_report"]
 

@@ -21,7 +21,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from pa_osc.description import atomic_write_bytes, atomic_write_text
+from pa_osc.config.io import atomic_write_bytes, atomic_write_text
 from pa_osc.errors import ConfigError, PaOscError
 
 __all__ = ["FORMAT", "ResultStore", "load_results"]

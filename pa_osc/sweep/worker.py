@@ -23,11 +23,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pa_osc.sweep.spec import MISMATCH_AXES, SweepSpec
+from pa_osc.config.sweep import MISMATCH_AXES, SweepSpec
 
 if TYPE_CHECKING:
-    from pa_osc.model import Robot
-    from pa_osc.scenario import Scenario
+    from pa_osc.config.robot import Robot
+    from pa_osc.config.scenario import Scenario
     from pa_osc.simulation import Plant, Rollout
 
 __all__ = ["columns", "failed_row", "rollout_metrics", "run_row", "settle_time"]
@@ -147,7 +147,7 @@ class _Prepared:
     robots: dict[str, Robot] = field(default_factory=dict)
 
     def robot(self, convention: str) -> Robot:
-        from pa_osc.model import Robot
+        from pa_osc.config.robot import Robot
 
         if convention not in self.robots:
             config = self.base.robot.config
@@ -168,8 +168,8 @@ def _prepare(payload: Mapping[str, Any]) -> _Prepared:
         return _CACHE[key]
     import yaml
 
-    from pa_osc.description import atomic_write_text
-    from pa_osc.scenario import Scenario
+    from pa_osc.config.io import atomic_write_text
+    from pa_osc.config.scenario import Scenario
 
     # the scenario loader wants a robot file: write the shipped robot config locally
     robot_text = yaml.safe_dump(dict(spec.robot), sort_keys=False)
@@ -188,8 +188,8 @@ def _prepare(payload: Mapping[str, Any]) -> _Prepared:
 
 
 def _build(prepared: _Prepared, values: Mapping[str, Any]) -> tuple[Scenario, Plant]:
-    from pa_osc.description import LinkParams, render_urdf
-    from pa_osc.model import Robot
+    from pa_osc.config.robot import LinkParams, Robot
+    from pa_osc.config.urdf import render_urdf
     from pa_osc.simulation import Friction, Plant
 
     base = prepared.base

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 from pa_osc.viz.meshcat_scene import ReplayScene, build_replay_scene, require_meshcat
 
 if TYPE_CHECKING:
-    from pa_osc.model import Robot
+    from pa_osc.config.robot import Robot
     from pa_osc.simulation.rollout import Rollout
 
 __all__ = ["page_html", "replay_html", "show_replay", "viewer_js_path", "write_replay_html"]
@@ -150,7 +150,7 @@ def write_replay_html(
     Returns:
         The path written.
     """
-    from pa_osc.description import atomic_write_text
+    from pa_osc.config.io import atomic_write_text
 
     return atomic_write_text(path, replay_html(rollout, fps=fps, speed=speed, robot=robot))
 

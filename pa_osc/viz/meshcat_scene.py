@@ -36,7 +36,7 @@ import numpy as np
 from pa_osc.errors import ConfigError, RolloutError
 
 if TYPE_CHECKING:
-    from pa_osc.model import Robot
+    from pa_osc.config.robot import Robot
     from pa_osc.simulation.rollout import Rollout
 
 __all__ = [
@@ -204,7 +204,7 @@ class ReplayScene:
 def _robot_for(rollout: Rollout, robot: Robot | None) -> Robot:
     if robot is not None:
         return robot
-    from pa_osc.model import Robot
+    from pa_osc.config.robot import Robot
 
     urdf = rollout.meta.get("robot_urdf")
     if not urdf:

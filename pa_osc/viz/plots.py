@@ -84,7 +84,7 @@ def _save_figure(fig: Any, path: str | os.PathLike[str]) -> None:
     import io
     from pathlib import Path
 
-    from pa_osc.description import atomic_write_bytes
+    from pa_osc.config.io import atomic_write_bytes
 
     suffix = Path(path).suffix.lstrip(".").lower() or "png"
     buffer = io.BytesIO()

@@ -26,7 +26,7 @@ from pa_osc.viz.meshcat_scene import ReplayScene, build_replay_scene
 if TYPE_CHECKING:
     from types import TracebackType
 
-    from pa_osc.model import Robot
+    from pa_osc.config.robot import Robot
     from pa_osc.simulation.rollout import Rollout
 
 __all__ = ["ReplayServer", "serve_replay"]

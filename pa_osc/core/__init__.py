@@ -1,0 +1,49 @@
+"""The control core: model, projection, tasks, laws, torque QP and the controller.
+
+Pure computation on Pinocchio and ProxQP: no YAML, no files or paths, no argparse and
+no optional dependency. Everything above it (configs, simulation, hardware, viewer,
+command line) imports from here; nothing here imports from above.
+"""
+
+from pa_osc.core.controller import ControlStep, OperationalSpaceController
+from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw, gain_matrix
+from pa_osc.core.model import RobotModel, Terms, Transmission
+from pa_osc.core.projection import ProjectedState, project
+from pa_osc.core.qp import QP_MODES, QPResult, QPSettings, TorqueQP, TorqueQPProblem
+from pa_osc.core.tasks import (
+    CallableTask,
+    JointRangeObjective,
+    Reference,
+    SetPoint,
+    Sinusoid,
+    Task,
+    Waypoints,
+    check_reachable,
+)
+
+__all__ = [
+    "QP_MODES",
+    "CallableTask",
+    "ControlStep",
+    "InverseDynamicsLaw",
+    "JointRangeObjective",
+    "Law",
+    "OperationalSpaceController",
+    "PDLaw",
+    "ProjectedState",
+    "QPResult",
+    "QPSettings",
+    "Reference",
+    "RobotModel",
+    "SetPoint",
+    "Sinusoid",
+    "Task",
+    "Terms",
+    "TorqueQP",
+    "TorqueQPProblem",
+    "Transmission",
+    "Waypoints",
+    "check_reachable",
+    "gain_matrix",
+    "project",
+]

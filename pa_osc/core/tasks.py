@@ -1,0 +1,275 @@
+"""Task references x_d(t), ẋ_d(t), ẍ_d(t) and secondary objectives (paper eq. 23)."""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pa_osc.errors import ConfigError, TargetError
+
+__all__ = [
+    "CallableTask",
+    "JointRangeObjective",
+    "Reference",
+    "SetPoint",
+    "Sinusoid",
+    "Task",
+    "Waypoints",
+    "check_reachable",
+]
+
+
+def _vec2(value: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
+    array = np.asarray(value, dtype=float).reshape(-1)
+    if array.shape != (2,) or not np.all(np.isfinite(array)):
+        raise ConfigError(f"{name} must be two finite numbers (x, y) in [m], got {value!r}")
+    array.flags.writeable = False
+    return array
+
+
+@dataclass(frozen=True, init=False)
+class Reference:
+    """The desired end-effector motion at one instant.
+
+    Attributes:
+        x: position x_d in [m], (2,).
+        dx: velocity ẋ_d in [m/s], (2,).
+        ddx: acceleration ẍ_d in [m/s²], (2,).
+    """
+
+    x: np.ndarray
+    dx: np.ndarray
+    ddx: np.ndarray
+
+    def __init__(self, x: np.ndarray, dx: np.ndarray, ddx: np.ndarray) -> None:
+        # written straight into __dict__: the same frozen instance the generated
+        # __init__ builds through object.__setattr__, field by field, at twice the cost
+        self.__dict__.update(x=x, dx=dx, ddx=ddx)
+
+
+_ZERO2 = np.zeros(2)
+_ZERO2.flags.writeable = False
+
+
+class Task(ABC):
+    """An end-effector reference; subclasses define :meth:`reference`."""
+
+    @abstractmethod
+    def reference(self, t: float) -> Reference:
+        """x_d, ẋ_d, ẍ_d at time ``t`` [s]."""
+
+    @property
+    def is_setpoint(self) -> bool:
+        """True for a constant target (a stabilization task)."""
+        return False
+
+    def sample_positions(self, duration: float, count: int = 200) -> np.ndarray:
+        """x_d at ``count`` instants over [0, duration] in [m], (count, 2)."""
+        return np.array([self.reference(t).x for t in np.linspace(0.0, duration, count)])
+
+
+@dataclass(frozen=True)
+class SetPoint(Task):
+    """A constant target: x_d = target, ẋ_d = ẍ_d = 0 (stabilization).
+
+    Attributes:
+        target: (x, y) in [m] in the base frame.
+    """
+
+    target: np.ndarray
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "target", _vec2(self.target, "set-point target"))
+
+    def reference(self, t: float) -> Reference:
+        """The constant target."""
+        return Reference(self.target, _ZERO2, _ZERO2)
+
+    @property
+    def is_setpoint(self) -> bool:
+        """Always True."""
+        return True
+
+
+@dataclass(frozen=True)
+class Sinusoid(Task):
+    """x_d(t) = center + amplitude ⊙ sin(ω t + φ), per axis (the paper's tracking tasks).
+
+    Attributes:
+        center: offset in [m], (2,).
+        amplitude: per-axis amplitude in [m], (2,).
+        omega: angular frequency ω in [rad/s].
+        phase: phase φ in [rad].
+    """
+
+    center: np.ndarray
+    amplitude: np.ndarray
+    omega: float
+    phase: float = 0.0
+    _floats: tuple[float, float, float, float] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vec2(self.center, "sinusoid center"))
+        object.__setattr__(self, "amplitude", _vec2(self.amplitude, "sinusoid amplitude"))
+        if not (math.isfinite(self.omega) and math.isfinite(self.phase)):
+            raise ConfigError(
+                f"sinusoid omega [rad/s] and phase [rad] must be finite, got {self.omega!r} "
+                f"and {self.phase!r}"
+            )
+        # center and amplitude as Python floats, for reference()
+        object.__setattr__(self, "_floats", (*self.center.tolist(), *self.amplitude.tolist()))
+
+    def reference(self, t: float) -> Reference:
+        """Position, velocity and acceleration of the sinusoid at ``t`` [s]."""
+        # on Python floats: three small arrays built once cost less than six numpy ops
+        cx, cy, ax, ay = self._floats
+        w, arg = self.omega, self.omega * t + self.phase
+        s, c = math.sin(arg), math.cos(arg)
+        wc, wws = w * c, -w * w * s
+        return Reference(
+            np.array((cx + ax * s, cy + ay * s)),
+            np.array((ax * wc, ay * wc)),
+            np.array((ax * wws, ay * wws)),
+        )
+
+
+@dataclass(frozen=True)
+class Waypoints(Task):
+    """Minimum-jerk segments through waypoints, at rest at each one, held after the last.
+
+    Attributes:
+        times: strictly increasing arrival times in [s], (K,), the first usually 0.
+        points: positions in [m], (K, 2).
+    """
+
+    times: np.ndarray
+    points: np.ndarray
+
+    def __post_init__(self) -> None:
+        times = np.array(self.times, dtype=float).reshape(-1)  # copies: the task is frozen
+        points = np.array(self.points, dtype=float)
+        if points.ndim != 2 or points.shape[1] != 2 or points.shape[0] != times.shape[0]:
+            raise ConfigError("waypoints need K times and K (x, y) points")
+        if times.shape[0] < 1 or np.any(np.diff(times) <= 0):
+            raise ConfigError(f"waypoint times must be strictly increasing, got {times.tolist()}")
+        if not (np.all(np.isfinite(times)) and np.all(np.isfinite(points))):
+            raise ConfigError("waypoint times [s] and points [m] must be finite numbers")
+        times.flags.writeable = False
+        points.flags.writeable = False
+        object.__setattr__(self, "times", times)
+        object.__setattr__(self, "points", points)
+
+    def reference(self, t: float) -> Reference:
+        """Minimum-jerk interpolation between the surrounding waypoints."""
+        times, points = self.times, self.points
+        if t <= times[0]:
+            return Reference(points[0].copy(), _ZERO2, _ZERO2)
+        if t >= times[-1]:
+            return Reference(points[-1].copy(), _ZERO2, _ZERO2)
+        k = int(np.searchsorted(times, t, side="right")) - 1
+        span = times[k + 1] - times[k]
+        s = (t - times[k]) / span
+        delta = points[k + 1] - points[k]
+        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
+        dblend = (30 * s**2 - 60 * s**3 + 30 * s**4) / span
+        ddblend = (60 * s - 180 * s**2 + 120 * s**3) / span**2
+        return Reference(points[k] + blend * delta, dblend * delta, ddblend * delta)
+
+
+@dataclass(frozen=True)
+class CallableTask(Task):
+    """A user function ``t -> (x_d, ẋ_d, ẍ_d)``, each (2,) in [m], [m/s], [m/s²]."""
+
+    function: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+    def reference(self, t: float) -> Reference:
+        """Whatever the function returns, as arrays."""
+        x, dx, ddx = self.function(t)
+        return Reference(np.asarray(x, float), np.asarray(dx, float), np.asarray(ddx, float))
+
+
+def check_reachable(
+    task: Task, reach: tuple[float, float], duration: float, *, margin: float = 1e-9
+) -> None:
+    """Refuse a task whose positions leave the workspace annulus.
+
+    Args:
+        task: the reference.
+        reach: (inner, outer) radius of the annulus in [m] (``Robot.reach()``).
+        duration: the run's length in [s].
+
+    Raises:
+        TargetError: naming the first unreachable point and the annulus.
+    """
+    inner, outer = reach
+    for t, point in zip(
+        np.linspace(0.0, duration, 200), task.sample_positions(duration), strict=True
+    ):
+        radius = float(np.linalg.norm(point))
+        if radius > outer + margin or radius < inner - margin:
+            raise TargetError(
+                f"the target ({point[0]:.4g}, {point[1]:.4g}) m at t = {t:.3g} s is "
+                f"{radius:.4g} m from joint 1, outside the reachable annulus "
+                f"{inner:.4g} m ≤ |x| ≤ {outer:.4g} m; move the target inside it"
+            )
+
+
+@dataclass(frozen=True)
+class JointRangeObjective:
+    """H(q) = 1/(2n) Σ_{i∈S} ((q_i − q̄_i)/(q_M,i − q_m,i))², q̄ the mid-range (paper eq. 23).
+
+    Attributes:
+        joints: 0-based indices S of the joints kept in range.
+        lower: q_m,i per joint in S in [rad].
+        upper: q_M,i per joint in S in [rad].
+        k0: gain k0 > 0 of q̇0 = −k0 ∇H.
+    """
+
+    joints: tuple[int, ...]
+    lower: tuple[float, ...]
+    upper: tuple[float, ...]
+    k0: float = 1.0
+    _weights: np.ndarray = field(init=False, repr=False, compare=False)
+    _mid: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not self.joints:
+            raise ConfigError("joint-range objective needs at least one joint")
+        if not (len(self.lower) == len(self.upper) == len(self.joints)):
+            raise ConfigError("joint-range objective: give one lower and upper bound per joint")
+        lower = np.asarray(self.lower, float)
+        upper = np.asarray(self.upper, float)
+        if np.any(upper <= lower):
+            raise ConfigError(
+                f"joint-range objective: every upper bound must exceed its lower bound, "
+                f"got lower {lower.tolist()} and upper {upper.tolist()}"
+            )
+        if not self.k0 > 0:
+            raise ConfigError(f"joint-range objective: k0 must be > 0, got {self.k0}")
+        object.__setattr__(self, "_weights", 1.0 / (len(self.joints) * (upper - lower) ** 2))
+        object.__setattr__(self, "_mid", 0.5 * (upper + lower))
+
+    def value(self, q: np.ndarray) -> float:
+        """H(q) (dimensionless)."""
+        d = np.asarray(q)[list(self.joints)] - self._mid
+        return 0.5 * float(np.sum(self._weights * d * d))
+
+    def gradient(self, q: np.ndarray) -> np.ndarray:
+        """∇H(q) in [1/rad], (N,)."""
+        grad = np.zeros(len(q))
+        grad[list(self.joints)] = self._weights * (np.asarray(q)[list(self.joints)] - self._mid)
+        return grad
+
+    def hessian_diagonal(self, n: int) -> np.ndarray:
+        """Diagonal of ∇²H (constant: H is quadratic), (N,)."""
+        diag = np.zeros(n)
+        diag[list(self.joints)] = self._weights
+        return diag
+
+    def desired_motion(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """q̇0 = −k0 ∇H(q) and q̈0 = d/dt q̇0 = −k0 ∇²H q̇ (paper eq. 22)."""
+        return -self.k0 * self.gradient(q), -self.k0 * self.hessian_diagonal(len(q)) * dq
