@@ -54,7 +54,7 @@ def test_two_links_are_refused(tmp_path: Path) -> None:
             links=(LinkParams.uniform_rod(),) * 2,
             torque_limits=(1,),
         )
-    with pytest.raises(ConfigError, match=r"n ≥ 3"):
+    with pytest.raises(ConfigError, match=r"uniform: n: .*N ≥ 3"):
         RobotConfig.uniform(2)
 
 
@@ -95,7 +95,7 @@ def test_non_positive_link_parameters(tmp_path: Path, key: str, value: float) ->
     path = write_config(tmp_path, links=links)
     with pytest.raises(ConfigError, match=rf"links\[1\]\.{key}: must be a finite number > 0"):
         RobotConfig.from_yaml(path)
-    with pytest.raises(ConfigError, match=rf"link {key}: must be a finite number > 0"):
+    with pytest.raises(ConfigError, match=rf"^link: {key}: must be a finite number > 0"):
         LinkParams(**{**ROD, key: value})
 
 
@@ -116,7 +116,7 @@ def test_non_positive_torque_limits(tmp_path: Path, limit: object) -> None:
 def test_torque_limits_of_the_wrong_length(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match=r"exactly 2 \(one per active joint\), got 3"):
         RobotConfig.from_yaml(write_config(tmp_path, torque_limit=[1.0, 2.0, 3.0]))
-    with pytest.raises(ConfigError, match=r"torque_limits needs 2 entries"):
+    with pytest.raises(ConfigError, match=r"torque_limit: .*exactly 2 \(one per active joint\), got 1"):
         RobotConfig(
             name="x",
             convention="standard",
@@ -126,7 +126,9 @@ def test_torque_limits_of_the_wrong_length(tmp_path: Path) -> None:
 
 
 def test_negative_direct_torque_limit_names_the_joint() -> None:
-    with pytest.raises(ConfigError, match=r"torque_limit\[1\] = -2.0 must be > 0 .*joint 3"):
+    with pytest.raises(
+        ConfigError, match=r"torque_limit\[1\] \(joint 3\): must be a finite number > 0.*got -2\.0"
+    ):
         RobotConfig(
             name="x",
             convention="standard",
@@ -136,7 +138,7 @@ def test_negative_direct_torque_limit_names_the_joint() -> None:
 
 
 def test_unknown_convention(tmp_path: Path) -> None:
-    with pytest.raises(ConfigError, match=r"convention 'x_up' is not one of standard, y_cw, y_ccw"):
+    with pytest.raises(ConfigError, match=r"convention: 'x_up' is not one of standard, y_cw, y_ccw"):
         RobotConfig.from_yaml(write_config(tmp_path, convention="x_up"))
 
 

@@ -3,23 +3,42 @@
 from __future__ import annotations
 
 import contextlib
-import math
 import os
+import re
 import stat
 import tempfile
-from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import yaml
 
+from pa_osc.config.coerce import check_keys  # re-exported: it lived here
 from pa_osc.errors import ConfigError
 
 __all__ = ["atomic_write_bytes", "atomic_write_text", "check_keys", "load_yaml_mapping"]
 
 
+class _Loader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads ``1e-3`` and ``1e300`` as floats (YAML 1.2).
+
+    PyYAML follows YAML 1.1, where a float needs a dot and a signed exponent, so an
+    unquoted ``1e-3`` would arrive as the string ``"1e-3"``. Since strings are not
+    numbers (:mod:`pa_osc.config.coerce`), plain scalars written like numbers are read
+    as numbers here; quoted ones (``"1.0"``) stay strings and are refused as numbers.
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."),
+)
+
+
 def load_yaml_mapping(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a YAML file whose top level is a mapping.
+
+    Numbers in exponent form without a dot (``1e-3``) are read as floats.
 
     Raises:
         ConfigError: the file is missing, is not valid YAML, or is not a mapping.
@@ -30,7 +49,7 @@ def load_yaml_mapping(path: str | os.PathLike[str]) -> dict[str, Any]:
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read the file ({exc.strerror}); check the path") from exc
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader)
     except yaml.YAMLError as exc:
         raise ConfigError(f"{path}: not valid YAML ({exc}); fix the syntax") from exc
     if not isinstance(data, dict):
@@ -38,37 +57,6 @@ def load_yaml_mapping(path: str | os.PathLike[str]) -> dict[str, Any]:
             f"{path}: the top level must be a mapping of keys, got {type(data).__name__}"
         )
     return data
-
-
-def check_keys(
-    data: Mapping[str, Any],
-    *,
-    required: Sequence[str],
-    optional: Sequence[str] = (),
-    where: str,
-) -> None:
-    """Refuse unknown and missing keys, naming the place, the key and the allowed keys."""
-    allowed = list(required) + list(optional)
-    for key in data:
-        if key not in allowed:
-            raise ConfigError(
-                f"{where}: unknown key {key!r}; allowed keys are {', '.join(allowed)}"
-            )
-    for key in required:
-        if key not in data:
-            raise ConfigError(f"{where}: missing required key {key!r}")
-
-
-def positive_float(value: Any, *, where: str, allow_zero: bool = False) -> float:
-    """``value`` as a finite float > 0 (or ≥ 0), else a ConfigError naming ``where``."""
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{where}: expected a number, got {value!r}") from None
-    if not math.isfinite(number) or number < 0 or (number == 0 and not allow_zero):
-        bound = "≥ 0" if allow_zero else "> 0"
-        raise ConfigError(f"{where}: must be a finite number {bound}, got {value!r}")
-    return number
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:

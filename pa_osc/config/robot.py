@@ -20,14 +20,34 @@ a URDF file or text.
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from pa_osc.config.io import check_keys, load_yaml_mapping, positive_float
+from pa_osc.config.coerce import (
+    FieldError,
+    Range,
+    check_keys,
+    integer,
+    located,
+    mapping,
+    number,
+    one_of,
+    per_joint,
+    text,
+)
+from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.rules import (
+    INERTIA,
+    LENGTH,
+    MASS,
+    REDUCTION,
+    TORQUE_LIMIT,
+    com_range,
+    joint_count,
+)
 from pa_osc.config.urdf import render_urdf
 from pa_osc.core.model import RobotModel
 from pa_osc.errors import ConfigError, ModelError
@@ -40,13 +60,15 @@ CONVENTIONS = ("standard", "y_cw", "y_ccw")
 
 @dataclass(frozen=True)
 class LinkParams:
-    """Inertial and geometric parameters of one link.
+    """Inertial and geometric parameters of one link (ranges: :mod:`pa_osc.config.rules`).
 
     Attributes:
-        mass: link mass in [kg].
-        length: distance from this link's joint to the next joint (or the tip) in [m].
-        com: distance of the centre of mass along the link's x axis in [m].
-        inertia: moment of inertia about the COM, about z, in [kg·m²].
+        mass: link mass in [kg], in (0, 1e6].
+        length: distance from this link's joint to the next joint (or the tip) in [m],
+            in (0, 1e3].
+        com: distance of the centre of mass along the link's x axis in [m], in
+            [0, length]: on the link.
+        inertia: moment of inertia about the COM, about z, in [kg·m²], in (0, 1e12].
     """
 
     mass: float
@@ -56,59 +78,47 @@ class LinkParams:
 
     def __post_init__(self) -> None:
         # store plain floats: numpy scalars would not survive the YAML dump for xacro
-        for name in ("mass", "length", "inertia"):
-            value = positive_float(getattr(self, name), where=f"link {name}")
-            object.__setattr__(self, name, value)
-        try:
-            com = float(self.com)
-        except (TypeError, ValueError):
-            raise ConfigError(f"link com: expected a number, got {self.com!r}") from None
-        if not math.isfinite(com):
-            raise ConfigError(f"link com: must be finite, got {self.com!r}")
-        object.__setattr__(self, "com", com)
+        with located("link"):
+            for name, rule in (("mass", MASS), ("length", LENGTH), ("inertia", INERTIA)):
+                object.__setattr__(self, name, number(getattr(self, name), name, rule))
+            object.__setattr__(self, "com", number(self.com, "com", com_range(self.length)))
 
     @classmethod
     def uniform_rod(cls, mass: float = 1.0, length: float = 1.0) -> LinkParams:
         """A slender uniform rod: COM at mid-length, I = m L² / 12."""
+        with located("link"):
+            mass, length = number(mass, "mass", MASS), number(length, "length", LENGTH)
         return cls(mass=mass, length=length, com=length / 2, inertia=mass * length**2 / 12)
-
-
-def _per_joint(
-    value: Any, count: int, *, where: str, allow_zero: bool = False
-) -> tuple[float, ...]:
-    if isinstance(value, (list, tuple)):
-        if len(value) != count:
-            raise ConfigError(
-                f"{where}: give one number or exactly {count} (one per active joint), "
-                f"got {len(value)}"
-            )
-        items = list(value)
-    else:
-        items = [value] * count
-    return tuple(
-        positive_float(item, where=f"{where}[{i}]", allow_zero=allow_zero)
-        for i, item in enumerate(items)
-    )
 
 
 _ROBOT_REQUIRED = ("name", "convention", "torque_limit", "links")
 _ROBOT_OPTIONAL = ("reduction", "position_limit", "velocity_limit", "width", "description")
 _LINK_KEYS = ("mass", "length", "com", "inertia")
 
+_POSITION_LIMIT = Range(0.0, 1e6, low_open=True, unit="rad")
+_VELOCITY_LIMIT = Range(0.0, 1e6, low_open=True, unit="rad/s")
+_WIDTH = Range(0.0, 1e3, low_open=True, unit="m", fix="give the drawn link thickness in [m]")
+
 
 @dataclass(frozen=True)
 class RobotConfig:
     """A validated robot config: N links, joint 1 passive, joints 2..N driven.
 
+    The constructor checks every invariant (the YAML loader only maps keys to
+    fields), so ``RobotConfig(...)`` and a YAML file obey the same rules. Messages
+    name the YAML key (``torque_limit``, ``reduction``).
+
     Attributes:
         name: robot name, also the URDF robot name.
         convention: one of :data:`CONVENTIONS`.
         links: one :class:`LinkParams` per link (N ≥ 3).
-        torque_limits: max |u| of each active joint in [N·m], length N−1.
-        reductions: mechanical reduction of each active joint (``<transmission>``).
-        position_limit: URDF joint position limit in [rad] (symmetric).
-        velocity_limit: URDF joint velocity limit in [rad/s].
-        width: drawn link thickness in [m].
+        torque_limits: max |u| of each active joint in [N·m], length N−1, each in
+            (0, 1e6]; one number is given to every active joint.
+        reductions: mechanical reduction of each active joint (``<transmission>``),
+            each in (0, 1e4]; one number for all; empty means 1.
+        position_limit: URDF joint position limit in [rad] (symmetric), > 0.
+        velocity_limit: URDF joint velocity limit in [rad/s], > 0.
+        width: drawn link thickness in [m], > 0.
         description: free text.
         source: the file the config came from, if any.
     """
@@ -125,54 +135,40 @@ class RobotConfig:
     source: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
-        where = self.source or "robot config"
-        if self.convention not in CONVENTIONS:
-            raise ConfigError(
-                f"{where}: convention {self.convention!r} is not one of {', '.join(CONVENTIONS)}"
+        with located(self.source or "robot config"):
+            text(self.name, "name", empty=False)
+            one_of(self.convention, CONVENTIONS, "convention")
+            links = tuple(self.links) if isinstance(self.links, (list, tuple)) else None
+            if links is None or not all(isinstance(link, LinkParams) for link in links):
+                raise FieldError("links", f"expected LinkParams, one per link, got {self.links!r}")
+            object.__setattr__(self, "links", links)
+            joint_count(len(links), "links")
+            active = len(links) - 1
+            limits = per_joint(
+                self.torque_limits,
+                active,
+                "torque_limit",
+                TORQUE_LIMIT,
+                first_joint=2,
+                what="active joint",
             )
-        if len(self.links) < 3:
-            raise ConfigError(
-                f"{where}: a PA^(N-1) arm needs N ≥ 3 links, got {len(self.links)}; "
-                "add links (N = 2 is the non-controllable Pendubot-like case the method excludes)"
+            object.__setattr__(self, "torque_limits", limits)
+            reductions = per_joint(
+                1.0 if self.reductions == () else self.reductions,
+                active,
+                "reduction",
+                REDUCTION,
+                first_joint=2,
+                what="active joint",
             )
-        if len(self.torque_limits) != self.n - 1:
-            raise ConfigError(
-                f"{where}: torque_limits needs {self.n - 1} entries (one per active joint), "
-                f"got {len(self.torque_limits)}"
-            )
-        try:
-            limits = tuple(float(limit) for limit in self.torque_limits)
-        except (TypeError, ValueError):
-            raise ConfigError(
-                f"{where}: torque_limits must be numbers [N·m], got {self.torque_limits!r}"
-            ) from None
-        object.__setattr__(self, "torque_limits", limits)
-        for i, limit in enumerate(limits):
-            if not (math.isfinite(limit) and limit > 0):
-                raise ConfigError(
-                    f"{where}: torque_limit[{i}] = {limit} must be > 0 [N·m]: it is the "
-                    f"magnitude |u| ≤ limit of joint {i + 2}; give a positive number"
-                )
-        if not self.reductions:
-            object.__setattr__(self, "reductions", (1.0,) * (self.n - 1))
-        elif len(self.reductions) != self.n - 1:
-            raise ConfigError(f"{where}: reduction needs {self.n - 1} entries")
-        else:
-            try:
-                reductions = tuple(float(value) for value in self.reductions)
-            except (TypeError, ValueError):
-                raise ConfigError(
-                    f"{where}: reduction must be numbers, got {self.reductions!r}"
-                ) from None
-            for i, value in enumerate(reductions):
-                if not (math.isfinite(value) and value != 0):
-                    raise ConfigError(
-                        f"{where}: reduction[{i}] = {value} must be a finite nonzero ratio"
-                    )
             object.__setattr__(self, "reductions", reductions)
-        for name in ("position_limit", "velocity_limit", "width"):
-            value = positive_float(getattr(self, name), where=f"{where}: {name}")
-            object.__setattr__(self, name, value)
+            for name, rule in (
+                ("position_limit", _POSITION_LIMIT),
+                ("velocity_limit", _VELOCITY_LIMIT),
+                ("width", _WIDTH),
+            ):
+                object.__setattr__(self, name, number(getattr(self, name), name, rule))
+            text(self.description, "description")
 
     @property
     def n(self) -> int:
@@ -190,14 +186,14 @@ class RobotConfig:
         length: float = 1.0,
         name: str | None = None,
     ) -> RobotConfig:
-        """N identical slender rods (DESIGN §8's assumed parameters by default)."""
-        if n < 3:
-            raise ConfigError(f"a PA^(N-1) arm needs N ≥ 3 joints, got n = {n}; pass n ≥ 3")
+        """N identical slender rods (1 kg, 1 m, 10 N·m by default: the paper's simulations)."""
+        with located("RobotConfig.uniform"):
+            joint_count(integer(n, "n"), "n")
         return cls(
             name=name or f"pa{n - 1}_uniform",
             convention=convention,
             links=tuple(LinkParams.uniform_rod(mass, length) for _ in range(n)),
-            torque_limits=(float(torque_limit),) * (n - 1),
+            torque_limits=torque_limit,  # type: ignore[arg-type]  # one for every joint
         )
 
     @classmethod
@@ -206,47 +202,28 @@ class RobotConfig:
         check_keys(data, required=_ROBOT_REQUIRED, optional=_ROBOT_OPTIONAL, where=source)
         raw_links = data["links"]
         if not isinstance(raw_links, list) or not raw_links:
-            raise ConfigError(f"{source}: 'links' must be a list with one mapping per link")
+            raise ConfigError(
+                f"{source}: links: expected a list with one mapping per link "
+                f"({', '.join(_LINK_KEYS)}), got {raw_links!r}"
+            )
         links = []
         for i, raw in enumerate(raw_links):
-            where = f"{source}: links[{i}]"
-            if not isinstance(raw, Mapping):
-                raise ConfigError(f"{where}: expected a mapping with keys {', '.join(_LINK_KEYS)}")
-            check_keys(raw, required=_LINK_KEYS, where=where)
-            values = {
-                key: positive_float(raw[key], where=f"{where}.{key}", allow_zero=key == "com")
-                for key in _LINK_KEYS
-            }
-            links.append(LinkParams(**values))
-        n = len(links)
-        if n < 3:
-            raise ConfigError(
-                f"{source}: 'links' has {n} entries; a PA^(N-1) arm needs N ≥ 3 links"
+            mapping(raw, f"{source}: links[{i}]", required=_LINK_KEYS)
+            with located(source, f"links[{i}]"):
+                links.append(LinkParams(**raw))
+        with located(source):
+            return cls(
+                name=data["name"],
+                convention=data["convention"],
+                links=tuple(links),
+                torque_limits=data["torque_limit"],
+                reductions=data.get("reduction", 1.0),
+                position_limit=data.get("position_limit", 100.0),
+                velocity_limit=data.get("velocity_limit", 100.0),
+                width=data.get("width", 0.05),
+                description=data.get("description", ""),
+                source=source,
             )
-        limit = data["torque_limit"]
-        if isinstance(limit, (int, float)) and not isinstance(limit, bool) and limit <= 0:
-            raise ConfigError(
-                f"{source}: torque_limit = {limit} must be > 0 [N·m] (it bounds |u|); "
-                "give the positive magnitude"
-            )
-        torque_limits = _per_joint(limit, n - 1, where=f"{source}: torque_limit")
-        reductions = _per_joint(data.get("reduction", 1.0), n - 1, where=f"{source}: reduction")
-        return cls(
-            name=str(data["name"]),
-            convention=str(data["convention"]),
-            links=tuple(links),
-            torque_limits=torque_limits,
-            reductions=reductions,
-            position_limit=positive_float(
-                data.get("position_limit", 100.0), where=f"{source}: position_limit"
-            ),
-            velocity_limit=positive_float(
-                data.get("velocity_limit", 100.0), where=f"{source}: velocity_limit"
-            ),
-            width=positive_float(data.get("width", 0.05), where=f"{source}: width"),
-            description=str(data.get("description", "")),
-            source=source,
-        )
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> RobotConfig:

@@ -1,0 +1,425 @@
+"""One coercion layer for every schema: numbers with bounds, integers, choices, vectors.
+
+Every function takes the raw value and ``where``, the key path it came from, and
+returns a plain Python value or raises :class:`FieldError`, a
+:class:`~pa_osc.errors.ConfigError` whose message names where, what was given, the
+allowed range and the fix. The rules are the same everywhere:
+
+* a number is an ``int`` or ``float`` (numpy scalars too), finite and inside its
+  :class:`Range`; booleans and strings are **not** numbers (``true`` is not 1 kg, and
+  ``"1.0"`` is a string). Fields that take arithmetic (``pi/2``) parse strings
+  explicitly through :func:`parse_expression` first;
+* an integer is an ``int`` (not a bool, not ``2.0``);
+* a vector has a fixed length (or any), each element a number in the range;
+* a per-joint value is one number for every joint or exactly one per joint;
+* a mapping has its required keys and no others (:func:`check_keys`).
+
+Value objects call these in ``__post_init__`` with the key as ``where``; loaders wrap
+the construction in :func:`located` so that the file and the enclosing key are put in
+front of the message.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from pa_osc.errors import ConfigError
+
+__all__ = [
+    "ANY",
+    "FieldError",
+    "Range",
+    "check_keys",
+    "expression",
+    "expressions",
+    "flag",
+    "integer",
+    "join",
+    "located",
+    "mapping",
+    "number",
+    "one_of",
+    "parse_expression",
+    "per_joint",
+    "text",
+    "vector",
+]
+
+
+# ---------------------------------------------------------------------- errors
+class FieldError(ConfigError):
+    """A value that breaks its rule, with the key path kept apart from the problem.
+
+    Attributes:
+        path: the key path inside the file, e.g. ``links[1].mass``.
+        problem: what is wrong, what was given, the allowed range and the fix.
+        source: the file (or object) the value belongs to, or ``""``.
+    """
+
+    def __init__(self, path: str, problem: str, source: str = "") -> None:
+        self.path = path
+        self.problem = problem
+        self.source = source
+        head = ": ".join(part for part in (source, path) if part)
+        super().__init__(f"{head}: {problem}" if head else problem)
+
+    def inside(self, parent: str, source: str = "") -> FieldError:
+        """The same error one level down: ``parent`` before the path, ``source`` in front."""
+        if not parent:
+            path = self.path
+        elif not self.path:
+            path = parent
+        else:
+            path = f"{parent}{'' if self.path.startswith('[') else '.'}{self.path}"
+        return FieldError(path, self.problem, source or self.source)
+
+
+def _join(parent: str, key: str) -> str:
+    if not parent:
+        return key
+    return f"{parent}{'' if key.startswith('[') else '.'}{key}"
+
+
+@contextmanager
+def located(source: str, parent: str = "") -> Iterator[None]:
+    """Put ``source`` (the file) and ``parent`` (the enclosing key) in front of errors.
+
+    A :class:`FieldError` keeps its own path below ``parent``; any other
+    :class:`~pa_osc.errors.ConfigError` (e.g. from a core object) gets the prefix once.
+    """
+    try:
+        yield
+    except FieldError as exc:
+        raise exc.inside(parent, source) from None
+    except ConfigError as exc:
+        head = ": ".join(part for part in (source, parent) if part)
+        if head and not str(exc).startswith(source or parent):
+            raise ConfigError(f"{head}: {exc}") from None
+        raise
+
+
+# ---------------------------------------------------------------------- ranges
+def _g(value: float) -> str:
+    return f"{value:g}"
+
+
+@dataclass(frozen=True)
+class Range:
+    """An interval of allowed values with its unit and the fix to suggest.
+
+    Attributes:
+        low: lower bound, or None for none.
+        high: upper bound, or None for none.
+        low_open: the lower bound itself is excluded (``> low``).
+        high_open: the upper bound itself is excluded (``< high``).
+        unit: the unit, e.g. ``"kg"`` (shown as ``[kg]``).
+        fix: what the user should give, e.g. ``"give the link mass in [kg]"``.
+    """
+
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    unit: str = ""
+    fix: str = ""
+
+    def contains(self, value: float) -> bool:
+        """Whether the finite ``value`` lies in the interval."""
+        if self.low is not None and (value < self.low or (self.low_open and value == self.low)):
+            return False
+        return not (
+            self.high is not None and (value > self.high or (self.high_open and value == self.high))
+        )
+
+    def describe(self) -> str:
+        """``"> 0 and ≤ 1e+06 [kg]"``: the interval as text."""
+        parts = []
+        if self.low is not None:
+            parts.append(f"{'>' if self.low_open else '≥'} {_g(self.low)}")
+        if self.high is not None:
+            parts.append(f"{'<' if self.high_open else '≤'} {_g(self.high)}")
+        text = " and ".join(parts)
+        if self.unit:
+            text = f"{text} [{self.unit}]" if text else f"[{self.unit}]"
+        return text
+
+    def advice(self) -> str:
+        """The fix: the range's own text, or a generic one naming the interval."""
+        if self.fix:
+            return self.fix
+        described = self.describe()
+        return f"give a number {described}" if described else "give a finite number"
+
+
+ANY = Range()
+"""Any finite number."""
+
+
+# --------------------------------------------------------------------- scalars
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def _not_a_number(value: Any, where: str, expected: str, fix: str) -> FieldError:
+    if isinstance(value, (bool, np.bool_)):
+        reason = " (a boolean is not a number)"
+    elif isinstance(value, str):
+        reason = " (a string is not a number; drop the quotes)"
+    else:
+        reason = ""
+    return FieldError(where, f"expected {expected}, got {value!r}{reason}; {fix}")
+
+
+def number(value: Any, where: str, rule: Range = ANY) -> float:
+    """``value`` as a finite float inside ``rule``.
+
+    Raises:
+        FieldError: a bool, a string, anything else that is not a number, a NaN or
+            infinity, or a number outside ``rule``.
+    """
+    if not _is_number(value):
+        raise _not_a_number(value, where, "a number", rule.advice())
+    result = float(value)
+    if not math.isfinite(result) or not rule.contains(result):
+        described = rule.describe()
+        wanted = f"a finite number {described}" if described else "a finite number"
+        raise FieldError(where, f"must be {wanted}, got {value!r}; {rule.advice()}")
+    return result
+
+
+def integer(value: Any, where: str, low: int | None = None, high: int | None = None) -> int:
+    """``value`` as an int in ``low..high`` (a bool or ``2.0`` is refused)."""
+    span = f"{'' if low is None else low}..{'' if high is None else high}"
+    fix = f"give a whole number in {span}"
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise _not_a_number(value, where, "a whole number", fix)
+    result = int(value)
+    if (low is not None and result < low) or (high is not None and result > high):
+        raise FieldError(where, f"must lie in {span}, got {result}; {fix}")
+    return result
+
+
+def one_of(value: Any, allowed: Sequence[Any], where: str) -> Any:
+    """``value`` if it is one of ``allowed`` (compared by type and value)."""
+    for option in allowed:
+        if type(value) is type(option) and value == option:
+            return value
+    choices = ", ".join(str(option) for option in allowed)
+    raise FieldError(where, f"{value!r} is not one of {choices}; give one of {choices}")
+
+
+def flag(value: Any, where: str) -> bool:
+    """``value`` if it is a boolean (``true``/``false``), never a number or string."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise FieldError(where, f"expected true or false, got {value!r}; write true or false")
+    return bool(value)
+
+
+def text(value: Any, where: str, *, empty: bool = True) -> str:
+    """``value`` if it is a string (and not empty unless ``empty``)."""
+    if not isinstance(value, str) or (not empty and not value):
+        raise FieldError(where, f"expected a non-empty text, got {value!r}; quote it if needed")
+    return value
+
+
+# --------------------------------------------------------------------- vectors
+def _items(value: Any) -> list[Any] | None:
+    if isinstance(value, np.ndarray):
+        return list(value) if value.ndim == 1 else None
+    if isinstance(value, (list, tuple)):
+        return list(value)
+    return None
+
+
+def vector(
+    value: Any, where: str, rule: Range = ANY, *, length: int | None = None
+) -> tuple[float, ...]:
+    """A list of numbers, each in ``rule``; exactly ``length`` of them unless None."""
+    items = _items(value)
+    count = "numbers" if length is None else f"{length} numbers"
+    if items is None:
+        raise FieldError(where, f"expected a list of {count}, got {value!r}; write [a, b, ...]")
+    if length is not None and len(items) != length:
+        raise FieldError(
+            where, f"expected {count}, got {len(items)}; give exactly {length}, one per entry"
+        )
+    return tuple(number(item, f"{where}[{i}]", rule) for i, item in enumerate(items))
+
+
+def per_joint(
+    value: Any,
+    count: int,
+    where: str,
+    rule: Range = ANY,
+    *,
+    first_joint: int | None = None,
+    what: str = "joint",
+) -> tuple[float, ...]:
+    """One number for every joint, or exactly ``count`` numbers (one per joint).
+
+    Args:
+        first_joint: the 1-based number of the first joint, to name the joint in a
+            message (``torque_limit[1] (joint 3)``); None names only the index.
+        what: what one entry is per, for the message (``"active joint"``).
+    """
+    items = _items(value)
+    if items is None:
+        items = [value] * count
+        labels = [where] * count
+    else:
+        if len(items) != count:
+            raise FieldError(
+                where,
+                f"give one number or exactly {count} (one per {what}), got {len(items)}",
+            )
+        labels = [
+            f"{where}[{i}]" + ("" if first_joint is None else f" (joint {i + first_joint})")
+            for i in range(count)
+        ]
+    return tuple(number(item, label, rule) for item, label in zip(items, labels, strict=True))
+
+
+# --------------------------------------------------------------------- mappings
+def check_keys(
+    data: Mapping[str, Any],
+    *,
+    required: Sequence[str],
+    optional: Sequence[str] = (),
+    where: str,
+) -> None:
+    """Refuse unknown and missing keys, naming the place, the key and the allowed keys."""
+    allowed = list(dict.fromkeys([*required, *optional]))
+    for key in data:
+        if key not in allowed:
+            raise ConfigError(
+                f"{where}: unknown key {key!r}; allowed keys are {', '.join(allowed)}"
+            )
+    for key in required:
+        if key not in data:
+            raise ConfigError(f"{where}: missing required key {key!r}; add it")
+
+
+def mapping(
+    value: Any,
+    where: str,
+    *,
+    required: Sequence[str] = (),
+    optional: Sequence[str] = (),
+    check: bool = True,
+) -> Mapping[str, Any]:
+    """``value`` if it is a mapping with the ``required`` keys and no keys beyond ``optional``.
+
+    Args:
+        check: False to check only that it is a mapping (the keys are checked elsewhere).
+    """
+    if not isinstance(value, Mapping):
+        keys = ", ".join([*required, *optional])
+        hint = f" with keys {keys}" if keys else ""
+        raise ConfigError(
+            f"{where}: expected a mapping{hint}, got {type(value).__name__} {value!r}"
+        )
+    if check:
+        check_keys(value, required=required, optional=optional, where=where)
+    return value
+
+
+# ------------------------------------------------------------------ expressions
+_OPERATORS: dict[type, Callable[..., float]] = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+    ast.USub: operator.neg,
+    ast.UAdd: operator.pos,
+}
+
+
+def parse_expression(value: Any, *, where: str = "value") -> float:
+    """A number, or an arithmetic expression in ``pi`` such as ``"pi/8"`` or ``"-3*pi/4"``.
+
+    Used for every value a scenario or sweep may write as arithmetic: angles [rad],
+    durations [s], tolerances [m], gains. Only numbers, ``pi``, ``+ - * /`` and
+    parentheses are allowed; nothing is evaluated by Python's ``eval``. The result is
+    finite (ranges are checked by the field that receives it).
+
+    Raises:
+        ConfigError: a bool, ``None`` or a list; a string that is not such an
+            expression; division by zero or overflow.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise FieldError(where, f"expected a number, got {value!r}; write e.g. 1.57 or pi/2")
+    if _is_number(value):
+        result = float(value)
+    elif isinstance(value, str):
+        result = _evaluate(value, where)
+    else:
+        raise FieldError(
+            where, f"expected a number or an expression like pi/2, got {value!r}; write one"
+        )
+    if not math.isfinite(result):
+        raise FieldError(where, f"{value!r} is not finite; give a finite number")
+    return result
+
+
+def _evaluate(value: str, where: str) -> float:
+    def evaluate(node: ast.AST) -> float:
+        if isinstance(node, ast.Expression):
+            return evaluate(node.body)
+        if (
+            isinstance(node, ast.Constant)
+            and isinstance(node.value, (int, float))
+            and not isinstance(node.value, bool)
+        ):
+            return float(node.value)
+        if isinstance(node, ast.Name) and node.id == "pi":
+            return math.pi
+        if isinstance(node, ast.BinOp) and type(node.op) in _OPERATORS:
+            return _OPERATORS[type(node.op)](evaluate(node.left), evaluate(node.right))
+        if isinstance(node, ast.UnaryOp) and type(node.op) in _OPERATORS:
+            return _OPERATORS[type(node.op)](evaluate(node.operand))
+        raise FieldError(
+            where,
+            f"{value!r} is not a number or an arithmetic expression in pi "
+            "(numbers, pi, + - * / and parentheses); write e.g. 1.57 or pi/2",
+        )
+
+    try:
+        tree = ast.parse(value.strip(), mode="eval")
+    except (SyntaxError, ValueError):
+        raise FieldError(where, f"cannot parse {value!r}; write e.g. 1.57 or pi/2") from None
+    try:
+        return evaluate(tree)
+    except (ZeroDivisionError, OverflowError) as exc:
+        raise FieldError(where, f"{value!r} has no finite value ({exc}); fix the arithmetic") from None
+
+
+expression = parse_expression
+"""Short name of :func:`parse_expression`."""
+
+
+def expressions(value: Any, where: str) -> Any:
+    """Nested lists of numbers or expressions → the same nesting of floats.
+
+    Lists keep their shape (a ragged list stays ragged, for the receiving field to
+    refuse with its own message); any other leaf goes through :func:`parse_expression`.
+    """
+    if isinstance(value, (list, tuple)):
+        return [expressions(item, f"{where}[{i}]") for i, item in enumerate(value)]
+    if isinstance(value, np.ndarray):
+        return value
+    return parse_expression(value, where=where)
+
+
+def join(parent: str, key: str) -> str:
+    """``parent.key`` (or ``parent[i]``): a key path one level down."""
+    return _join(parent, key)
