@@ -171,7 +171,7 @@ def test_missing_required_keys_are_refused(tmp_path: Path, section: str | None, 
 def test_q0_of_the_wrong_length_is_refused(tmp_path: Path) -> None:
     data = load_raw(PA3_STAB)
     data["q0"] = [0.1, 0.2, 0.3]
-    refused(tmp_path, data, "q0 needs 4 angles", "got 3")
+    refused(tmp_path, data, "q0: expected 4 numbers, got 3")
 
 
 def test_q0_and_q0_deg_together_or_neither_are_refused(tmp_path: Path) -> None:
@@ -207,7 +207,7 @@ def test_a_secondary_task_with_the_pd_law_is_refused(tmp_path: Path) -> None:
 def test_non_positive_torque_limits_are_refused(tmp_path: Path, limit: Any) -> None:
     data = load_raw(PA3_STAB)
     data["torque_limit"] = limit
-    refused(tmp_path, data, "torque_limit must be > 0")
+    refused(tmp_path, data, "torque_limit", "must be a finite number > 0", "bounds |u|")
 
 
 @pytest.mark.parametrize("limit", [0.0, -2.0])
@@ -220,9 +220,9 @@ def test_non_positive_torque_limit_overrides_are_refused(limit: float) -> None:
 @pytest.mark.parametrize(
     ("key", "value", "fragment"),
     [
-        ("law", "lqr", "law 'lqr' is not one of pd, id"),
-        ("dt", 0, "dt must be a number > 0"),
-        ("duration", -1, "duration must be a number > 0"),
+        ("law", "lqr", "law: 'lqr' is not one of pd, id"),
+        ("dt", 0, "dt: must be a finite number > 0"),
+        ("duration", -1, "duration: must be a finite number > 0"),
         ("dt", 30.0, "exceeds duration"),
         ("substeps", 0, "substeps"),
         ("substeps", "many", "substeps"),
@@ -306,7 +306,7 @@ def test_programmatic_scenario_and_overrides(pa2: Robot) -> None:
     np.testing.assert_array_equal(scenario.task.target, [1.0, 1.0])
     with pytest.raises(ConfigError, match="unknown scenario override"):
         scenario.with_overrides(gain=3.0)
-    with pytest.raises(ConfigError, match="q0 needs 3 angles"):
+    with pytest.raises(ConfigError, match="q0: expected 3 numbers, got 2"):
         scenario.with_overrides(q0=[0.1, 0.2])
 
 

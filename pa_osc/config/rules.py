@@ -93,7 +93,7 @@ GAIN_ENTRY = Range(-MAX_GAIN, MAX_GAIN, fix="give gain entries of magnitude ≤ 
 QP_WEIGHT = Range(0.0, 1e8, low_open=True, fix="give the QP weight r > 0")
 ANGLE = Range(-1e4, 1e4, unit="rad")
 VELOCITY = Range(-1e6, 1e6, unit="rad/s")
-DURATION = Range(0.0, 1e6, low_open=True, unit="s")
+DURATION = Range(0.0, 1e6, low_open=True, unit="s", fix="give a time > 0 in [s]")
 
 
 def com_range(length: float) -> Range:

@@ -1,0 +1,136 @@
+"""The sections of a scenario file that build core objects: task, secondary task, QP.
+
+Each function maps the keys of one section to the arguments of a core value object
+(:mod:`pa_osc.core.tasks`, :mod:`pa_osc.core.qp`), evaluating ``pi/2``-style
+expressions on the way (:func:`pa_osc.config.coerce.parse_expression`). Key paths in
+messages are relative to the file; :meth:`pa_osc.config.scenario.Scenario.from_mapping`
+puts the file in front.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from pa_osc.config.coerce import (
+    ANY,
+    Range,
+    expression,
+    expressions,
+    flag,
+    integer,
+    located,
+    mapping,
+    number,
+    one_of,
+    per_joint,
+    vector,
+)
+from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, TORQUE_LIMIT
+from pa_osc.core.qp import QP_MODES, QPSettings
+from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task, Waypoints
+from pa_osc.errors import ConfigError
+
+__all__ = ["parse_qp", "parse_secondary", "parse_task", "torque_box"]
+
+TASK_KEYS = {
+    "setpoint": (("type", "target"), ()),
+    "sinusoid": (("type", "center", "amplitude", "omega"), ("phase",)),
+    "waypoints": (("type", "times", "points"), ()),
+}
+"""Task type → (required keys, optional keys)."""
+
+_TOLERANCE = Range(0.0, 1.0, low_open=True, fix="give a solver tolerance in (0, 1]")
+_RELATIVE_TOLERANCE = Range(0.0, 1.0, fix="give a relative tolerance in [0, 1]")
+_RATE = Range(-1e6, 1e6, unit="rad/s")
+
+
+def _numbers(value: Any, where: str, length: int | None = None) -> tuple[float, ...]:
+    return vector(expressions(value, where), where, ANY, length=length)
+
+
+def parse_task(data: Any, where: str = "task") -> Task:
+    """A :class:`~pa_osc.core.tasks.Task` from ``{type: setpoint | sinusoid | waypoints, ...}``."""
+    kinds = ", ".join(TASK_KEYS)
+    if not isinstance(data, Mapping) or "type" not in data:
+        raise ConfigError(f"{where}: expected a mapping with a 'type' ({kinds}), got {data!r}")
+    kind = data["type"]
+    if kind not in TASK_KEYS:
+        raise ConfigError(f"{where}: task type {kind!r} is not one of {kinds}; give one of them")
+    required, optional = TASK_KEYS[kind]
+    mapping(data, where, required=required, optional=optional)
+    with located("", where):
+        if kind == "setpoint":
+            return SetPoint(np.array(_numbers(data["target"], "target", 2)))
+        if kind == "sinusoid":
+            return Sinusoid(
+                center=np.array(_numbers(data["center"], "center", 2)),
+                amplitude=np.array(_numbers(data["amplitude"], "amplitude", 2)),
+                omega=number(expression(data["omega"], where="omega"), "omega", _RATE),
+                phase=number(expression(data.get("phase", 0.0), where="phase"), "phase", ANGLE),
+            )
+        points = data["points"]
+        if not isinstance(points, list):
+            raise ConfigError(f"points: expected a list of [x, y] pairs, got {points!r}")
+        return Waypoints(
+            times=np.array(_numbers(data["times"], "times")),
+            points=np.array([_numbers(p, f"points[{i}]", 2) for i, p in enumerate(points)]),
+        )
+
+
+def parse_secondary(
+    data: Any, n: int, where: str = "secondary"
+) -> tuple[JointRangeObjective, float]:
+    """The joint-range objective (``type: joint_range``) and its velocity gain ``kv``.
+
+    Joints are 1-based in the file (1..N) and 0-based in the objective.
+    """
+    mapping(data, where, required=("type", "joints", "lower", "upper", "k0"), optional=("kv",))
+    with located("", where):
+        one_of(data["type"], ("joint_range",), "type")
+        raw = data["joints"]
+        if not isinstance(raw, list) or not raw:
+            raise ConfigError(f"joints: expected a list of 1-based joint numbers, got {raw!r}")
+        joints = tuple(integer(j, f"joints[{i}]", 1, n) for i, j in enumerate(raw))
+        count = len(joints)
+
+        def bounds(key: str) -> tuple[float, ...]:
+            return per_joint(expressions(data[key], key), count, key, ANGLE, what="listed joint")
+
+        k0 = number(expression(data["k0"], where="k0"), "k0", GAIN)
+        objective = JointRangeObjective(
+            joints=tuple(j - 1 for j in joints), lower=bounds("lower"), upper=bounds("upper"), k0=k0
+        )
+        kv = expression(data.get("kv", 0.0), where="kv")
+    return objective, kv
+
+
+def _qp_value(key: str, value: Any) -> Any:
+    if key == "mode":
+        return one_of(value, QP_MODES, key)
+    if key == "warm_start":
+        return flag(value, key)
+    if key == "max_iter":
+        return integer(value, key, 1, 10**6)
+    rule = {"r": QP_WEIGHT, "eps_abs": _TOLERANCE, "eps_rel": _RELATIVE_TOLERANCE}[key]
+    return number(expression(value, where=key), key, rule)
+
+
+def parse_qp(data: Any, where: str = "qp") -> QPSettings:
+    """:class:`~pa_osc.core.qp.QPSettings` from ``{r, mode, eps_abs, eps_rel, max_iter, ...}``."""
+    allowed = [f.name for f in dataclasses.fields(QPSettings)]
+    mapping(data, where, optional=allowed)
+    with located("", where):
+        return QPSettings(**{key: _qp_value(key, value) for key, value in data.items()})
+
+
+def torque_box(value: Any, count: int, where: str) -> tuple[np.ndarray, np.ndarray]:
+    """Symmetric limits (−v, v) in [N·m] from one magnitude or one per motor."""
+    limits = np.array(
+        per_joint(value, count, where, TORQUE_LIMIT, first_joint=2, what="active joint")
+    )
+    return -limits, limits
+
