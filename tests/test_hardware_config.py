@@ -126,12 +126,20 @@ def test_duplicate_encoder_channel_is_refused(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("path", "value", "message"),
     [
-        (("joints", "joint2", "motor", "direction"), 2, "direction must be 1 or -1"),
-        (("joints", "joint2", "motor", "torque_constant"), -0.1, "torque_constant: must be > 0"),
+        (("joints", "joint2", "motor", "direction"), 2, "direction: 2 is not one of 1, -1"),
+        (
+            ("joints", "joint2", "motor", "torque_constant"),
+            -0.1,
+            "motor.torque_constant: must be a finite number > 0",
+        ),
         (("joints", "joint1", "encoder", "zero_offset"), 16384, "zero_offset: must lie in"),
         (("joints", "joint2", "motor", "can_id"), 255, "can_id: must lie in 0..253"),
         (("staleness_timeout",), 0.0001, "shorter than one control period"),
-        (("safety", "max_torque", "joint3"), 0, "must be > 0"),
+        (
+            ("safety", "max_torque", "joint3"),
+            0,
+            r"safety\.max_torque\[1\]: must be a finite number > 0",
+        ),
     ],
 )
 def test_bad_values_are_refused(

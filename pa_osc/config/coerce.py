@@ -400,7 +400,9 @@ def _evaluate(value: str, where: str) -> float:
     try:
         return evaluate(tree)
     except (ZeroDivisionError, OverflowError) as exc:
-        raise FieldError(where, f"{value!r} has no finite value ({exc}); fix the arithmetic") from None
+        raise FieldError(
+            where, f"{value!r} has no finite value ({exc}); fix the arithmetic"
+        ) from None
 
 
 expression = parse_expression

@@ -153,7 +153,9 @@ class Scenario:
             raise FieldError("task", f"expected a Task, got {type(self.task).__name__}")
         if self.secondary is not None:
             if not isinstance(self.secondary, JointRangeObjective):
-                raise FieldError("secondary", f"expected a JointRangeObjective, got {self.secondary!r}")
+                raise FieldError(
+                    "secondary", f"expected a JointRangeObjective, got {self.secondary!r}"
+                )
             if self.law != "id":
                 raise FieldError(
                     "secondary",

@@ -133,4 +133,3 @@ def torque_box(value: Any, count: int, where: str) -> tuple[np.ndarray, np.ndarr
         per_joint(value, count, where, TORQUE_LIMIT, first_joint=2, what="active joint")
     )
     return -limits, limits
-

@@ -1,0 +1,474 @@
+"""Rig specs: frozen value objects for a rig config, each checking its own invariants.
+
+:class:`RigConfig` also cross-checks the parts against its robot: every URDF joint has
+one encoder, every active joint exactly one motor, no motor sits on the passive joint,
+and no CAN id or encoder channel is used twice. :mod:`pa_osc.config.rig` reads them
+from YAML. Messages name the key path (``joints.joint2.motor.can_id``); the loader puts
+the file in front. Ranges not listed here are in :mod:`pa_osc.config.rules`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from pa_osc.config.coerce import (
+    FieldError,
+    Range,
+    integer,
+    located,
+    number,
+    one_of,
+    text,
+    vector,
+)
+from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
+from pa_osc.core.model import RobotModel
+from pa_osc.core.qp import QP_MODES
+
+__all__ = [
+    "BUS_INTERFACES",
+    "ENCODER_SOURCES",
+    "BusSpec",
+    "ControllerSpec",
+    "EmulatorSpec",
+    "EncoderSpec",
+    "JointSpec",
+    "MotorSpec",
+    "RigConfig",
+    "SafetySpec",
+]
+
+ENCODER_SOURCES = ("spi", "emulated")
+"""``spi``: an AS5047D on the Pi's SPI bus (channel = chip select); ``emulated``: the twin."""
+
+BUS_INTERFACES = ("socketcan", "virtual", "udp_multicast")
+"""python-can interfaces the rig may use."""
+
+DIRECTIONS = (1, -1)
+
+_TORQUE_CONSTANT = Range(0.0, 1e3, low_open=True, unit="N·m/A", fix="give k_t = 60 / (2π KV)")
+_CURRENT = Range(0.0, 1e4, low_open=True, unit="A", fix="give the largest |I| to command")
+_SPEED_LIMIT = Range(0.0, 1e6, low_open=True, unit="rad/s")
+_FRICTION = Range(0.0, 1e6, fix="give a friction coefficient ≥ 0")
+_LATENCY = Range(0.0, 1.0, unit="s", fix="give a delay in [0, 1] s")
+_PERIOD = Range(0.0, 1.0, low_open=True, unit="s", fix="give a period in (0, 1] s")
+_TIMEOUT = Range(0.0, 1e3, low_open=True, unit="s")
+_SMOOTHING = Range(0.0, 1e3, low_open=True, unit="rad/s")
+_VOLTAGE = Range(0.0, 1e3, low_open=True, unit="V")
+_RATE = Range(0.0, 1e5, low_open=True, unit="Hz")
+_STALENESS = Range(0.0, 1e3, low_open=True, unit="s")
+
+
+def _set(obj: object, name: str, value: object) -> None:
+    object.__setattr__(obj, name, value)
+
+
+@dataclass(frozen=True)
+class EncoderSpec:
+    """One joint encoder (AS5047D: 14 bit, 16384 counts per turn).
+
+    The joint angle is ``q = direction · 2π (counts − zero_offset) / counts_per_turn`` in
+    [rad], with ``counts`` tracked over several turns (see :mod:`pa_osc.hardware.mapping`).
+
+    Attributes:
+        source: one of :data:`ENCODER_SOURCES`.
+        channel: SPI chip select (device number on the ``spi.bus``) or emulator channel.
+        counts_per_turn: counts per mechanical turn of the joint.
+        zero_offset: raw count at which the joint angle is zero, 0 ≤ offset < counts_per_turn.
+        direction: +1 if counts grow with the joint angle, −1 if they fall.
+    """
+
+    source: str = "spi"
+    channel: int = 0
+    counts_per_turn: int = 16384
+    zero_offset: int = 0
+    direction: int = 1
+
+    def __post_init__(self) -> None:
+        with located("encoder"):
+            one_of(self.source, ENCODER_SOURCES, "source")
+            integer(self.channel, "channel", 0, 255)
+            cpt = integer(self.counts_per_turn, "counts_per_turn", 2, 2**31 - 1)
+            integer(self.zero_offset, "zero_offset", 0, cpt - 1)
+            one_of(self.direction, DIRECTIONS, "direction")
+
+
+@dataclass(frozen=True)
+class MotorSpec:
+    """One motor under a VESC controller on the CAN bus.
+
+    Joint torque ``τ = direction · reduction · torque_constant · I`` in [N·m] for motor
+    current ``I`` in [A]; joint angle ``q = direction · θ_motor / reduction``.
+
+    Attributes:
+        can_id: VESC controller id, 0..253 (254 is the host, 255 broadcast).
+        torque_constant: k_t in [N·m/A] (for a BLDC, 60 / (2π KV) with KV in [rpm/V]).
+        current_limit: largest |I| ever commanded in [A].
+        direction: +1 if positive current drives the joint positive, −1 otherwise.
+        reduction: joint/motor reduction n (τ_joint = n τ_motor), > 0.
+        pole_pairs: motor pole pairs, for ERPM = pole_pairs · RPM.
+    """
+
+    can_id: int
+    torque_constant: float
+    current_limit: float
+    direction: int = 1
+    reduction: float = 1.0
+    pole_pairs: int = 11
+
+    def __post_init__(self) -> None:
+        with located("motor"):
+            integer(self.can_id, "can_id", 0, 253)
+            _set(
+                self,
+                "torque_constant",
+                number(self.torque_constant, "torque_constant", _TORQUE_CONSTANT),
+            )
+            _set(self, "current_limit", number(self.current_limit, "current_limit", _CURRENT))
+            one_of(self.direction, DIRECTIONS, "direction")
+            _set(self, "reduction", number(self.reduction, "reduction", REDUCTION))
+            integer(self.pole_pairs, "pole_pairs", 1, 1000)
+
+    @property
+    def max_torque(self) -> float:
+        """Joint torque at the current limit in [N·m]."""
+        return self.torque_constant * self.current_limit * self.reduction
+
+
+@dataclass(frozen=True)
+class JointSpec:
+    """A URDF joint on the rig: its encoder, and its motor if the joint is active."""
+
+    name: str
+    encoder: EncoderSpec
+    motor: MotorSpec | None = None
+
+    def __post_init__(self) -> None:
+        text(self.name, "name", empty=False)
+        if not isinstance(self.encoder, EncoderSpec):
+            raise FieldError(
+                f"joints.{self.name}.encoder", f"expected an EncoderSpec, got {self.encoder!r}"
+            )
+        if self.motor is not None and not isinstance(self.motor, MotorSpec):
+            raise FieldError(
+                f"joints.{self.name}.motor", f"expected a MotorSpec or None, got {self.motor!r}"
+            )
+
+
+@dataclass(frozen=True)
+class SafetySpec:
+    """The safety envelope; leaving it stops the run with zero current.
+
+    Attributes:
+        position_lower: lowest joint angle per joint in [rad], (N,).
+        position_upper: highest joint angle per joint in [rad], (N,).
+        velocity_limit: largest |q̇| per joint in [rad/s], (N,).
+        max_torque: largest |u| per active joint in [N·m], (N−1,); the QP's box.
+    """
+
+    position_lower: tuple[float, ...]
+    position_upper: tuple[float, ...]
+    velocity_limit: tuple[float, ...]
+    max_torque: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        with located("safety"):
+            lower = vector(self.position_lower, "position_limit (lower)", ANGLE)
+            n = len(lower)
+            upper = vector(self.position_upper, "position_limit (upper)", ANGLE, length=n)
+            for i, (lo, hi) in enumerate(zip(lower, upper, strict=True)):
+                if not lo < hi:
+                    raise FieldError(
+                        f"position_limit[{i}]",
+                        f"lower {lo} must be below upper {hi} [rad]; give |q| ≤ v as one "
+                        "number or [lower, upper] with lower < upper",
+                    )
+            _set(self, "position_lower", lower)
+            _set(self, "position_upper", upper)
+            _set(
+                self,
+                "velocity_limit",
+                vector(self.velocity_limit, "velocity_limit", _SPEED_LIMIT, length=n),
+            )
+            _set(
+                self,
+                "max_torque",
+                vector(self.max_torque, "max_torque", TORQUE_LIMIT, length=n - 1),
+            )
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """Gains of the PD law (eq. 15) and the torque QP on the rig.
+
+    Attributes:
+        kp: diagonal of Kp in [N/m], (2,).
+        kd: diagonal of Kd in [N·s/m], (2,).
+        r: QP weight r (dimensionless).
+        qp_mode: ``"paper"`` or ``"exact"``.
+    """
+
+    kp: tuple[float, float] = (45.0, 60.0)
+    kd: tuple[float, float] = (30.0, 30.0)
+    r: float = 1.0
+    qp_mode: str = "paper"
+
+    def __post_init__(self) -> None:
+        with located("controller"):
+            kp = vector(self.kp, "kp", GAIN, length=2)
+            kd = vector(self.kd, "kd", GAIN, length=2)
+            _set(self, "kp", (kp[0], kp[1]))
+            _set(self, "kd", (kd[0], kd[1]))
+            _set(self, "r", number(self.r, "r", QP_WEIGHT))
+            one_of(self.qp_mode, QP_MODES, "qp_mode")
+
+
+@dataclass(frozen=True)
+class EmulatorSpec:
+    """Physics and timing of the emulated rig (the twin).
+
+    Attributes:
+        viscous: viscous friction per joint in [N·m·s/rad], (N,).
+        coulomb: Coulomb friction per joint in [N·m], (N,).
+        friction_smoothing: speed below which Coulomb friction is smoothed, [rad/s].
+        encoder_latency: age of an encoder sample when it is read, in [s].
+        command_latency: CAN transit + VESC current-loop delay of SET_CURRENT, in [s].
+        status_period: period of the VESC STATUS / STATUS_4 broadcast, in [s].
+        physics_dt: integration step of the plant in [s].
+        command_timeout: a VESC with no SET_CURRENT for this long releases the motor, [s].
+        bus_voltage: supply voltage in [V] (for the reported duty cycle).
+        q0: initial joint angles of the twin in [rad], (N,).
+    """
+
+    viscous: tuple[float, ...]
+    coulomb: tuple[float, ...]
+    friction_smoothing: float = 0.02
+    encoder_latency: float = 0.0005
+    command_latency: float = 0.0002
+    status_period: float = 0.002
+    physics_dt: float = 0.0005
+    command_timeout: float = 0.5
+    bus_voltage: float = 24.0
+    q0: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        with located("emulator"):
+            viscous = vector(self.viscous, "friction.viscous", _FRICTION)
+            n = len(viscous)
+            _set(self, "viscous", viscous)
+            _set(self, "coulomb", vector(self.coulomb, "friction.coulomb", _FRICTION, length=n))
+            smoothing = number(self.friction_smoothing, "friction.smoothing", _SMOOTHING)
+            _set(self, "friction_smoothing", smoothing)
+            for name, rule in (
+                ("encoder_latency", _LATENCY),
+                ("command_latency", _LATENCY),
+                ("status_period", _PERIOD),
+                ("physics_dt", _PERIOD),
+                ("command_timeout", _TIMEOUT),
+                ("bus_voltage", _VOLTAGE),
+            ):
+                _set(self, name, number(getattr(self, name), name, rule))
+            q0 = vector(self.q0, "q0", ANGLE)
+            if q0 and len(q0) != n:
+                raise FieldError("q0", f"give {n} joint angles [rad], one per joint, got {len(q0)}")
+            _set(self, "q0", q0)
+
+    def without_friction(self) -> EmulatorSpec:
+        """The same twin with every friction coefficient set to zero."""
+        zeros = (0.0,) * len(self.viscous)
+        return replace(self, viscous=zeros, coulomb=zeros)
+
+
+@dataclass(frozen=True)
+class BusSpec:
+    """The CAN bus (python-can): interface, channel and bit rate in [bit/s]."""
+
+    interface: str = "socketcan"
+    channel: str = "can0"
+    bitrate: int = 1_000_000
+
+    def __post_init__(self) -> None:
+        with located("bus"):
+            one_of(self.interface, BUS_INTERFACES, "interface")
+            text(self.channel, "channel", empty=False)
+            integer(self.bitrate, "bitrate", 10_000, 8_000_000)
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """A validated rig config bound to its robot (see the module docstring).
+
+    Attributes:
+        robot: the arm the rig drives (:class:`pa_osc.model.Robot`).
+        joints: one :class:`JointSpec` per URDF joint, base to tip.
+        loop_rate: control rate in [Hz].
+        staleness_timeout: largest age of an encoder sample or motor STATUS, in [s].
+        velocity_filter: cutoff of the joint-velocity low-pass in [Hz].
+        safety: the envelope.
+        controller: gains.
+        emulator: the twin's physics and timing.
+        bus: the CAN bus.
+        spi_bus: SPI bus number of the encoders (``/dev/spidev<bus>.<channel>``).
+        spi_speed_hz: SPI clock in [Hz] (AS5047D: ≤ 10 MHz).
+        source: the file it came from.
+    """
+
+    robot: Robot = field(compare=False, repr=False)
+    joints: tuple[JointSpec, ...]
+    loop_rate: float
+    staleness_timeout: float
+    velocity_filter: float
+    safety: SafetySpec
+    controller: ControllerSpec
+    emulator: EmulatorSpec
+    bus: BusSpec = field(default_factory=BusSpec)
+    spi_bus: int = 0
+    spi_speed_hz: int = 1_000_000
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        with located(self.source or "rig config"):
+            self._check()
+
+    def _check(self) -> None:
+        if not isinstance(self.robot, RobotModel):
+            raise FieldError("robot", f"expected a Robot, got {type(self.robot).__name__}")
+        _set(self, "joints", _check_joints(tuple(self.joints), self.robot))
+        n = len(self.joints)
+        loop_rate = number(self.loop_rate, "loop_rate", _RATE)
+        staleness = number(self.staleness_timeout, "staleness_timeout", _STALENESS)
+        if staleness < 1.0 / loop_rate:
+            raise FieldError(
+                "staleness_timeout",
+                f"{staleness} s is shorter than one control period ({1.0 / loop_rate:g} s at "
+                f"loop_rate {loop_rate:g} Hz); make it at least a few periods",
+            )
+        _set(self, "loop_rate", loop_rate)
+        _set(self, "staleness_timeout", staleness)
+        _set(self, "velocity_filter", number(self.velocity_filter, "velocity_filter", _RATE))
+        for key, kind in (
+            ("safety", SafetySpec),
+            ("controller", ControllerSpec),
+            ("emulator", EmulatorSpec),
+            ("bus", BusSpec),
+        ):
+            if not isinstance(getattr(self, key), kind):
+                raise FieldError(key, f"expected a {kind.__name__}, got {getattr(self, key)!r}")
+        if len(self.safety.position_lower) != n:
+            raise FieldError(
+                "safety",
+                f"gives limits for {len(self.safety.position_lower)} joints, the arm has {n}",
+            )
+        if len(self.emulator.viscous) != n or len(self.emulator.q0) not in (0, n):
+            raise FieldError(
+                "emulator", f"friction and q0 need {n} entries, one per joint (N = {n})"
+            )
+        if self.emulator.status_period >= staleness:
+            raise FieldError(
+                "emulator.status_period",
+                f"{self.emulator.status_period} s is not below staleness_timeout = "
+                f"{staleness} s, so every motor would look stale; shorten the period or "
+                "lengthen the timeout",
+            )
+        integer(self.spi_bus, "spi.bus", 0, 255)
+        integer(self.spi_speed_hz, "spi.speed_hz", 1, 10**7)
+        text(self.source, "source")
+
+    @property
+    def n(self) -> int:
+        """Number of joints N."""
+        return len(self.joints)
+
+    @property
+    def period(self) -> float:
+        """Control period in [s]."""
+        return 1.0 / self.loop_rate
+
+    @property
+    def motors(self) -> tuple[MotorSpec, ...]:
+        """The motors of the active joints, joints 2..N in order."""
+        return tuple(j.motor for j in self.joints if j.motor is not None)
+
+    def motor_name(self, motor: MotorSpec) -> str:
+        """``"motor joint2 (VESC CAN id 23)"`` for messages."""
+        joint = next(j.name for j in self.joints if j.motor is motor)
+        return f"motor {joint} (VESC CAN id {motor.can_id})"
+
+    def encoder_name(self, index: int, source: str | None = None) -> str:
+        """``"encoder joint1 (spi channel 0)"`` for messages.
+
+        Args:
+            source: the backend actually read (e.g. ``"emulated"``); default the config's.
+        """
+        joint = self.joints[index]
+        kind = source or joint.encoder.source
+        return f"encoder {joint.name} ({kind} channel {joint.encoder.channel})"
+
+    def torque_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """The QP's box (u_min, u_max) in [N·m]: the envelope, capped by each motor's reach."""
+        cap = np.array(
+            [min(t, m.max_torque) for t, m in zip(self.safety.max_torque, self.motors, strict=True)]
+        )
+        return -cap, cap
+
+
+def _check_joints(joints: tuple[JointSpec, ...], robot: RobotModel) -> tuple[JointSpec, ...]:
+    """The joints in URDF order, after the cross-checks against ``robot``."""
+    names = list(robot.joint_names)
+    by_name: dict[str, JointSpec] = {}
+    for joint in joints:
+        if not isinstance(joint, JointSpec):
+            raise FieldError("joints", f"expected JointSpec entries, got {joint!r}")
+        if joint.name not in names:
+            raise FieldError(
+                "joints",
+                f"{joint.name!r} is not a joint of the URDF; its joints are {', '.join(names)}",
+            )
+        if joint.name in by_name:
+            raise FieldError("joints", f"joint {joint.name!r} is given twice; give it once")
+        by_name[joint.name] = joint
+    for name in names:
+        if name not in by_name:
+            raise FieldError(
+                "joints",
+                f"URDF joint {name!r} has no entry; every joint needs an 'encoder'"
+                + (" and, being active, a 'motor'" if name != robot.passive_joint else ""),
+            )
+        joint = by_name[name]
+        if name == robot.passive_joint and joint.motor is not None:
+            raise FieldError(
+                f"joints.{name}.motor",
+                f"{name!r} is the passive joint (free bearing, URDF effort 0); it cannot "
+                "have a motor. Remove the 'motor' entry, or fix the joint name it belongs to",
+            )
+        if name != robot.passive_joint and joint.motor is None:
+            raise FieldError(
+                f"joints.{name}",
+                f"active joint {name!r} has no 'motor'; every URDF active joint must map to "
+                "exactly one motor (can_id, torque_constant, current_limit)",
+            )
+    ordered = tuple(by_name[name] for name in names)
+    seen_ids: dict[int, str] = {}
+    seen_channels: dict[tuple[str, int], str] = {}
+    for joint in ordered:
+        key = (joint.encoder.source, joint.encoder.channel)
+        if key in seen_channels:
+            raise FieldError(
+                f"joints.{joint.name}.encoder.channel",
+                f"{key[0]} channel {key[1]} is already used by {seen_channels[key]!r}; give "
+                "each encoder its own channel",
+            )
+        seen_channels[key] = joint.name
+        if joint.motor is None:
+            continue
+        if joint.motor.can_id in seen_ids:
+            raise FieldError(
+                f"joints.{joint.name}.motor.can_id",
+                f"CAN id {joint.motor.can_id} is already used by "
+                f"{seen_ids[joint.motor.can_id]!r}; each VESC needs its own controller id "
+                "(VESC Tool → App Settings → General → Controller ID)",
+            )
+        seen_ids[joint.motor.can_id] = joint.name
+    return ordered
