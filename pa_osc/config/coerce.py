@@ -199,13 +199,21 @@ def number(value: Any, where: str, rule: Range = ANY) -> float:
 
 def integer(value: Any, where: str, low: int | None = None, high: int | None = None) -> int:
     """``value`` as an int in ``low..high`` (a bool or ``2.0`` is refused)."""
-    span = f"{'' if low is None else low}..{'' if high is None else high}"
-    fix = f"give a whole number in {span}"
+    if low is not None and high is not None:
+        span = f"in {low}..{high}"
+    elif low is not None:
+        span = f"≥ {low}"
+    elif high is not None:
+        span = f"≤ {high}"
+    else:
+        span = ""
+    fix = f"give a whole number {span}".rstrip()
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise _not_a_number(value, where, "a whole number", fix)
     result = int(value)
     if (low is not None and result < low) or (high is not None and result > high):
-        raise FieldError(where, f"must lie in {span}, got {result}; {fix}")
+        verb = "lie" if low is not None and high is not None else "be"
+        raise FieldError(where, f"must {verb} {span}, got {result}; {fix}")
     return result
 
 

@@ -40,7 +40,6 @@ from typing import Any
 
 from pa_osc.config.coerce import Range, check_keys, located, mapping, number
 from pa_osc.config.io import load_yaml_mapping
-from pa_osc.config.robot import Robot
 from pa_osc.config.rig_specs import (
     BUS_INTERFACES,
     ENCODER_SOURCES,
@@ -53,6 +52,7 @@ from pa_osc.config.rig_specs import (
     RigConfig,
     SafetySpec,
 )
+from pa_osc.config.robot import Robot
 from pa_osc.config.rules import ANGLE
 from pa_osc.errors import ConfigError, ModelError
 

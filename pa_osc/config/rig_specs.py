@@ -23,6 +23,7 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
+from pa_osc.config.robot import Robot
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
 from pa_osc.core.model import RobotModel
 from pa_osc.core.qp import QP_MODES
