@@ -18,7 +18,7 @@ from pa_osc.config.io import atomic_write_bytes, atomic_write_text
 from pa_osc.config.robot import LinkParams
 from pa_osc.config.urdf import render_urdf, write_urdf
 
-# (file, N, convention) as the configs are documented (DESIGN §7–8)
+# (file, N, convention) as the configs are documented (docs/mathematics.md, Conventions)
 SHIPPED = [
     ("pa2_y_cw.yaml", 3, "y_cw"),
     ("pa2.yaml", 3, "y_ccw"),

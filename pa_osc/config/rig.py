@@ -25,10 +25,11 @@ Layout (every key is checked; an unknown key is refused with the allowed ones)::
     emulator: {...}                 # see :class:`EmulatorSpec`
 
 :func:`load_rig` reads a file, loads the robot it names and maps each section to its
-spec (:mod:`pa_osc.config.rig_specs`); the specs check the values and
-:class:`RigConfig` cross-checks them against the robot: every URDF joint has one
-encoder, every active joint exactly one motor, no motor sits on the passive joint, and
-no CAN id or encoder channel is used twice. Every name is importable from here.
+spec (:mod:`pa_osc.config.rig_specs`). The specs check their values, and
+:class:`RigConfig` (:mod:`pa_osc.config.rig_config`) cross-checks them against the
+robot: every URDF joint has one encoder, every active joint exactly one motor, no motor
+sits on the passive joint, and no CAN id or encoder channel is used twice. Every name
+is importable from here.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from typing import Any
 
 from pa_osc.config.coerce import Range, check_keys, located, mapping, number
 from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.rig_config import RigConfig
 from pa_osc.config.rig_specs import (
     BUS_INTERFACES,
     ENCODER_SOURCES,
@@ -49,7 +51,6 @@ from pa_osc.config.rig_specs import (
     EncoderSpec,
     JointSpec,
     MotorSpec,
-    RigConfig,
     SafetySpec,
 )
 from pa_osc.config.robot import Robot

@@ -1,9 +1,11 @@
 """The rules every schema shares, each written once: named ranges and shared checks.
 
 Magnitudes are bounded where the dynamics stay finite in double precision and the
-inertia matrix keeps a meaningful smallest eigenvalue (the model refuses a matrix
-whose smallest eigenvalue is below 1e-12 of its largest; docs/mathematics.md,
-"The model"). The bounds are far beyond any real arm and far inside overflow:
+inertia matrix keeps a meaningful smallest eigenvalue (the model refuses an M(q) whose
+smallest eigenvalue is below 1e-12 of its largest; docs/mathematics.md, "The system
+and its constraint"). The bounds are far beyond any real arm and far inside overflow,
+so a value out of range is refused naming its key rather than surfacing later as a
+singular matrix:
 
 =====================  ==============================  ==========
 quantity               allowed                         unit
