@@ -1,0 +1,581 @@
+"""One rule set for every schema: each rule refused with a ConfigError that names the key.
+
+The coercion layer (:mod:`pa_osc.config.coerce`), the shared ranges
+(:mod:`pa_osc.config.rules`), and one table of bad values per schema (robot, scenario,
+rig, sweep), each checked through the YAML loader and, where it exists, through the
+value object's constructor: both paths obey the same rule.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from pa_osc import ConfigError, PaOscError, RobotConfig, Scenario
+from pa_osc.config import coerce, io, rules
+from pa_osc.config.coerce import FieldError, Range
+from pa_osc.config.rig import (
+    BusSpec,
+    ControllerSpec,
+    EmulatorSpec,
+    EncoderSpec,
+    MotorSpec,
+    SafetySpec,
+    load_rig,
+)
+from pa_osc.config.robot import LinkParams
+from pa_osc.config.sweep import SweepSpec
+from pa_osc.core.tasks import SetPoint
+
+ROOT = Path(__file__).resolve().parent.parent
+ROBOTS = ROOT / "configs" / "robots"
+PA2_STAB = ROOT / "configs" / "scenarios" / "pa2_stabilization.yaml"
+PA3_STAB = ROOT / "configs" / "scenarios" / "pa3_stabilization.yaml"
+RIG = ROOT / "configs" / "rigs" / "pa2_rig.yaml"
+ROD: dict[str, Any] = {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia": 0.08}
+
+
+def refused(call: Any, *fragments: str) -> str:
+    """Run ``call``; it must raise a ConfigError (a PaOscError) containing every fragment."""
+    with pytest.raises(ConfigError) as info:
+        call()
+    assert isinstance(info.value, PaOscError)
+    message = str(info.value)
+    for fragment in fragments:
+        assert fragment in message, message
+    return message
+
+
+# ------------------------------------------------------------------ coerce.number
+@pytest.mark.parametrize(
+    ("value", "rule", "fragment"),
+    [
+        (True, coerce.ANY, "a boolean is not a number"),
+        (False, coerce.ANY, "a boolean is not a number"),
+        (np.bool_(True), coerce.ANY, "a boolean is not a number"),
+        ("1.0", coerce.ANY, "a string is not a number"),
+        (None, coerce.ANY, "expected a number, got None"),
+        ([1.0], coerce.ANY, "expected a number"),
+        (math.nan, coerce.ANY, "must be a finite number"),
+        (math.inf, coerce.ANY, "must be a finite number"),
+        (0.0, Range(0.0, low_open=True), "must be a finite number > 0, got 0.0"),
+        (-1e-9, Range(0.0), "must be a finite number ≥ 0"),
+        (2.0, Range(high=2.0, high_open=True), "must be a finite number < 2"),
+        (2.5, Range(0.0, 2.0), "≥ 0 and ≤ 2"),
+        (5.0, Range(0.0, 1.0, unit="m"), "≤ 1 [m], got 5.0"),
+    ],
+)
+def test_number_refuses(value: Any, rule: Range, fragment: str) -> None:
+    message = refused(lambda: coerce.number(value, "key.path", rule), "key.path: ", fragment)
+    assert "; " in message  # the fix follows the problem
+
+
+@pytest.mark.parametrize(
+    ("value", "rule"),
+    [
+        (0, Range(0.0)),
+        (2.0, Range(0.0, 2.0)),
+        (np.float64(0.5), Range(0.0, 1.0, low_open=True, high_open=True)),
+        (np.int64(3), coerce.ANY),
+        (-1e300, coerce.ANY),
+    ],
+)
+def test_number_accepts(value: Any, rule: Range) -> None:
+    result = coerce.number(value, "x", rule)
+    assert type(result) is float and result == float(value)
+
+
+def test_range_text_names_both_bounds_and_the_unit() -> None:
+    assert rules.MASS.describe() == "> 0 and ≤ 1e+06 [kg]"
+    assert Range(0.0, 1.0, high_open=True).describe() == "≥ 0 and < 1"
+    assert coerce.ANY.describe() == ""
+
+
+@pytest.mark.parametrize(
+    ("value", "fragment"),
+    [
+        (True, "a boolean is not a number"),
+        (2.0, "expected a whole number, got 2.0"),
+        ("3", "a string is not a number"),
+        (0, "must lie in 1..10, got 0"),
+        (11, "must lie in 1..10, got 11"),
+    ],
+)
+def test_integer_refuses(value: Any, fragment: str) -> None:
+    refused(lambda: coerce.integer(value, "count", 1, 10), "count: ", fragment)
+
+
+def test_integer_with_one_bound_says_so() -> None:
+    refused(lambda: coerce.integer(-1, "seed", 0), "seed: must be ≥ 0, got -1")
+    assert coerce.integer(np.int32(4), "seed", 0) == 4
+
+
+def test_one_of_compares_type_and_value() -> None:
+    assert coerce.one_of(-1, (1, -1), "direction") == -1
+    refused(lambda: coerce.one_of(True, (1, -1), "direction"), "True is not one of 1, -1")
+    refused(lambda: coerce.one_of(1.0, (1, -1), "direction"), "1.0 is not one of 1, -1")
+    refused(lambda: coerce.one_of("lqr", ("pd", "id"), "law"), "law: 'lqr' is not one of pd, id")
+
+
+def test_flag_and_text() -> None:
+    assert coerce.flag(False, "warm_start") is False
+    refused(lambda: coerce.flag(1, "warm_start"), "warm_start: expected true or false")
+    refused(lambda: coerce.text(5, "name"), "name: expected a non-empty text, got 5")
+    refused(lambda: coerce.text("", "name", empty=False), "name:")
+
+
+def test_vector_fixed_and_any_length() -> None:
+    assert coerce.vector([1, 2.5], "v", length=2) == (1.0, 2.5)
+    assert coerce.vector(np.array([1.0, 2.0, 3.0]), "v") == (1.0, 2.0, 3.0)
+    refused(lambda: coerce.vector([1, 2, 3], "v", length=2), "v: expected 2 numbers, got 3")
+    refused(lambda: coerce.vector(1.0, "v"), "v: expected a list of numbers")
+    refused(lambda: coerce.vector(np.eye(2), "v"), "v: expected a list")
+    refused(
+        lambda: coerce.vector([1.0, -2.0], "v", Range(0.0)), "v[1]: must be a finite number ≥ 0"
+    )
+    refused(lambda: coerce.vector([1.0, True], "v"), "v[1]: ", "a boolean is not a number")
+
+
+def test_per_joint_is_one_number_or_one_per_joint() -> None:
+    assert coerce.per_joint(2, 3, "u") == (2.0, 2.0, 2.0)
+    assert coerce.per_joint([1, 2], 2, "u") == (1.0, 2.0)
+    refused(lambda: coerce.per_joint([1, 2, 3], 2, "u"), "give one number or exactly 2", "got 3")
+    refused(
+        lambda: coerce.per_joint([1, -2], 2, "u", Range(0.0, low_open=True), first_joint=2),
+        "u[1] (joint 3): must be a finite number > 0",
+    )
+
+
+def test_check_keys_lives_in_coerce_and_is_re_exported() -> None:
+    import pa_osc.description
+
+    assert io.check_keys is coerce.check_keys is pa_osc.description.check_keys
+    data = {"a": 1, "z": 2}
+    refused(
+        lambda: coerce.check_keys(data, required=("a",), optional=("b",), where="f: s"),
+        "f: s: unknown key 'z'; allowed keys are a, b",
+    )
+    refused(
+        lambda: coerce.check_keys({}, required=("a",), where="f"), "f: missing required key 'a'"
+    )
+    refused(lambda: coerce.mapping([1], "f: s", required=("a",)), "f: s: expected a mapping")
+
+
+def test_parse_expression_is_the_one_parser_under_its_old_name_too() -> None:
+    import pa_osc.config.scenario
+    import pa_osc.scenario
+
+    assert pa_osc.config.scenario.parse_angle is coerce.parse_expression
+    assert pa_osc.scenario.parse_angle is coerce.parse_expression
+    assert pa_osc.scenario.parse_expression is coerce.parse_expression
+    assert coerce.expression is coerce.parse_expression
+    assert coerce.parse_expression("2*pi/4") == pytest.approx(math.pi / 2)
+    assert coerce.parse_expression("1e-3") == 1e-3  # a tolerance, not an angle
+    refused(lambda: coerce.parse_expression("1e400", where="dt"), "dt: ", "not finite")
+    refused(lambda: coerce.parse_expression("lots", where="gains.kp"), "gains.kp: ", "'lots'")
+
+
+def test_expressions_keep_the_nesting() -> None:
+    assert coerce.expressions([["pi", 0], [0, "2"]], "k") == [[math.pi, 0.0], [0.0, 2.0]]
+    assert coerce.expressions([[1], [2, 3]], "k") == [[1.0], [2.0, 3.0]]  # ragged stays ragged
+    refused(lambda: coerce.expressions([1, ["x"]], "k"), "k[1][0]: ")
+
+
+def test_located_puts_file_and_parent_in_front_once() -> None:
+    def inner() -> None:
+        with coerce.located("link"):
+            raise FieldError("mass", "must be > 0")
+
+    with pytest.raises(FieldError) as info, coerce.located("robot.yaml", "links[2]"):
+        inner()
+    assert str(info.value) == "robot.yaml: links[2].mass: must be > 0"
+    assert info.value.path == "links[2].mass" and info.value.source == "robot.yaml"
+    with pytest.raises(ConfigError) as plain, coerce.located("f.yaml", "qp"):
+        raise ConfigError("qp weight r must be > 0")
+    assert str(plain.value) == "f.yaml: qp: qp weight r must be > 0"
+
+
+def test_yaml_reads_exponent_numbers_as_numbers_and_quoted_ones_as_text(tmp_path: Path) -> None:
+    path = tmp_path / "n.yaml"
+    path.write_text('a: 1e-3\nb: 1e300\nc: "1.0"\nd: 2\ne: -1.5E+2\nf: pi/2\n')
+    assert io.load_yaml_mapping(path) == {
+        "a": 1e-3,
+        "b": 1e300,
+        "c": "1.0",
+        "d": 2,
+        "e": -150.0,
+        "f": "pi/2",
+    }
+
+
+# ------------------------------------------------------------------ shared rules
+def test_gain_shapes_and_bounds() -> None:
+    assert rules.gain(5, "kp").shape == ()
+    assert rules.gain([1, 2], "kp").tolist() == [1.0, 2.0]
+    assert rules.gain(np.eye(2), "kp").shape == (2, 2)
+    refused(lambda: rules.gain("lots", "gains.kp"), "gains.kp: expected a number")
+    refused(lambda: rules.gain([[1, 2], [3]], "gains.kp"), "gains.kp: ", "2×2 matrix")
+    refused(lambda: rules.gain([1, [2, 3]], "gains.kp"), "2×2 matrix")
+    refused(lambda: rules.gain([1, 2, 3], "gains.kp"), "2×2 matrix")
+    refused(lambda: rules.gain(-1, "kp"), "kp: must be a finite number ≥ 0")
+    refused(lambda: rules.gain(1e300, "kp"), "kp: must be a finite number ≥ 0 and ≤ 1e+06")
+    refused(lambda: rules.gain([[1, 0], [0, True]], "kp"), "kp[1][1]: ", "boolean")
+    refused(lambda: rules.check_gain([[1, 0], [0, -1]], "gains.kd"), "gains.kd: ", "semi-definite")
+
+
+def test_n_at_least_three_is_one_rule_for_all_three_paths(tmp_path: Path) -> None:
+    path = tmp_path / "r.yaml"
+    path.write_text(yaml.safe_dump(robot_data(links=[dict(ROD)] * 2)))
+    phrase = "a PA^(N-1) arm needs N ≥ 3 links, got N = 2"
+    refused(lambda: RobotConfig.from_yaml(path), str(path), "links: ", phrase)
+    refused(lambda: robot_config(links=(LinkParams.uniform_rod(),) * 2), phrase)
+    refused(lambda: RobotConfig.uniform(2), "n: ", phrase)
+
+
+# ------------------------------------------------------------------- robot schema
+def robot_data(**changes: Any) -> dict[str, Any]:
+    data: dict[str, Any] = {
+        "name": "r",
+        "convention": "standard",
+        "torque_limit": 10.0,
+        "links": [dict(ROD) for _ in range(3)],
+    }
+    data.update(changes)
+    return data
+
+
+def robot_config(**changes: Any) -> RobotConfig:
+    fields: dict[str, Any] = {
+        "name": "r",
+        "convention": "standard",
+        "links": (LinkParams.uniform_rod(),) * 3,
+        "torque_limits": (1.0, 1.0),
+    }
+    fields.update(changes)
+    return RobotConfig(**fields)
+
+
+def with_link(key: str, value: Any) -> dict[str, Any]:
+    return robot_data(links=[dict(ROD), {**ROD, key: value}, dict(ROD)])
+
+
+# (case, YAML mapping, fragments the message must contain)
+ROBOT_CASES: list[tuple[str, dict[str, Any], tuple[str, ...]]] = [
+    ("mass true", with_link("mass", True), ("links[1].mass: ", "a boolean is not a number")),
+    ("mass string", with_link("mass", "1.0"), ("links[1].mass: ", "a string is not a number")),
+    ("mass 1e300", with_link("mass", 1e300), ("links[1].mass: ", "≤ 1e+06 [kg]", "got 1e+300")),
+    ("length 1e300", with_link("length", 1e300), ("links[1].length: ", "≤ 1000 [m]")),
+    ("inertia 1e300", with_link("inertia", 1e300), ("links[1].inertia: ", "≤ 1e+12 [kg·m²]")),
+    ("inertia nan", with_link("inertia", math.nan), ("links[1].inertia: ", "finite")),
+    ("com beyond", with_link("com", 5.0), ("links[1].com: ", "≥ 0 and ≤ 1 [m]", "on the link")),
+    ("com behind", with_link("com", -0.1), ("links[1].com: ", "≥ 0 and ≤ 1 [m]")),
+    ("torque true", robot_data(torque_limit=True), ("torque_limit: ", "a boolean is not")),
+    ("torque 1e300", robot_data(torque_limit=1e300), ("torque_limit: ", "≤ 1e+06 [N·m]")),
+    (
+        "torque one bad",
+        robot_data(torque_limit=[1.0, 0.0]),
+        ("torque_limit[1] (joint 3): ", "> 0", "bounds |u|"),
+    ),
+    ("reduction < 0", robot_data(reduction=[-2, 1]), ("reduction[0] (joint 2): ", "> 0")),
+    ("reduction true", robot_data(reduction=True), ("reduction: ", "a boolean")),
+    ("width 0", robot_data(width=0), ("width: ", "> 0")),
+    ("limit string", robot_data(velocity_limit="fast"), ("velocity_limit: ", "a string")),
+    ("name number", robot_data(name=5), ("name: ", "expected a non-empty text")),
+    ("convention", robot_data(convention="x_up"), ("convention: 'x_up' is not one of",)),
+    ("links not a list", robot_data(links={"a": 1}), ("links: expected a list",)),
+]
+
+
+@pytest.mark.parametrize(
+    ("data", "fragments"), [pytest.param(d, f, id=case) for case, d, f in ROBOT_CASES]
+)
+def test_robot_schema_table(tmp_path: Path, data: dict[str, Any], fragments: tuple[str, ...]):
+    path = tmp_path / "robot.yaml"
+    path.write_text(yaml.safe_dump(data))
+    refused(lambda: RobotConfig.from_yaml(path), f"{path}: ", *fragments)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("mass", True),
+        ("mass", "1.0"),
+        ("mass", 1e300),
+        ("mass", 0.0),
+        ("length", 1e300),
+        ("com", 5.0),
+        ("inertia", -1.0),
+    ],
+)
+def test_link_constructor_and_yaml_give_the_same_problem(key: str, value: Any) -> None:
+    with pytest.raises(FieldError) as direct:
+        LinkParams(**{**ROD, key: value})
+    with pytest.raises(FieldError) as loaded:
+        RobotConfig.from_mapping(with_link(key, value), source="r.yaml")
+    assert direct.value.problem == loaded.value.problem
+    assert direct.value.path == key and loaded.value.path == f"links[1].{key}"
+    assert str(loaded.value).startswith(f"r.yaml: links[1].{key}: ")
+
+
+def test_robot_constructor_and_yaml_give_the_same_reduction_rule() -> None:
+    # the bug: RobotConfig(...) accepted reductions=(-2, 1) that the loader refused
+    with pytest.raises(FieldError) as direct:
+        robot_config(reductions=(-2, 1))
+    with pytest.raises(FieldError) as loaded:
+        RobotConfig.from_mapping(robot_data(reduction=[-2, 1]), source="r.yaml")
+    assert direct.value.problem == loaded.value.problem
+    assert direct.value.path == loaded.value.path == "reduction[0] (joint 2)"
+    assert robot_config(reductions=3.0).reductions == (3.0, 3.0)
+    assert robot_config().reductions == (1.0, 1.0)
+
+
+@pytest.mark.parametrize(
+    ("changes", "fragment"),
+    [
+        ({"torque_limits": (True, 1.0)}, "torque_limit[0] (joint 2): "),
+        ({"torque_limits": ("1.0", 1.0)}, "a string is not a number"),
+        ({"torque_limits": 1e300}, "≤ 1e+06 [N·m]"),
+        ({"position_limit": -1.0}, "position_limit: "),
+        ({"links": (ROD, ROD, ROD)}, "expected LinkParams"),
+    ],
+)
+def test_robot_constructor_table(changes: dict[str, Any], fragment: str) -> None:
+    refused(lambda: robot_config(**changes), "robot config: ", fragment)
+
+
+def test_torque_limit_is_one_rule_for_robot_scenario_sweep_and_rig(tmp_path: Path) -> None:
+    problem = "must be a finite number > 0 and ≤ 1e+06 [N·m], got 0"
+    refused(lambda: robot_config(torque_limits=0), problem)
+    scenario = Scenario.from_yaml(PA2_STAB)
+    refused(lambda: scenario.with_overrides(torque_limit=0), "override.torque_limit: ", problem)
+    refused(lambda: load_spec(tmp_path, "grid: {torque_limit: [0]}\n"), problem)
+    refused(lambda: SafetySpec((-1.0,) * 3, (1.0,) * 3, (1.0,) * 3, (1.0, 0)), problem)
+
+
+# ---------------------------------------------------------------- scenario schema
+def scenario_data() -> dict[str, Any]:
+    data = yaml.safe_load(PA3_STAB.read_text())
+    data["robot"] = str((PA3_STAB.parent / data["robot"]).resolve())
+    return data
+
+
+def change(data: dict[str, Any], dotted: str, value: Any) -> dict[str, Any]:
+    data = copy.deepcopy(data)
+    *parents, last = dotted.split(".")
+    node = data
+    for key in parents:
+        node = node[key]
+    node[last] = value
+    return data
+
+
+SCENARIO_CASES: list[tuple[str, Any, tuple[str, ...]]] = [
+    ("gains.kp", "lots", ("gains.kp: ", "'lots'")),
+    ("gains.kp", [[1, 2], [3]], ("gains.kp: ", "2×2 matrix")),
+    ("gains.kp", [[1, 2], [3, 4], [5, 6]], ("gains.kp: ", "2×2 matrix")),
+    ("gains.kd", True, ("gains.kd: ", "expected a number")),
+    ("gains.kd", -1, ("gains.kd: ", "≥ 0")),
+    ("gains.kp", 1e300, ("gains.kp: ", "≤ 1e+06")),
+    ("gains.kp", [[1, 0], [0, -5]], ("gains.kp: ", "semi-definite")),
+    ("torque_limit", True, ("torque_limit: ", "a boolean is not a number")),
+    ("torque_limit", 1e300, ("torque_limit: ", "≤ 1e+06 [N·m]")),
+    ("torque_limit", "10", ("torque_limit: ", "a string is not a number")),
+    ("duration", True, ("duration: ", "expected a number")),
+    ("duration", 1e300, ("duration: ", "≤ 1e+06 [s]")),
+    ("dt", "pi/0", ("dt: ", "no finite value")),
+    ("substeps", 2.0, ("substeps: ", "whole number")),
+    ("substeps", True, ("substeps: ", "a boolean")),
+    ("q0", [0, 0, 0, 1e300], ("q0[3]: ", "≤ 10000 [rad]")),
+    ("q0", "pi", ("q0: ", "expected a list")),
+    ("qp.r", 0, ("qp.r: ", "> 0")),
+    ("qp.warm_start", 1, ("qp.warm_start: ", "true or false")),
+    ("qp.max_iter", True, ("qp.max_iter: ", "a boolean")),
+    ("qp.eps_abs", 0, ("qp.eps_abs: ", "> 0")),
+    ("secondary.k0", -1, ("secondary.k0: ", "≥ 0")),
+    ("secondary.k0", 1e300, ("secondary.k0: ", "≤ 1e+06")),
+    ("secondary.kv", -1, ("secondary.kv: ", "≥ 0")),
+    ("secondary.joints", [1, True], ("secondary.joints[1]: ", "a boolean")),
+    ("secondary.lower", [0, 0], ("secondary.lower: ", "exactly 3")),
+    ("task.target", [1.0, "x"], ("task.target[1]: ", "'x'")),
+    ("task.target", [1.0], ("task.target: ", "expected 2 numbers")),
+    ("law", True, ("law: ", "is not one of pd, id")),
+    ("name", 3, ("name: ", "non-empty text")),
+]
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "fragments"),
+    [pytest.param(k, v, f, id=f"{k}={v!r}"[:40]) for k, v, f in SCENARIO_CASES],
+)
+def test_scenario_schema_table(tmp_path: Path, key: str, value: Any, fragments: tuple[str, ...]):
+    path = tmp_path / "case.yaml"
+    path.write_text(yaml.safe_dump(change(scenario_data(), key, value)))
+    message = refused(lambda: Scenario.from_yaml(path), f"{path}: ", *fragments)
+    assert "Traceback" not in message
+
+
+def test_scenario_constructor_checks_what_the_loader_checks() -> None:
+    base = Scenario.from_yaml(PA2_STAB)
+    fields = {
+        "name": "direct",
+        "robot": base.robot,
+        "q0": base.q0,
+        "law": "pd",
+        "kp": 50.0,
+        "kd": 50.0,
+        "task": SetPoint([1.7, -1.2]),
+        "duration": 1.0,
+        "dt": 1e-3,
+    }
+    assert Scenario(**fields).kp.tolist() == [[50.0, 0.0], [0.0, 50.0]]
+    for key, value, fragment in [
+        ("kp", "lots", "gains.kp: expected a number"),
+        ("kp", [[1, 2], [3]], "2×2 matrix"),
+        ("kd", True, "gains.kd: "),
+        ("dt", True, "dt: "),
+        ("duration", math.inf, "duration: "),
+        ("substeps", 1.5, "substeps: "),
+        ("q0", [0.0, 0.0, "x"], "q0[2]: "),
+        ("kv", -1.0, "secondary.kv: "),
+        ("torque_limits", ([-1.0, -1.0], [1.0, 1e300]), "torque_limit (u_max)[1]: "),
+        ("torque_limits", ([1.0, -1.0], [2.0, 1.0]), "torque_limit (u_min)[0]: "),
+    ]:
+        refused(lambda k=key, v=value: Scenario(**{**fields, k: v}), "direct: ", fragment)
+
+
+# --------------------------------------------------------------------- rig schema
+def rig_data() -> dict[str, Any]:
+    data = yaml.safe_load(RIG.read_text())
+    data["robot"] = str(ROBOTS / "pa2_rig.yaml")
+    return data
+
+
+RIG_CASES: list[tuple[str, Any, tuple[str, ...]]] = [
+    ("loop_rate", True, ("loop_rate: ", "a boolean")),
+    ("loop_rate", "500", ("loop_rate: ", "a string")),
+    ("loop_rate", 1e300, ("loop_rate: ", "≤ 100000 [Hz]")),
+    ("staleness_timeout", 0.0001, ("staleness_timeout: ", "shorter than one control period")),
+    ("controller.kp", ["lots", 1], ("controller.kp[0]: ", "a string is not a number")),
+    ("controller.kp", 1e300, ("controller.kp[0]: ", "≤ 1e+06")),
+    ("controller.kd", [1, 2, 3], ("controller.kd: ", "expected 2 numbers")),
+    ("controller.r", 0, ("controller.r: ", "> 0")),
+    ("controller.qp_mode", "magic", ("controller.qp_mode: ", "not one of paper, exact")),
+    ("joints.joint2.motor.torque_constant", True, ("motor.torque_constant: ", "a boolean")),
+    ("joints.joint2.motor.current_limit", 1e300, ("motor.current_limit: ", "≤ 10000 [A]")),
+    ("joints.joint2.motor.reduction", -2.0, ("motor.reduction: ", "> 0")),
+    ("joints.joint2.motor.pole_pairs", 2.5, ("motor.pole_pairs: ", "whole number")),
+    ("joints.joint1.encoder.channel", True, ("encoder.channel: ", "a boolean")),
+    ("joints.joint1.encoder.direction", True, ("encoder.direction: ", "not one of 1, -1")),
+    ("safety.velocity_limit.joint2", 0, ("safety.velocity_limit[1]: ", "> 0")),
+    ("safety.max_torque.joint2", True, ("safety.max_torque[0]: ", "a boolean")),
+    ("safety.position_limit.joint2", [2.0, 1.0], ("safety.position_limit[1]: ", "below upper")),
+    ("safety.position_limit.joint3", "lots", ("safety.position_limit.joint3: ", "a string")),
+    ("emulator.friction.viscous", -1.0, ("emulator.friction.viscous[0]: ", "≥ 0")),
+    ("emulator.physics_dt", 0, ("emulator.physics_dt: ", "> 0")),
+    ("emulator.q0", [0.0, 0.0], ("emulator.q0: ", "3 joint angles")),
+    ("emulator.status_period", 0.5, ("emulator.status_period: ", "not below staleness")),
+    ("bus.interface", "serial", ("bus.interface: ", "not one of socketcan")),
+    ("bus.bitrate", 1.0e6, ("bus.bitrate: ", "whole number")),
+]
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "fragments"),
+    [pytest.param(k, v, f, id=f"{k}={v!r}"[:50]) for k, v, f in RIG_CASES],
+)
+def test_rig_schema_table(tmp_path: Path, key: str, value: Any, fragments: tuple[str, ...]):
+    path = tmp_path / "rig.yaml"
+    path.write_text(yaml.safe_dump(change(rig_data(), key, value)))
+    refused(lambda: load_rig(path), f"{path}: ", *fragments)
+
+
+@pytest.mark.parametrize(
+    ("make", "fragment"),
+    [
+        (lambda: EncoderSpec(channel=True), "encoder: channel: "),
+        (lambda: EncoderSpec(counts_per_turn=1), "encoder: counts_per_turn: must lie in"),
+        (lambda: EncoderSpec(zero_offset=-1), "encoder: zero_offset: "),
+        (lambda: EncoderSpec(source="usb"), "encoder: source: 'usb' is not one of spi"),
+        (lambda: MotorSpec(can_id=254, torque_constant=0.02, current_limit=1.0), "can_id: "),
+        (lambda: MotorSpec(can_id=1, torque_constant=True, current_limit=1.0), "a boolean"),
+        (lambda: MotorSpec(1, 0.02, 1.0, reduction=-2.0), "motor: reduction: "),
+        (lambda: MotorSpec(1, 0.02, 1.0, direction=0), "motor: direction: "),
+        (lambda: SafetySpec((-1.0,) * 3, (1.0,) * 2, (1.0,) * 3, (1.0,) * 2), "expected 3"),
+        (lambda: SafetySpec((-1.0,) * 3, (1.0,) * 3, (1.0,) * 3, (1.0,) * 3), "expected 2"),
+        (lambda: ControllerSpec(kp=(1.0, True)), "controller: kp[1]: "),  # type: ignore[arg-type]
+        (lambda: ControllerSpec(qp_mode="fast"), "controller: qp_mode: "),
+        (lambda: EmulatorSpec(viscous=(0.0,), coulomb=(0.0, 0.0)), "friction.coulomb: "),
+        (lambda: EmulatorSpec(viscous=(), coulomb=(), bus_voltage=0), "bus_voltage: "),
+        (lambda: BusSpec(bitrate=True), "bus: bitrate: "),  # type: ignore[arg-type]
+    ],
+)
+def test_rig_spec_constructors_table(make: Any, fragment: str) -> None:
+    refused(make, fragment)
+
+
+def test_rig_config_constructor_cross_checks_like_the_loader() -> None:
+    import dataclasses
+
+    config = load_rig(RIG)
+    joints = list(config.joints)
+    refused(
+        lambda: dataclasses.replace(config, joints=tuple(joints[:2])),
+        f"{RIG}: joints: URDF joint 'joint3' has no entry",
+    )
+    refused(lambda: dataclasses.replace(config, loop_rate=True), f"{RIG}: loop_rate: ", "a boolean")
+    swapped = dataclasses.replace(config, joints=tuple(reversed(joints)))
+    assert [j.name for j in swapped.joints] == ["joint1", "joint2", "joint3"]
+
+
+# ------------------------------------------------------------------- sweep schema
+def load_spec(tmp_path: Path, body: str) -> SweepSpec:
+    path = tmp_path / "spec.yaml"
+    path.write_text(f"name: s\nbase: {PA2_STAB}\n{body}")
+    return SweepSpec.from_yaml(path)
+
+
+SWEEP_CASES: list[tuple[str, tuple[str, ...]]] = [
+    ("seed: true\n", ("seed: ", "a boolean")),
+    ("seed: -1\n", ("seed: must be ≥ 0",)),
+    ("tolerance: 0\n", ("tolerance: ", "> 0")),
+    ("tolerance: lots\n", ("tolerance: ", "'lots'")),
+    ("grid: {kp: [lots]}\n", ("grid.kp[0]: ", "'lots'")),
+    ("grid: {kp: [[[1, 2], [3]]]}\n", ("grid.kp[0]: ", "2×2 matrix")),
+    ("grid: {kp: [1.0e300]}\n", ("grid.kp[0]: ", "≤ 1e+06")),
+    ("grid: {kd: [true]}\n", ("grid.kd[0]: ", "expected a number")),
+    ("grid: {torque_limit: [true]}\n", ("grid.torque_limit[0]: ", "a boolean")),
+    ("grid: {torque_limit: [[1, 2, 3]]}\n", ("grid.torque_limit[0]: ", "exactly 2")),
+    ("grid: {r: [0]}\n", ("grid.r[0]: ", "> 0")),
+    ("grid: {viscous: [-1]}\n", ("grid.viscous[0]: ", "≥ 0")),
+    ("grid: {mode: [fast]}\n", ("grid.mode[0]: ", "not one of paper, exact")),
+    ("grid: {q0: [[0, 0, 1e300]]}\n", ("grid.q0[0][2]: ", "≤ 10000 [rad]")),
+    ("overrides: {substeps: 2.5}\n", ("overrides.substeps: ", "whole number")),
+    ("overrides: {dt: 0}\n", ("overrides.dt: ", "> 0")),
+    ("random: {count: true}\n", ("count must be a whole number ≥ 1",)),
+    ("grid: {target: {annulus_grid: {spacing: 0}}}\n", ("spacing: ", "> 0")),
+]
+
+
+@pytest.mark.parametrize(("body", "fragments"), SWEEP_CASES)
+def test_sweep_schema_table(tmp_path: Path, body: str, fragments: tuple[str, ...]) -> None:
+    refused(lambda: load_spec(tmp_path, body), "spec.yaml: ", *fragments)
+
+
+def test_sweep_payload_is_validated_again_on_the_worker(tmp_path: Path) -> None:
+    spec = load_spec(tmp_path, "grid: {kp: [10, 20]}\n")
+    assert SweepSpec.from_payload(spec.to_payload()).key == spec.key
+    for key, value, fragment in [
+        ("tolerance", -1.0, "tolerance: "),
+        ("seed", True, "seed: "),
+        ("grid", {"kp": ["lots"]}, "grid.kp[0]: "),
+        ("overrides", {"duration": 0}, "overrides.duration: "),
+        ("n", 2, "N ≥ 3"),
+    ]:
+        payload = {**spec.to_payload(), key: value}
+        refused(lambda p=payload: SweepSpec.from_payload(p), fragment)
