@@ -134,12 +134,15 @@ class ChainParams:
 
     @classmethod
     def random(cls, rng: np.random.Generator, n: int) -> ChainParams:
-        """Random but well-conditioned parameters; some COMs lie behind their joint."""
+        """Random but well-conditioned parameters; COMs anywhere on their link, [0, L].
+
+        A robot config keeps the COM on the link (:mod:`pa_osc.config.rules`).
+        """
         lengths = rng.uniform(0.3, 1.5, n)
         return cls(
             masses=tuple(float(v) for v in rng.uniform(0.2, 3.0, n)),
             lengths=tuple(float(v) for v in lengths),
-            coms=tuple(float(v) for v in rng.uniform(-0.2, 1.0, n) * lengths),
+            coms=tuple(float(v) for v in rng.uniform(0.0, 1.0, n) * lengths),
             inertias=tuple(float(v) for v in rng.uniform(0.01, 0.5, n)),
         )
 
