@@ -579,3 +579,41 @@ def test_sweep_payload_is_validated_again_on_the_worker(tmp_path: Path) -> None:
     ]:
         payload = {**spec.to_payload(), key: value}
         refused(lambda p=payload: SweepSpec.from_payload(p), fragment)
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "coerce",
+        "rules",
+        "io",
+        "robot",
+        "scenario",
+        "scenario_sections",
+        "rig",
+        "rig_specs",
+        "rig_config",
+        "sweep",
+        "sweep_axes",
+    ],
+)
+def test_every_name_in_all_exists(name: str) -> None:
+    import importlib
+
+    module = importlib.import_module(f"pa_osc.config.{name}")
+    assert module.__all__
+    for item in module.__all__:
+        assert hasattr(module, item), f"pa_osc.config.{name}.__all__ names missing {item!r}"
+
+
+def test_old_import_paths_keep_every_rig_and_sweep_name() -> None:
+    import pa_osc.config.rig as rig
+    import pa_osc.config.sweep as sweep
+    import pa_osc.hardware.config as hardware_config
+    import pa_osc.sweep.spec as sweep_spec
+
+    for item in hardware_config.__all__:
+        assert getattr(hardware_config, item) is getattr(rig, item)
+    for item in sweep_spec.__all__:
+        assert getattr(sweep_spec, item) is getattr(sweep, item)
+    assert rig.RigConfig.__module__ == "pa_osc.config.rig_config"

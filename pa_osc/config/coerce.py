@@ -73,18 +73,13 @@ class FieldError(ConfigError):
 
     def inside(self, parent: str, source: str = "") -> FieldError:
         """The same error one level down: ``parent`` before the path, ``source`` in front."""
-        if not parent:
-            path = self.path
-        elif not self.path:
-            path = parent
-        else:
-            path = f"{parent}{'' if self.path.startswith('[') else '.'}{self.path}"
-        return FieldError(path, self.problem, source or self.source)
+        return FieldError(join(parent, self.path), self.problem, source or self.source)
 
 
-def _join(parent: str, key: str) -> str:
-    if not parent:
-        return key
+def join(parent: str, key: str) -> str:
+    """``parent.key`` (or ``parent[i]``): a key path one level down."""
+    if not parent or not key:
+        return parent or key
     return f"{parent}{'' if key.startswith('[') else '.'}{key}"
 
 
@@ -107,10 +102,6 @@ def located(source: str, parent: str = "") -> Iterator[None]:
 
 
 # ---------------------------------------------------------------------- ranges
-def _g(value: float) -> str:
-    return f"{value:g}"
-
-
 @dataclass(frozen=True)
 class Range:
     """An interval of allowed values with its unit and the fix to suggest.
@@ -143,9 +134,9 @@ class Range:
         """``"> 0 and ≤ 1e+06 [kg]"``: the interval as text."""
         parts = []
         if self.low is not None:
-            parts.append(f"{'>' if self.low_open else '≥'} {_g(self.low)}")
+            parts.append(f"{'>' if self.low_open else '≥'} {self.low:g}")
         if self.high is not None:
-            parts.append(f"{'<' if self.high_open else '≤'} {_g(self.high)}")
+            parts.append(f"{'<' if self.high_open else '≤'} {self.high:g}")
         text = " and ".join(parts)
         if self.unit:
             text = f"{text} [{self.unit}]" if text else f"[{self.unit}]"
@@ -428,8 +419,3 @@ def expressions(value: Any, where: str) -> Any:
     if isinstance(value, np.ndarray):
         return value
     return parse_expression(value, where=where)
-
-
-def join(parent: str, key: str) -> str:
-    """``parent.key`` (or ``parent[i]``): a key path one level down."""
-    return _join(parent, key)

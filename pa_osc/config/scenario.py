@@ -18,6 +18,11 @@ expressions, or given in degrees under ``q0_deg``)::
     duration: 20.0                     # [s]
     dt: 0.001                          # control period [s] (zero-order hold)
     substeps: 1                        # RK4 steps of the plant per control period
+
+:class:`Scenario` checks every field in its constructor with the shared rules
+(:mod:`pa_osc.config.rules`: bounded gains, durations, angles and torque limits;
+booleans and strings are not numbers); :meth:`Scenario.from_mapping` only maps keys to
+fields, evaluates the ``pi/2``-style expressions and puts the file in front of errors.
 """
 
 from __future__ import annotations
@@ -100,8 +105,9 @@ class Scenario:
         q0: initial joint angles in [rad], (N,).
         dq0: initial joint velocities in [rad/s], (N,) (zero: the method assumes rest).
         law: ``"pd"`` or ``"id"``.
-        kp: 2×2 position gain.
-        kd: 2×2 velocity gain.
+        kp: 2×2 position gain in [N/m] (given as a number, a diagonal pair or 2×2;
+            stored as a read-only 2×2 matrix).
+        kd: 2×2 velocity gain in [N·s/m] (as ``kp``).
         task: the end-effector reference.
         secondary: joint-range objective (ID law only), or None.
         kv: velocity feedback of the secondary task [1/s] (0: the paper's form).
