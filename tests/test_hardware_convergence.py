@@ -10,7 +10,7 @@ q1 ∈ U(−3, 3), |q2|, |q3| ∈ U(0.3, 2.2) with random signs, target = forwar
 q0 + (U(±1), U(±0.8), U(±0.8))) and kept when the PD law itself, in the ideal simulation
 (no friction, exact state, 6 s), reached the target within 1 mm with the elbows inside
 ±2.8 rad. 20 of 53 draws passed: the rest stall at a constrained singularity (σ_min(J) → 0,
-DESIGN §6–7), a property of law (15), not of the hardware path. The rig path is tested
+docs/mathematics.md, "Singularities"), a property of law (15), not of the hardware path. The rig path is tested
 for keeping the law's convergence despite quantization, latency, friction and the bus.
 
 Run ``pytest tests/test_hardware_convergence.py -s`` to print the table.

@@ -2,8 +2,10 @@
 
 Each scenario runs once per session (20 s of simulated time, a few seconds of
 wall time) and every assertion shares the rollout. The goals are the paper's
-figures (DESIGN §8); the PA³ stabilization case reaches its goal only with the
-exact-realization QP (DESIGN §7: with r = 1.5 the ½‖u‖² term slows it down).
+figures, with the link parameters assumed (docs/mathematics.md, "Assumed link
+parameters"); the PA³ stabilization case reaches its goal only with the
+exact-realization QP (docs/mathematics.md, "Torque QP": with r = 1.5 the ½‖u‖² term
+slows it down).
 """
 
 from __future__ import annotations
@@ -103,7 +105,7 @@ def test_pa3_stabilization_keeps_joints_1_3_4_in_range(name: str) -> None:
 
 
 def test_pa3_stabilization_in_paper_mode_converges_but_slowly() -> None:
-    """DESIGN §7: with r = 1.5 the ½‖u‖² bias leaves ~2e-3 m at 20 s, above the paper's goal."""
+    """With r = 1.5 the ½‖u‖² bias leaves ~2e-3 m at 20 s, above the paper's goal (Torque QP)."""
     rollout, _ = run("pa3_stabilization")
     assert rollout.final_error() <= PA3_STAB_PAPER_MODE_BOUND
     assert rollout.final_error() < 1e-2 * rollout.err[0]

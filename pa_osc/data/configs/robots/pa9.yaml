@@ -1,6 +1,7 @@
 # PA⁹ arm (N = 10), standard convention (zero along +x, counter-clockwise): a large-N example.
-# Link parameters are ASSUMED (DESIGN §8): the paper takes them from references we could
-# not obtain. Every link: m = 1 kg, L = 1 m, COM at 0.5 m, I_zz = 1/12 kg·m² about the COM.
+# Link parameters are ASSUMED (docs/mathematics.md, "Assumed link parameters"): the paper
+# takes them from references we could not obtain. Every link: m = 1 kg, L = 1 m, COM at
+# 0.5 m, I_zz = 1/12 kg·m² about the COM.
 name: pa9
 convention: standard
 torque_limit: 10.0

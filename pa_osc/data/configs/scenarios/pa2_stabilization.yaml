@@ -2,8 +2,8 @@ name: pa2_stabilization
 description: >
   Paper §IV-A-1, Fig. 2: PA² end-effector stabilization with the PD law (eq. 15) and the
   torque QP (eq. 26, r = 1). Case from the paper's ref. [8]; the y_cw convention is the one
-  under which it behaves as in the paper (DESIGN §7). Duration and step are ours (the paper
-  gives neither).
+  under which it behaves as in the paper (docs/mathematics.md, "Conventions"). Duration
+  and step are ours (the paper gives neither).
 robot: ../robots/pa2_y_cw.yaml
 q0: [1.6, 0.9, 0.5]
 law: pd
