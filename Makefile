@@ -1,11 +1,13 @@
 # Two entry points for a fresh machine: `make demo` and `make test` (see README).
 # Both create .venv and install the package with its dev extras on first use.
+# `make test` is what CI runs (.ci/run): lint, types, the import contract, the docs site
+# and every test, slow ones included. `make test-fast` skips the tests marked slow.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: setup system-deps demo test lint typecheck bench clean
+.PHONY: setup system-deps demo test test-fast lint typecheck docs bench clean
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -24,7 +26,7 @@ system-deps:
 	fi
 
 demo: setup
-	$(BIN)/pa-osc simulate configs/scenarios/pa2_stabilization.yaml \
+	$(BIN)/pa-osc simulate pa2_stabilization \
 	  --out $(OUT)/pa2_stabilization.npz --plot $(OUT)/pa2_stabilization.png \
 	  --html $(OUT)/pa2_stabilization.html
 
@@ -36,11 +38,20 @@ lint: setup
 typecheck: setup
 	$(BIN)/mypy
 
-test: setup system-deps lint typecheck
+# The API reference and the pages of docs/ (Sphinx + MyST); any warning fails the build.
+# -E rereads every page, so a warning is reported on every run, not only the first.
+docs: setup
+	$(BIN)/sphinx-build -E -q -W --keep-going -b html docs docs/_build/html
+	@echo "open docs/_build/html/index.html"
+
+test: setup system-deps lint typecheck docs
 	$(BIN)/pytest -q
+
+test-fast: setup lint typecheck
+	$(BIN)/pytest -q -m "not slow"
 
 bench: setup
 	$(BIN)/pa-osc bench
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) $(OUT) .pytest_cache .mypy_cache .ruff_cache docs/_build docs/api

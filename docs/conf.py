@@ -1,0 +1,181 @@
+"""Sphinx configuration of the pa_osc documentation site (``make docs``).
+
+The pages of ``docs/`` are Markdown (MyST); the API reference is generated from the
+Google-style docstrings (autodoc + napoleon), one page per public module, by
+:func:`write_api_pages` each time the site is built, so a module added to the package
+gets its page without editing this file. ``make docs`` builds with ``-W --keep-going``:
+any warning (a broken cross-reference, a malformed docstring, a missing page) fails it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import pkgutil
+import re
+import sys
+from pathlib import Path
+from types import ModuleType
+from typing import Any
+
+DOCS = Path(__file__).resolve().parent
+ROOT = DOCS.parent
+sys.path.insert(0, str(ROOT))  # document the checkout, not an installed copy
+
+project = "pa_osc"
+author = "the pa_osc authors"
+copyright = "the pa_osc authors"
+
+extensions = [
+    "myst_parser",
+    "sphinx.ext.autodoc",
+    "sphinx.ext.napoleon",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+]
+
+source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
+root_doc = "index"
+exclude_patterns = ["_build", "Thumbs.db", ".DS_Store"]
+
+# MyST: GitHub-style anchors for headings (so `mathematics.md#singularities` works both
+# on the forge and here), $…$ math, and tables/definition lists as on GitHub.
+myst_heading_anchors = 3
+myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "colon_fence"]
+
+# autodoc + napoleon: Google style; documented in the order of the source.
+autodoc_member_order = "bysource"
+autodoc_typehints = "signature"
+autodoc_class_signature = "separated"
+napoleon_google_docstring = True
+napoleon_numpy_docstring = False
+napoleon_use_ivar = True  # "Attributes:" as fields, not a second description of each field
+napoleon_use_rtype = False
+
+html_theme = "furo"
+html_title = "pa_osc"
+html_static_path: list[str] = []
+
+# Modules that are not part of the API reference: the command line (documented by
+# `pa-osc --help` and the README) and `python -m pa_osc`.
+SKIP_PREFIXES = ("pa_osc.cli", "pa_osc.__main__")
+
+
+def _own_members(module: ModuleType) -> list[str]:
+    """Public names defined in ``module`` itself (not imported into it)."""
+    name = module.__name__
+    own = []
+    for attr, value in vars(module).items():
+        if attr.startswith("_"):
+            continue
+        if (inspect.isclass(value) or inspect.isfunction(value)) and value.__module__ == name:
+            own.append(attr)
+    return own
+
+
+def public_modules() -> list[str]:
+    """Every module of pa_osc that defines public API, in import order.
+
+    Re-export shims (old module paths that only import from their new home) and
+    private modules are left out: each object is documented once, where it lives.
+    Packages are kept: their page shows the package docstring and what it re-exports.
+    """
+    import pa_osc
+
+    names = ["pa_osc"]
+    for info in pkgutil.walk_packages(pa_osc.__path__, "pa_osc."):
+        if info.name.startswith(SKIP_PREFIXES) or any(
+            part.startswith("_") for part in info.name.split(".")
+        ):
+            continue
+        module = importlib.import_module(info.name)
+        if info.ispkg or _own_members(module):
+            names.append(info.name)
+    return names
+
+
+def _reexports(module: ModuleType) -> list[tuple[str, str]]:
+    """(name, canonical dotted path) of the classes and functions a package re-exports."""
+    rows = []
+    for attr in getattr(module, "__all__", ()):
+        value: Any = getattr(module, attr, None)
+        defined = inspect.isclass(value) or inspect.isfunction(value)
+        if defined and value.__module__ != module.__name__:
+            rows.append((attr, f"{value.__module__}.{value.__qualname__}"))
+    return rows
+
+
+def _page(name: str) -> str:
+    """The Markdown of one module's API page."""
+    module = importlib.import_module(name)
+    # what the module defines itself; names it re-exports are linked below and documented
+    # on the page of the module that defines them
+    directive = [f".. automodule:: {name}", "   :members:", "   :ignore-module-all:"]
+    directive.append("   :show-inheritance:")
+    lines = [f"# `{name}`", "", "```{eval-rst}", *directive, "```", ""]
+    rows = _reexports(module)
+    if rows:
+        lines += ["Re-exported here from where they are defined:", ""]
+        lines += [f"- {{py:obj}}`{attr} <{target}>`" for attr, target in rows]
+        lines.append("")
+    return "\n".join(lines)
+
+
+# In the docstrings |u| is an absolute value (|u| ≤ 10 N·m), never a reST substitution:
+# escape such pairs before docutils reads them. Grid-table rows (lines starting with
+# "|" or "+") are left alone.
+_ABS = re.compile(r"(?<![\\|`])\|(?=[^|\s])([^|`]*?[^|\s])\|(?![|_`])")
+
+# Docstrings that do not parse as reST yet, shown verbatim instead of failing the
+# build; each entry says what to fix in the docstring (then delete the entry).
+VERBATIM = {
+    "pa_osc.hardware.vesc": "the command table's first column is narrower than "
+    "``SET_CURRENT_BRAKE``: widen its ==== rule",
+}
+
+
+def _process_docstring(
+    app: Any, what: str, name: str, obj: object, options: Any, lines: list[str]
+) -> None:
+    """Escape |x| pairs; show the docstrings of :data:`VERBATIM` as literal blocks."""
+    if name in VERBATIM:
+        lines[:] = ["::", ""] + [f"    {line}" for line in lines]
+        return
+    for i, line in enumerate(lines):
+        if not line.lstrip().startswith(("|", "+")):
+            lines[i] = _ABS.sub(r"\\|\1\\|", line)
+
+
+def setup(app: Any) -> None:
+    """Sphinx extension hook of this configuration."""
+    app.connect("autodoc-process-docstring", _process_docstring)
+
+
+def write_api_pages() -> None:
+    """Write ``docs/api/<module>.md`` for every public module, and the API index."""
+    out = DOCS / "api"
+    out.mkdir(exist_ok=True)
+    modules = public_modules()
+    wanted = {f"{name}.md" for name in modules} | {"index.md"}
+    for stale in out.glob("*.md"):
+        if stale.name not in wanted:
+            stale.unlink()
+    for name in modules:
+        _write_if_changed(out / f"{name}.md", _page(name))
+    toc = "\n".join(modules)
+    index = (
+        "# API reference\n\n"
+        "One page per public module, generated from the docstrings. Old module paths that\n"
+        "only re-export (`pa_osc.model`, `pa_osc.qp`, ...) are not listed: each object is\n"
+        "documented where it lives.\n\n"
+        f"```{{toctree}}\n:maxdepth: 1\n\n{toc}\n```\n"
+    )
+    _write_if_changed(out / "index.md", index)
+
+
+def _write_if_changed(path: Path, text: str) -> None:
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+
+
+write_api_pages()
