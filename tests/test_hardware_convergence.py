@@ -10,26 +10,29 @@ q1 ∈ U(−3, 3), |q2|, |q3| ∈ U(0.3, 2.2) with random signs, target = forwar
 q0 + (U(±1), U(±0.8), U(±0.8))) and kept when the PD law itself, in the ideal simulation
 (no friction, exact state, 6 s), reached the target within 1 mm with the elbows inside
 ±2.8 rad. 20 of 53 draws passed: the rest stall at a constrained singularity (σ_min(J) → 0,
-docs/mathematics.md, "Singularities"), a property of law (15), not of the hardware path. The rig path is tested
-for keeping the law's convergence despite quantization, latency, friction and the bus.
+docs/mathematics.md, "Singularities"), a property of law (15), not of the hardware path.
+The rig path is tested for keeping the law's convergence despite quantization, latency,
+friction and the bus.
 
-Run ``pytest tests/test_hardware_convergence.py -s`` to print the table.
+By default four of the trials run (``SUBSET``, the hardest: trial 1 ends farthest from
+its target with friction and starts farthest from it, trial 3 ends farthest without
+friction, trial 14 starts second farthest, trial 4 is the README's ``--emulate``
+example); ``-m slow`` (and so ``make test``) runs all 20. Run
+``pytest tests/test_hardware_convergence.py -m slow -s`` to print the full table.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-from pa_osc.config.rig import RigConfig, load_rig
+from pa_osc.config.rig import RigConfig
 from pa_osc.hardware.runner import open_session
 
 pytest.importorskip("can")
 
-RIG = Path(__file__).resolve().parents[1] / "configs" / "rigs" / "pa2_rig.yaml"
 DURATION = 5.0  # [s] of simulated time per trial, at the rig's 500 Hz
 
 TRIALS = [
@@ -55,10 +58,7 @@ TRIALS = [
     ([2.094, 1.426, 0.824], [-0.3021, 0.0757]),
 ]
 
-
-@pytest.fixture(scope="module")
-def config() -> RigConfig:
-    return load_rig(RIG)
+SUBSET = (0, 2, 3, 13)  # indices into TRIALS: trials 1, 3, 4 and 14
 
 
 def _trial(
@@ -78,27 +78,35 @@ def _trial(
     }
 
 
-@pytest.fixture(scope="module")
-def table(config: RigConfig) -> list[dict[str, Any]]:
-    rows: list[dict[str, Any]] = []
-    for q0, target in TRIALS:
-        rows.append(
-            {
-                "q0": q0,
-                "target": target,
-                "friction": _trial(config, q0, target, friction=True),
-                "free": _trial(config, q0, target, friction=False),
-            }
-        )
+_ROWS: dict[int, dict[str, Any]] = {}  # trial index -> row, so the 20 reuse the 4
+
+
+def _row(config: RigConfig, index: int) -> dict[str, Any]:
+    """Trial ``index`` with and without friction (run once per session)."""
+    if index not in _ROWS:
+        q0, target = TRIALS[index]
+        _ROWS[index] = {
+            "trial": index + 1,
+            "q0": q0,
+            "target": target,
+            "friction": _trial(config, q0, target, friction=True),
+            "free": _trial(config, q0, target, friction=False),
+        }
+    return _ROWS[index]
+
+
+def _table(config: RigConfig, indices: tuple[int, ...]) -> list[dict[str, Any]]:
+    """The trials ``indices`` with and without friction; prints their table."""
+    rows = [_row(config, index) for index in indices]
     lines = [
         f"{'#':>2} {'q0 [rad]':>24} {'target [m]':>18} {'start':>7} "
         f"{'friction: enc':>13} {'true':>9} {'no friction':>11}"
     ]
-    for i, row in enumerate(rows, 1):
+    for row in rows:
         q_text = ", ".join(f"{v:+.3f}" for v in row["q0"])
         tgt = ", ".join(f"{v:+.4f}" for v in row["target"])
         lines.append(
-            f"{i:>2} [{q_text}] ({tgt}) {row['friction']['start']:7.4f} "
+            f"{row['trial']:>2} [{q_text}] ({tgt}) {row['friction']['start']:7.4f} "
             f"{row['friction']['measured']:13.2e} {row['friction']['true']:9.2e} "
             f"{row['free']['true']:11.2e}"
         )
@@ -112,6 +120,20 @@ def table(config: RigConfig) -> list[dict[str, Any]]:
     return rows
 
 
+@pytest.fixture(
+    scope="module",
+    params=[
+        pytest.param(SUBSET, id="4_trials"),
+        pytest.param(tuple(range(len(TRIALS))), id="20_trials", marks=pytest.mark.slow),
+    ],
+)
+def table(request: pytest.FixtureRequest, rig_config: RigConfig) -> list[dict[str, Any]]:
+    """The rows of one set of trials: the default subset, or all 20 under ``-m slow``."""
+    rows = _table(rig_config, request.param)
+    assert [row["trial"] - 1 for row in rows] == list(request.param)
+    return rows
+
+
 def test_every_trial_runs_to_the_end_without_a_fault(table: list[dict[str, Any]]) -> None:
     expected = round(DURATION * 500)
     for row in table:
@@ -120,10 +142,9 @@ def test_every_trial_runs_to_the_end_without_a_fault(table: list[dict[str, Any]]
             assert row[case]["steps"] == expected
 
 
-def test_with_friction_all_20_trials_end_within_the_papers_bound(
+def test_with_friction_every_trial_ends_within_the_papers_bound(
     table: list[dict[str, Any]],
 ) -> None:
-    assert len(table) == 20
     for row in table:
         # the paper's experimental bound: 0.018 m, both as the encoders see it and truly
         assert row["friction"]["measured"] < 0.018, row
