@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import re
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -14,18 +15,15 @@ from pa_osc import Rollout
 from pa_osc.cli import main
 from pa_osc.tools.paper import CaseResult, format_comparison, run_cases
 
-REPO = Path(__file__).resolve().parents[1]
-SCENARIOS = REPO / "configs" / "scenarios"
-
 
 def test_simulate_prints_summary_and_writes_rollout_and_figure(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], scenario_path: Callable[[str], Path]
 ) -> None:
     out, plot = tmp_path / "run.npz", tmp_path / "fig.png"
     code = main(
         [
             "simulate",
-            str(SCENARIOS / "pa2_stabilization.yaml"),
+            str(scenario_path("pa2_stabilization")),
             "--duration",
             "2",
             "--out",
@@ -55,11 +53,12 @@ def test_simulate_prints_summary_and_writes_rollout_and_figure(
 
 
 def test_simulate_reports_bad_scenario_as_one_line(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], configs_dir: Path
 ) -> None:
     bad = tmp_path / "bad.yaml"
-    text = (SCENARIOS / "pa2_stabilization.yaml").read_text().replace("law: pd", "lawz: pd")
-    bad.write_text(text.replace("../robots/", str(REPO / "configs" / "robots") + "/"))
+    text = (configs_dir / "scenarios" / "pa2_stabilization.yaml").read_text()
+    text = text.replace("law: pd", "lawz: pd")
+    bad.write_text(text.replace("../robots/", str(configs_dir / "robots") + "/"))
     code = main(["simulate", str(bad), "--no-progress"])
     err = capsys.readouterr().err
     assert code == 2
@@ -67,12 +66,12 @@ def test_simulate_reports_bad_scenario_as_one_line(
     assert str(bad) in err
 
 
-def test_paper_cases_run_and_compare(tmp_path: Path) -> None:
+def test_paper_cases_run_and_compare(tmp_path: Path, configs_dir: Path) -> None:
     """Shortened copies of two cases through run_cases with two processes."""
     for name in ("pa2_stabilization", "pa2_tracking"):
-        text = (SCENARIOS / f"{name}.yaml").read_text()
+        text = (configs_dir / "scenarios" / f"{name}.yaml").read_text()
         text = text.replace("duration: 20.0", "duration: 6.0")
-        text = text.replace("../robots/", str(REPO / "configs" / "robots") + "/")
+        text = text.replace("../robots/", str(configs_dir / "robots") + "/")
         (tmp_path / f"{name}.yaml").write_text(text)
     results = run_cases(tmp_path, ["pa2_stabilization", "pa2_tracking"], workers=2)
     by_name = {r.name: r for r in results}
@@ -113,12 +112,12 @@ def test_comparison_marks_missed_goals() -> None:
     assert row.count("✗") == 2 and row.count("✓") == 1
 
 
-def test_readme_first_example_runs(tmp_path: Path) -> None:
+def test_readme_first_example_runs(tmp_path: Path, repo_root: Path) -> None:
     """The README's first Python block, run as written from a copy of the repo's configs."""
-    readme = (REPO / "README.md").read_text()
+    readme = (repo_root / "README.md").read_text()
     block = re.search(r"```python\n(.*?)```", readme, re.S)
     assert block is not None
-    shutil.copytree(REPO / "configs", tmp_path / "configs")
+    shutil.copytree(repo_root / "configs", tmp_path / "configs")
     cwd = Path.cwd()
     os.chdir(tmp_path)
     try:
@@ -131,3 +130,27 @@ def test_readme_first_example_runs(tmp_path: Path) -> None:
     u = np.asarray(namespace["u"])
     assert u.shape == (2,)
     assert np.all(np.abs(u) <= 10.0)
+
+
+def test_simulate_finds_a_shipped_scenario_by_name_from_any_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)  # no configs/ here
+    code = main(
+        ["simulate", "pa2_stabilization", "--duration", "0.2", "--out", "run.npz", "--no-progress"]
+    )
+    assert code == 0, capsys.readouterr().err
+    rollout = Rollout.load(tmp_path / "run.npz")
+    assert rollout.meta["scenario"] == "pa2_stabilization"
+    assert rollout.t[-1] == pytest.approx(0.2)
+
+
+def test_an_unknown_scenario_name_lists_the_shipped_ones(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    code = main(["simulate", "pa2_stabilisation", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "no shipped scenario of that name" in err
+    assert "pa2_stabilization" in err and "pa3_tracking" in err

@@ -1,9 +1,11 @@
-"""The public surface: ``__all__`` is honest and the state handed out is read-only."""
+"""The public surface: ``__all__`` is honest, old module paths still work, and the state
+handed out is read-only."""
 
 from __future__ import annotations
 
 import dataclasses
 import importlib
+from collections.abc import Callable
 
 import numpy as np
 import pytest
@@ -11,10 +13,49 @@ import pytest
 import pa_osc
 from pa_osc import ProjectedState, Robot, Terms, project
 
-MODULES = ["pa_osc", "pa_osc.errors", "pa_osc.description", "pa_osc.model", "pa_osc.projection"]
+# every public module of the layers (docs/architecture.md) ...
+MODULES = [
+    "pa_osc",
+    "pa_osc.errors",
+    "pa_osc.core",
+    "pa_osc.core.model",
+    "pa_osc.core.projection",
+    "pa_osc.core.tasks",
+    "pa_osc.core.laws",
+    "pa_osc.core.qp",
+    "pa_osc.core.controller",
+    "pa_osc.config.io",
+    "pa_osc.config.robot",
+    "pa_osc.config.urdf",
+    "pa_osc.config.scenario",
+    "pa_osc.config.rig",
+    "pa_osc.config.sweep",
+    "pa_osc.config.reference",
+    "pa_osc.simulation",
+    "pa_osc.viz",
+    "pa_osc.hardware",
+    "pa_osc.sweep",
+    "pa_osc.tools.bench",
+    "pa_osc.tools.paper",
+    "pa_osc.cli",
+]
+# ... and the old paths, kept as re-exports of the objects' new homes
+SHIMS = [
+    "pa_osc.model",
+    "pa_osc.projection",
+    "pa_osc.tasks",
+    "pa_osc.controllers",
+    "pa_osc.qp",
+    "pa_osc.description",
+    "pa_osc.scenario",
+    "pa_osc.hardware.config",
+    "pa_osc.sweep.spec",
+    "pa_osc.bench",
+    "pa_osc.paper",
+]
 
 
-@pytest.mark.parametrize("module_name", MODULES)
+@pytest.mark.parametrize("module_name", MODULES + SHIMS)
 def test_every_name_in_all_exists(module_name: str) -> None:
     module = importlib.import_module(module_name)
     names = getattr(module, "__all__", None)
@@ -25,6 +66,24 @@ def test_every_name_in_all_exists(module_name: str) -> None:
     assert len(set(names or [])) == len(names or [])
 
 
+@pytest.mark.parametrize("old", SHIMS)
+def test_old_module_paths_re_export_the_objects_of_the_new_ones(old: str) -> None:
+    """An old path hands out the very objects of their new home, not copies or wrappers."""
+    module = importlib.import_module(old)
+    names = list(getattr(module, "__all__", ()))
+    assert names, f"{old} re-exports nothing"
+    moved = 0
+    for name in names:
+        value = getattr(module, name)
+        home = getattr(value, "__module__", None)
+        if not (isinstance(value, type) or callable(value)) or home is None:
+            continue  # a constant: its existence is checked above
+        assert home != old, f"{old}.{name} is defined in the shim, not re-exported"
+        assert getattr(importlib.import_module(home), value.__name__) is value, (old, name)
+        moved += 1
+    assert moved, f"{old} re-exports no class or function"
+
+
 def test_every_exception_derives_from_the_root() -> None:
     errors = [getattr(pa_osc, name) for name in pa_osc.__all__ if name.endswith("Error")]
     assert errors
@@ -33,8 +92,8 @@ def test_every_exception_derives_from_the_root() -> None:
 
 
 @pytest.fixture(scope="module")
-def state() -> ProjectedState:
-    robot = Robot.uniform(4, convention="y_ccw")
+def state(uniform_robot: Callable[..., Robot]) -> ProjectedState:
+    robot = uniform_robot(4, convention="y_ccw")
     return project(robot.terms(np.array([0.1, 0.5, -0.4, 0.9]), np.array([0.3, -0.2, 0.5, 0.1])))
 
 
@@ -67,8 +126,8 @@ def test_value_objects_are_frozen(state: ProjectedState) -> None:
         terms.M = np.eye(4)  # type: ignore[misc]
 
 
-def test_robot_exposes_read_only_matrices() -> None:
-    robot = Robot.uniform(3)
+def test_robot_exposes_read_only_matrices(uniform_robot: Callable[..., Robot]) -> None:
+    robot = uniform_robot(3)
     for array in (robot.B, *robot.torque_limits):
         with pytest.raises(ValueError, match="read-only"):
             array[0] = 0.0

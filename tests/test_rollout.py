@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -13,15 +14,18 @@ import pytest
 from pa_osc import Rollout, RolloutError, Scenario, simulate
 from pa_osc.simulation import CHANNELS, RolloutBuffer
 
-ROOT = Path(__file__).resolve().parent.parent
 EXTRA = {"counts": (3,), "current": (2,)}
 
 
 @pytest.fixture(scope="module")
-def simulated() -> Rollout:
+def pa2_stabilization(reference_scenario: Callable[[str], Scenario]) -> Scenario:
+    return reference_scenario("pa2_stabilization")
+
+
+@pytest.fixture(scope="module")
+def simulated(pa2_stabilization: Scenario) -> Rollout:
     """A short real run (meta carries the URDF text)."""
-    scenario = Scenario.from_yaml(ROOT / "configs/scenarios/pa2_stabilization.yaml")
-    return simulate(scenario.with_overrides(duration=0.05))
+    return simulate(pa2_stabilization.with_overrides(duration=0.05))
 
 
 @pytest.fixture(scope="module")
@@ -223,9 +227,10 @@ def test_inconsistent_channels_and_a_full_buffer_raise() -> None:
     assert len(buffer.freeze()) == 1
 
 
-def test_metadata_that_is_not_json_is_refused_with_rollout_error(tmp_path: Path) -> None:
-    scenario = Scenario.from_yaml(ROOT / "configs" / "scenarios" / "pa2_stabilization.yaml")
-    rollout = simulate(scenario.with_overrides(duration=0.01))
+def test_metadata_that_is_not_json_is_refused_with_rollout_error(
+    tmp_path: Path, pa2_stabilization: Scenario
+) -> None:
+    rollout = simulate(pa2_stabilization.with_overrides(duration=0.01))
     odd = dataclasses.replace(rollout, meta={**rollout.meta, "callback": print})
     with pytest.raises(RolloutError, match="cannot be stored as JSON"):
         odd.save(tmp_path / "odd.npz")
