@@ -211,3 +211,14 @@ def test_simulate_finds_the_reference_case_by_name(installed: FreshVenv) -> None
     # the scenario file and the URDF template came from the installed wheel
     assert Path(meta["scenario_file"]).is_relative_to(installed.site)
     assert "<robot" in meta["robot_urdf"]
+
+
+def test_bench_finds_its_reference_scenario_from_outside(installed: FreshVenv) -> None:
+    """A smoke run (not a measurement: no time is asserted) of `pa-osc bench` by default."""
+    done = installed.run(
+        installed.bin / "pa-osc", "bench", "--quick", "--sizes", "3", "--iterations", "20",
+        "--repeats", "1",
+    )  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    assert "rollout pa2_stabilization" in done.stdout
+    assert "| 3 | pd |" in done.stdout and "| 3 | id |" in done.stdout
