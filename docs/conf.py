@@ -4,7 +4,11 @@ The pages of ``docs/`` are Markdown (MyST); the API reference is generated from 
 Google-style docstrings (autodoc + napoleon), one page per public module, by
 :func:`write_api_pages` each time the site is built, so a module added to the package
 gets its page without editing this file. ``make docs`` builds with ``-W --keep-going``:
-any warning (a broken cross-reference, a malformed docstring, a missing page) fails it.
+any warning fails it — a module that does not import, a docstring that is not valid
+reST, an ambiguous or duplicate object, a page outside every toctree, a MyST link to a
+missing page. References that resolve to nothing are not warned about (``nitpicky`` is
+off): the signatures name numpy and standard-library types, and without network there
+is no intersphinx inventory to resolve them against.
 """
 
 from __future__ import annotations
