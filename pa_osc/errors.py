@@ -35,3 +35,8 @@ class QPError(PaOscError, RuntimeError):
 
 class RolloutError(PaOscError, ValueError):
     """A rollout file is missing, truncated or of an unknown format."""
+
+
+class OutputError(PaOscError, ValueError):
+    """An output path cannot be written: its folder is missing or read-only, it names a
+    folder where a file is meant, or its extension is not one the writer produces."""

@@ -24,16 +24,20 @@ import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pa_osc.errors import RolloutError
+from pa_osc.errors import OutputError, RolloutError
+
+if TYPE_CHECKING:
+    from pa_osc.config.outputs import Written
 
 __all__ = ["CHANNELS", "FORMAT", "Rollout", "RolloutBuffer"]
 
 FORMAT = "pa_osc.rollout"
 VERSION = 1
+_ZIP_MAGIC = b"PK\x03\x04"  # every .npz is a zip archive
 
 CHANNELS: dict[str, str] = {
     "t": "time [s], (T,)",
@@ -143,11 +147,32 @@ class Rollout:
                     columns[f"{name}_{j + 1}"] = array[:, j]
         return pd.DataFrame(columns)
 
-    # --------------------------------------------------------------------- I/O
-    def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the rollout to ``path`` (``.npz``) atomically; return the path."""
-        from pa_osc.config.io import atomic_write_bytes
+    def first_nonfinite(self) -> int | None:
+        """Index of the first row whose q, q̇, x or u is NaN or infinite, or None.
 
+        A run that diverged, or a rig log cut by a fault, can end in such rows; a replay
+        or a summary should stop before them.
+        """
+        bad = np.zeros(len(self), dtype=bool)
+        for name in ("q", "dq", "x", "u"):
+            array = getattr(self, name)
+            bad |= ~np.isfinite(array.reshape(len(self), -1)).all(axis=1)
+        rows = np.flatnonzero(bad)
+        return int(rows[0]) if rows.size else None
+
+    def head(self, rows: int) -> Rollout:
+        """The first ``rows`` rows (all channels and extras), the same metadata."""
+        channels = {name: getattr(self, name)[:rows] for name in CHANNELS}
+        extra = {name: value[:rows] for name, value in self.extra.items()}
+        return Rollout(**channels, meta=self.meta, extra=extra)
+
+    # --------------------------------------------------------------------- I/O
+    def to_bytes(self) -> bytes:
+        """The ``.npz`` file's bytes (see the module docstring for the format).
+
+        Raises:
+            RolloutError: the metadata cannot be stored as JSON.
+        """
         arrays: dict[str, np.ndarray] = {name: getattr(self, name) for name in CHANNELS}
         for name, value in self.extra.items():
             arrays[f"extra/{name}"] = value
@@ -156,26 +181,72 @@ class Rollout:
             arrays["meta"] = np.array(json.dumps(meta, default=_json_default))
         except (TypeError, ValueError) as exc:
             raise RolloutError(
-                f"{path}: the rollout's metadata cannot be stored as JSON ({exc}); "
+                f"the rollout's metadata cannot be stored as JSON ({exc}); "
                 "keep meta to numbers, strings, lists, dicts and numpy arrays"
             ) from exc
         buffer = io.BytesIO()
         np.savez_compressed(buffer, **arrays)  # type: ignore[arg-type]
-        return atomic_write_bytes(path, buffer.getvalue())
+        return buffer.getvalue()
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write the rollout to ``path`` (``.npz``) atomically; return the path.
+
+        Raises:
+            RolloutError: the metadata cannot be stored as JSON.
+            OutputError: the file cannot be written (naming the cause).
+        """
+        from pa_osc.config.io import atomic_write_bytes
+
+        payload = self._payload(path)
+        try:
+            return atomic_write_bytes(path, payload)
+        except OSError as exc:
+            raise OutputError(
+                f"{path}: cannot write the rollout ({exc.strerror or exc}); "
+                "choose a writable folder with free space"
+            ) from exc
+
+    def save_with_fallback(self, path: str | os.PathLike[str]) -> Written:
+        """Like :meth:`save`, but if ``path`` cannot be written the rollout goes to the
+        temporary directory instead; the result says where (``written.fell_back``)."""
+        from pa_osc.config.outputs import write_with_fallback
+
+        return write_with_fallback(path, self._payload(path))
+
+    def _payload(self, path: str | os.PathLike[str]) -> bytes:
+        try:
+            return self.to_bytes()
+        except RolloutError as exc:
+            raise RolloutError(f"{path}: {exc}") from exc
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Rollout:
         """Read a rollout written by :meth:`save`.
 
         Raises:
-            RolloutError: the file is missing, truncated, or not a pa_osc rollout.
+            RolloutError: the file is missing, a folder, truncated, or not a pa_osc
+                rollout; the message says which.
         """
         path = Path(path)
+        if path.is_dir():
+            raise RolloutError(
+                f"{path}: is a folder, not a rollout file; give the .npz written by "
+                "`pa-osc simulate --out` or `pa-osc rig run --log`"
+            )
         try:
-            loaded = np.load(path, allow_pickle=False)
-            if not isinstance(loaded, np.lib.npyio.NpzFile):
-                raise RolloutError(f"{path}: a single .npy array, not a pa_osc rollout (.npz)")
-            with loaded as data:
+            with path.open("rb") as handle:
+                magic = handle.read(4)
+        except FileNotFoundError as exc:
+            raise RolloutError(f"{path}: no such rollout file; check the path") from exc
+        except OSError as exc:
+            raise RolloutError(f"{path}: cannot read it ({exc.strerror}); check the path") from exc
+        if magic != _ZIP_MAGIC:
+            raise RolloutError(
+                f"{path}: not a pa_osc rollout (an .npz archive written by "
+                "`pa-osc simulate --out` or `pa-osc rig run --log`); check the file"
+            )
+        try:
+            with np.load(path, allow_pickle=False) as data:
                 files = set(data.files)
                 if "meta" not in files:
                     raise RolloutError(f"{path}: no 'meta' entry: not a pa_osc rollout file")
@@ -194,12 +265,12 @@ class Rollout:
                 }
         except RolloutError:
             raise
-        except FileNotFoundError as exc:
-            raise RolloutError(f"{path}: no such rollout file; check the path") from exc
-        # a truncated or corrupted archive raises BadZipFile (not an OSError) or zlib.error
+        # a truncated or corrupted archive raises BadZipFile (not an OSError) or zlib.error;
+        # an entry holding pickled objects raises ValueError (allow_pickle=False)
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise RolloutError(
-                f"{path}: cannot read the rollout ({exc}); the file is damaged"
+                f"{path}: cannot read the rollout ({type(exc).__name__}); the file is "
+                "damaged or not written by pa_osc: save the run again"
             ) from exc
         return cls(**channels, meta=meta, extra=extra)
 
