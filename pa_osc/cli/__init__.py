@@ -3,7 +3,8 @@
 Each module in :data:`SUBCOMMANDS` defines ``register(subparsers)``, which adds its
 parser and sets ``func`` to a handler taking the parsed namespace and returning an
 exit code. Modules keep heavy imports inside their handlers so ``pa-osc --help``
-stays fast. Library errors are printed as one line and exit with status 2.
+stays fast. Library errors and argument mistakes are printed as one line (the cause
+and the fix) and exit with status 2.
 """
 
 from __future__ import annotations
@@ -13,10 +14,11 @@ import importlib
 import importlib.util
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from pa_osc.errors import PaOscError
 
-__all__ = ["SUBCOMMANDS", "build_parser", "main"]
+__all__ = ["SUBCOMMANDS", "ArgumentParser", "build_parser", "main"]
 
 SUBCOMMANDS = (
     "pa_osc.cli.urdf",
@@ -24,13 +26,25 @@ SUBCOMMANDS = (
     "pa_osc.cli.view",
     "pa_osc.cli.rig",
     "pa_osc.cli.sweep",
+    "pa_osc.cli.paper",
     "pa_osc.cli.bench",
 )
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with one-line errors: the mistake, then where the usage is.
+
+    Subparsers inherit the class, so every subcommand reports the same way.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``PROG: error: MESSAGE; see `PROG --help``` and exit with status 2."""
+        self.exit(2, f"{self.prog}: error: {message}; see `{self.prog} --help`\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand registered."""
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="pa-osc",
         description="Operational-space control of planar PA^(N-1) underactuated arms.",
     )
@@ -45,7 +59,10 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pa-osc`` with ``argv`` (default: the process arguments); return the exit code."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # --help, or an argument mistake already printed
+        return stop.code if isinstance(stop.code, int) else 2
     try:
         return int(args.func(args) or 0)
     except PaOscError as exc:

@@ -7,13 +7,75 @@ Two forms share the subcommand::
 
 The first token decides: ``report`` draws, anything else is a spec to run (write
 ``./report`` for a spec file literally named ``report``).
+
+A run stopped by Ctrl-C, SIGTERM or SIGHUP writes the rows that finished, stops the
+pool's workers and exits with 128 + the signal number; the same command resumes it.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
+import sys
+import threading
+import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from pa_osc.cli.arguments import bounded_float, bounded_int
+
+STOP_SIGNALS = ("SIGTERM", "SIGHUP")
+"""Signals that stop a run the way Ctrl-C does (the finished rows are written first)."""
+
+
+class _Stopped(BaseException):
+    """Raised in the main thread by a stop signal (not an Exception: nothing swallows it)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextlib.contextmanager
+def _stop_on_signals() -> Iterator[None]:
+    """Turn SIGTERM and SIGHUP into :class:`_Stopped` while the sweep runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    numbers = [getattr(signal, name) for name in STOP_SIGNALS if hasattr(signal, name)]
+
+    def stop(signum: int, frame: Any) -> None:
+        for number in numbers:  # one stop is enough: let the flush finish
+            signal.signal(number, signal.SIG_IGN)
+        raise _Stopped(signum)
+
+    previous = {number: signal.signal(number, stop) for number in numbers}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+@contextlib.contextmanager
+def _warnings_on_stderr(command: str) -> Iterator[None]:
+    """Print the sweep's warnings (a damaged chunk set aside) as one line each."""
+    from pa_osc.sweep.results import DamagedChunkWarning
+
+    with warnings.catch_warnings():
+        original = warnings.showwarning
+
+        def show(message: Any, category: Any, *args: Any, **kwargs: Any) -> None:
+            if issubclass(category, DamagedChunkWarning):
+                print(f"pa-osc {command}: warning: {message}", file=sys.stderr, flush=True)
+            else:
+                original(message, category, *args, **kwargs)
+
+        warnings.simplefilter("always", DamagedChunkWarning)
+        warnings.showwarning = show
+        yield
 
 
 def register(subparsers: Any) -> None:
@@ -49,7 +111,9 @@ def register(subparsers: Any) -> None:
     )
     run_group = parser.add_argument_group("run")
     run_group.add_argument(
-        "--workers", type=int, help="local pool size (default: all cores, os.cpu_count())"
+        "--workers",
+        type=bounded_int(1, "the number of local worker processes"),
+        help="local pool size (default: all cores, os.cpu_count())",
     )
     run_group.add_argument(
         "--scheduler", help="address of an existing Dask scheduler, e.g. tcp://HOST:8786"
@@ -58,14 +122,16 @@ def register(subparsers: Any) -> None:
         "--fresh", action="store_true", help="discard existing results instead of resuming"
     )
     run_group.add_argument(
-        "--limit", type=int, help="compute at most this many missing rows, then stop"
+        "--limit",
+        type=bounded_int(0, "how many of the missing rows to compute"),
+        help="compute at most this many missing rows, then stop",
     )
     run_group.add_argument("--no-progress", action="store_true", help="no progress bar")
     report_group = parser.add_argument_group("report")
     report_group.add_argument("--html", type=Path, help="also write an HTML page here")
     report_group.add_argument(
         "--tolerance",
-        type=float,
+        type=bounded_float(0.0, "the final error in [m] counted as converged, e.g. 0.001"),
         help="final error [m] counted as converged (default: the sweep's tolerance)",
     )
     parser.set_defaults(func=run)
@@ -73,49 +139,77 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Dispatch to running a spec or drawing a report."""
+    with _warnings_on_stderr("sweep"):
+        if args.spec == "report":
+            return _report(args)
+        return _run(args)
+
+
+def _report(args: argparse.Namespace) -> int:
     from pa_osc.errors import ConfigError
 
-    if args.spec == "report":
-        if args.results is None:
-            raise ConfigError("usage: pa-osc sweep report RESULTS --out report.png")
-        if args.workers or args.scheduler or args.fresh or args.limit is not None:
-            raise ConfigError("--workers, --scheduler, --fresh and --limit are for running")
-        from pa_osc.sweep.report import write_report
+    if args.results is None:
+        raise ConfigError(
+            "usage: pa-osc sweep report RESULTS --out report.png (RESULTS: the --out "
+            "directory of a sweep run)"
+        )
+    if args.workers or args.scheduler or args.fresh or args.limit is not None:
+        raise ConfigError(
+            "--workers, --scheduler, --fresh and --limit are for running a spec; drop them "
+            "from `pa-osc sweep report`"
+        )
+    if args.out.suffix.lower() != ".png":
+        raise ConfigError(
+            f"--out {args.out}: the report is a PNG image; give a file name ending in .png"
+        )
+    if args.html is not None and args.html.suffix.lower() not in (".html", ".htm"):
+        raise ConfigError(f"--html {args.html}: give a file name ending in .html")
+    from pa_osc.sweep.report import write_report
 
-        written = write_report(args.results, args.out, html=args.html, tolerance=args.tolerance)
-        for path in written:
-            print(f"wrote {path}")
-        return 0
+    written = write_report(args.results, args.out, html=args.html, tolerance=args.tolerance)
+    for path in written:
+        print(f"wrote {path}")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from pa_osc.errors import ConfigError
+
     if args.results is not None:
         raise ConfigError(
             f"unexpected argument {str(args.results)!r}: run a spec with "
             "`pa-osc sweep SPEC.yaml --out results.parquet`"
         )
     if args.html or args.tolerance is not None:
-        raise ConfigError("--html and --tolerance are for `pa-osc sweep report`")
+        raise ConfigError(
+            "--html and --tolerance are for `pa-osc sweep report RESULTS --out report.png`"
+        )
     if args.workers is not None and args.scheduler:
         raise ConfigError("give --workers (local pool) or --scheduler (Dask), not both")
     from pa_osc.sweep import SweepSpec, run_sweep
+    from pa_osc.sweep.execute import check_scheduler
 
+    if args.scheduler is not None:
+        check_scheduler(args.scheduler)
     spec = SweepSpec.from_yaml(args.spec)
     try:
-        summary = run_sweep(
-            spec,
-            args.out,
-            workers=args.workers,
-            scheduler=args.scheduler,
-            fresh=args.fresh,
-            max_rows=args.limit,
-            progress=not args.no_progress,
-        )
-    except KeyboardInterrupt:
-        import sys
-
+        with _stop_on_signals():
+            summary = run_sweep(
+                spec,
+                args.out,
+                workers=args.workers,
+                scheduler=args.scheduler,
+                fresh=args.fresh,
+                max_rows=args.limit,
+                progress=not args.no_progress,
+            )
+    except (KeyboardInterrupt, _Stopped) as stop:
+        signum = stop.signum if isinstance(stop, _Stopped) else int(signal.SIGINT)
         print(
-            f"interrupted: the finished rows are in {args.out}; rerun the same command to "
-            "resume where it stopped",
+            f"stopped by {signal.Signals(signum).name}: the finished rows are in {args.out}; "
+            "rerun the same command to resume where it stopped",
             file=sys.stderr,
         )
-        return 130
+        return 128 + signum
     print(summary)
     return 0

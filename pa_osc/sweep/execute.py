@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import re
+import signal
 import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -19,10 +21,11 @@ from typing import Any
 
 from pa_osc.config.sweep import SweepSpec
 from pa_osc.errors import ConfigError
+from pa_osc.sweep.lifeline import die_with_parent
 from pa_osc.sweep.results import ResultStore
 from pa_osc.sweep.worker import columns, failed_row, run_row
 
-__all__ = ["POOL_CONTEXT", "SweepSummary", "run_sweep"]
+__all__ = ["POOL_CONTEXT", "SweepSummary", "check_scheduler", "run_sweep"]
 
 POOL_CONTEXT = "spawn"
 """Start method of the local pool: fresh interpreters, no forked Pinocchio/ProxQP state."""
@@ -72,9 +75,23 @@ class SweepSummary:
 _WORKER_PAYLOAD: dict[str, Any] = {}
 
 
-def _init_pool_worker(payload: Mapping[str, Any]) -> None:
+def _init_pool_worker(payload: Mapping[str, Any], parent_pid: int) -> None:
+    die_with_parent(parent_pid)  # never outlive a driver killed without a shutdown
+    # Ctrl-C reaches the whole process group: the driver alone decides what stops
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _WORKER_PAYLOAD.clear()
     _WORKER_PAYLOAD.update(payload)
+
+
+def _terminate_workers(pool: ProcessPoolExecutor) -> None:
+    """Stop the pool's processes now (their rows are lost; a rerun recomputes them)."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python ≥ 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        if process.is_alive():
+            process.terminate()
 
 
 def _pool_run(index: int) -> dict[str, Any]:
@@ -95,8 +112,9 @@ def _local_rows(
             max_workers=min(workers, len(pending)),
             mp_context=context,
             initializer=_init_pool_worker,
-            initargs=(dict(payload),),
+            initargs=(dict(payload), os.getpid()),
         )
+        stopped = True  # until the loop ends normally or with a broken pool
         try:
             futures = {pool.submit(_pool_run, index): index for index in pending}
             for future in as_completed(futures):
@@ -110,7 +128,9 @@ def _local_rows(
                 finished.add(index)
                 yield row
             pending = []
+            stopped = False
         except BrokenProcessPool:
+            stopped = False
             pending = [index for index in pending if index not in finished]
             retry = []
             for index in pending:
@@ -126,7 +146,25 @@ def _local_rows(
                     retry.append(index)
             pending = retry
         finally:
+            if stopped:  # Ctrl-C, SIGTERM, the consumer closed us: do not wait for rollouts
+                _terminate_workers(pool)
             pool.shutdown(wait=True, cancel_futures=True)
+
+
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|inproc|ucx|ws|wss)://)?[A-Za-z0-9_.\-\[\]:]+:\d{1,5}$")
+
+
+def check_scheduler(address: str) -> str:
+    """``address`` if it looks like a Dask scheduler address, else a :class:`ConfigError`.
+
+    Accepted: ``[PROTOCOL://]HOST:PORT`` with protocol tcp, tls, ucx, ws, wss or inproc.
+    """
+    if not _ADDRESS.match(address):
+        raise ConfigError(
+            f"--scheduler {address!r} is not a Dask scheduler address: give "
+            "[PROTOCOL://]HOST:PORT, e.g. tcp://127.0.0.1:8786 (start one with `dask scheduler`)"
+        )
+    return address
 
 
 def _dask_rows(
@@ -145,7 +183,7 @@ def _dask_rows(
     key = f"{payload.get('_key', 'sweep')}-{payload.get('_run', '')}"
     try:
         client = Client(scheduler, timeout=30)
-    except OSError as exc:
+    except (OSError, ValueError, TypeError) as exc:
         raise ConfigError(
             f"cannot reach the Dask scheduler at {scheduler} ({exc}); start one with "
             "`dask scheduler` and workers with `dask worker ADDRESS`, or drop --scheduler"
@@ -204,14 +242,21 @@ def run_sweep(
     if not isinstance(spec, SweepSpec):
         spec = SweepSpec.from_yaml(spec)
     if workers is not None and workers < 1:
-        raise ConfigError(f"workers must be ≥ 1, got {workers}")
+        raise ConfigError(f"workers must be ≥ 1, got {workers}: give --workers 1 or more")
+    if max_rows is not None and max_rows < 0:
+        raise ConfigError(
+            f"max_rows (--limit) must be ≥ 0, got {max_rows}: give the number of missing "
+            "rows to compute, or leave it out to compute them all"
+        )
+    if scheduler is not None:
+        check_scheduler(scheduler)
     workers = workers or os.cpu_count() or 1
     types = columns(spec.n)
     store = ResultStore(out, key=spec.key, name=spec.name, rows=spec.rows, types=types, fresh=fresh)
     skipped = len(store.done)
     todo = [index for index in range(spec.rows) if index not in store.done]
     if max_rows is not None:
-        todo = todo[: max(0, max_rows)]
+        todo = todo[:max_rows]
     payload = {**spec.to_payload(), "_key": spec.key, "_run": store.run_id}
     backend = scheduler or f"local:{min(workers, max(len(todo), 1))}"
     start = time.perf_counter()

@@ -22,9 +22,21 @@ import numpy as np
 
 from pa_osc.config.io import atomic_write_bytes, atomic_write_text
 
-__all__ = ["group_columns", "summary_table", "write_report"]
+__all__ = ["check_tolerance", "group_columns", "summary_table", "write_report"]
 
 _GROUPING = ("convention", "variant", "law", "mode")
+
+
+def check_tolerance(tolerance: float | None) -> float | None:
+    """``tolerance`` [m] if it is None or a finite number > 0, else a ConfigError."""
+    from pa_osc.errors import ConfigError
+
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance > 0):
+        raise ConfigError(
+            f"tolerance must be a final error > 0 [m], got {tolerance}: give e.g. "
+            "--tolerance 0.001, or leave it out to use the sweep's own tolerance"
+        )
+    return tolerance
 
 
 def group_columns(frame: Any) -> list[str]:
@@ -59,6 +71,7 @@ def summary_table(frame: Any, tolerance: float | None = None) -> Any:
     """Per group: rows, converged (final error ≤ tolerance), stalls, failures, medians."""
     import pandas as pd
 
+    check_tolerance(tolerance)
     records = []
     for label, part in _groups(frame):
         tol = tolerance if tolerance is not None else float(part["tolerance"].max())
@@ -243,6 +256,7 @@ def write_report(
     from pa_osc.errors import PaOscError
     from pa_osc.sweep.results import load_results
 
+    check_tolerance(tolerance)
     frame: Any = results if hasattr(results, "columns") else load_results(results)
     if len(frame) == 0:
         raise PaOscError(f"{results}: the sweep table has no rows yet; run the sweep first")

@@ -8,7 +8,10 @@ Layout of ``results.parquet/`` (``pandas.read_parquet(path)`` reads it as one ta
 
 Files starting with ``_`` or ``.`` (the metadata and temporary files) are skipped by
 Parquet readers. Rows are identified by ``row``: resuming skips the rows already on
-disk, and :func:`load_results` drops duplicates should a crash leave any.
+disk, and :func:`load_results` drops duplicates should a crash leave any. A chunk
+that cannot be read (truncated by a full disk, a copy cut short) is renamed to
+``<chunk>.bad`` with a :class:`DamagedChunkWarning`; its rows count as missing, so the
+next run recomputes them.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import io
 import json
 import os
 import uuid
+import warnings
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -24,11 +28,54 @@ from typing import Any
 from pa_osc.config.io import atomic_write_bytes, atomic_write_text
 from pa_osc.errors import ConfigError, PaOscError
 
-__all__ = ["FORMAT", "ResultStore", "load_results"]
+__all__ = ["FORMAT", "DamagedChunkWarning", "ResultStore", "load_results"]
 
 FORMAT = "pa_osc.sweep"
 VERSION = 1
 _COMPLETE = "data.parquet"
+
+
+class DamagedChunkWarning(UserWarning):
+    """A chunk of a sweep table could not be read and was set aside as ``*.bad``."""
+
+
+def _parts(path: Path) -> list[Path]:
+    return sorted(p for p in path.glob("*.parquet") if not p.name.startswith((".", "_")))
+
+
+def _read_part(part: Path, *, schema: Any = None, columns: list[str] | None = None) -> Any:
+    """The table of one chunk, or None after quarantining a chunk that cannot be read."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    try:
+        return pq.read_table(part, schema=schema, columns=columns)
+    except (pa.ArrowException, OSError) as exc:
+        bad = part.with_name(part.name + ".bad")
+        os.replace(part, bad)
+        reason = str(exc).split(". ")[0].replace(str(part), "").replace("''", "").strip(": ")
+        warnings.warn(
+            f"{part} is damaged ({type(exc).__name__}: {reason[:100]}); moved it to "
+            f"{bad.name}: its rows count as missing and a rerun of the sweep recomputes them",
+            DamagedChunkWarning,
+            stacklevel=3,
+        )
+        return None
+
+
+def _read_meta(meta_path: Path) -> dict[str, Any]:
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ConfigError(
+            f"{meta_path} is damaged ({exc}); pass --fresh to start the sweep over, or "
+            "choose another --out"
+        ) from exc
+    if not isinstance(meta, dict) or not isinstance(meta.get("columns"), dict):
+        raise ConfigError(
+            f"{meta_path} is not a pa_osc sweep description; pass --fresh to start over"
+        )
+    return meta
 
 
 def _schema(types: Mapping[str, str]) -> Any:
@@ -79,10 +126,15 @@ class ResultStore:
         meta_path = self.path / "_sweep.json"
         if fresh and meta_path.is_file():
             # remove only what a sweep writes: --out may point into a shared folder
-            for item in [*self.path.glob("*.parquet"), *self.path.glob(".*.tmp"), meta_path]:
+            for item in [
+                *self.path.glob("*.parquet"),
+                *self.path.glob("*.parquet.bad"),
+                *self.path.glob(".*.tmp"),
+                meta_path,
+            ]:
                 item.unlink(missing_ok=True)
         if meta_path.is_file():
-            meta = json.loads(meta_path.read_text())
+            meta = _read_meta(meta_path)
             if meta.get("key") != key:
                 raise ConfigError(
                     f"{self.path} holds results of another spec ({meta.get('name')!r}, key "
@@ -106,14 +158,15 @@ class ResultStore:
         self.done: set[int] = self._finished_rows()
 
     def _parts(self) -> list[Path]:
-        return sorted(p for p in self.path.glob("*.parquet") if not p.name.startswith((".", "_")))
+        return _parts(self.path)
 
     def _finished_rows(self) -> set[int]:
-        import pyarrow.parquet as pq
-
         done: set[int] = set()
         for part in self._parts():
-            done.update(int(v) for v in pq.read_table(part, columns=["row"])["row"].to_pylist())
+            # read it whole: a chunk whose footer survives can still have torn pages
+            table = _read_part(part, schema=self.schema)
+            if table is not None:
+                done.update(int(v) for v in table["row"].to_pylist())
         return done
 
     def add(self, row: Mapping[str, Any]) -> bool:
@@ -177,9 +230,8 @@ def _parquet_bytes(table: Any) -> bytes:
 def _read_table(parts: list[Path], schema: Any) -> Any:
     import pyarrow as pa
     import pyarrow.compute as pc
-    import pyarrow.parquet as pq
 
-    tables = [pq.read_table(part, schema=schema) for part in parts]
+    tables = [t for t in (_read_part(part, schema=schema) for part in parts) if t is not None]
     table = pa.concat_tables(tables) if tables else schema.empty_table()
     # keep the first copy of each row (crash between writing data.parquet and cleanup)
     rows = table["row"].to_pylist()
@@ -202,20 +254,39 @@ def load_results(path: str | os.PathLike[str]) -> Any:
     Raises:
         PaOscError: ``path`` is missing or not a sweep result.
     """
-    import pandas as pd
-
     path = Path(path)
     if path.is_file():
-        return pd.read_parquet(path)
+        return _load_file(path)
     meta_path = path / "_sweep.json"
     if not meta_path.is_file():
         raise PaOscError(
             f"{path}: not a sweep result (no _sweep.json); run `pa-osc sweep SPEC.yaml --out "
             f"{path}` first"
         )
-    meta = json.loads(meta_path.read_text())
-    parts = sorted(p for p in path.glob("*.parquet") if not p.name.startswith((".", "_")))
-    table = _read_table(parts, _schema(meta["columns"]))
+    meta = _read_meta(meta_path)
+    table = _read_table(_parts(path), _schema(meta["columns"]))
     frame = table.to_pandas()
     frame.attrs["sweep"] = {k: meta[k] for k in ("name", "key", "rows") if k in meta}
     return frame
+
+
+def _load_file(path: Path) -> Any:
+    """One Parquet file as a table; a spec or another file is refused with what is expected."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    expected = (
+        "`pa-osc sweep report` wants the results directory a run wrote (its --out), e.g. "
+        "`pa-osc sweep SPEC.yaml --out out/ws.parquet` then `pa-osc sweep report "
+        "out/ws.parquet --out ws.png`"
+    )
+    if path.suffix.lower() in (".yaml", ".yml", ".json"):
+        raise PaOscError(
+            f"{path} is a {path.suffix[1:].upper()} file, not sweep results: {expected}"
+        )
+    try:
+        return pq.read_table(path).to_pandas()
+    except (pa.ArrowException, OSError) as exc:
+        raise PaOscError(
+            f"{path} is not a readable Parquet file ({type(exc).__name__}): {expected}"
+        ) from exc
