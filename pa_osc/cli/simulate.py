@@ -1,4 +1,4 @@
-"""``pa-osc simulate`` (one scenario, summary, figure, replay) and ``pa-osc paper`` (the table)."""
+"""``pa-osc simulate``: one scenario, its summary, figure and replay (``paper`` is in cli.paper)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from typing import Any
 
 
 def register(subparsers: Any) -> None:
-    """Add the ``simulate`` and ``paper`` subcommands."""
+    """Add the ``simulate`` subcommand."""
     parser = subparsers.add_parser(
         "simulate",
         help="run a scenario against the true plant; summary, figure, replay",
@@ -28,28 +28,6 @@ def register(subparsers: Any) -> None:
     )
     _add_viz_arguments(parser)
     parser.set_defaults(func=run_simulate)
-
-    paper = subparsers.add_parser(
-        "paper",
-        help="run the paper's four cases (paper and exact QP modes) and print the table",
-        description="Simulate the paper's four cases in the paper's QP form and in the "
-        "exact-realization variant, and print a Markdown table next to the published figures.",
-    )
-    paper.add_argument(
-        "--scenarios",
-        type=Path,
-        default=None,
-        help="scenario folder (default: the shipped reference scenarios)",
-    )
-    paper.add_argument(
-        "--variants",
-        default=",_exact",
-        help="comma-separated suffixes of the case files to run; a variant file that does "
-        "not exist for a case is skipped (default: ',_exact')",
-    )
-    paper.add_argument("--workers", type=int, default=2, help="processes (default 2)")
-    paper.add_argument("--out", type=Path, help="folder for each case's rollout and figure")
-    paper.set_defaults(func=run_paper)
 
 
 def _add_viz_arguments(parser: argparse.ArgumentParser) -> None:
@@ -125,27 +103,4 @@ def run_simulate(args: argparse.Namespace) -> int:
         from pa_osc.viz import run_viz_from_args
 
         run_viz_from_args(rollout, args)
-    return 0
-
-
-def run_paper(args: argparse.Namespace) -> int:
-    """Run the four cases in each variant and print the table."""
-    from pa_osc.config.reference import reference_dir
-    from pa_osc.tools.paper import CASES, format_comparison, format_table, run_cases
-
-    scenarios = args.scenarios if args.scenarios is not None else reference_dir("scenarios")
-    suffixes = [s.strip() for s in args.variants.split(",")]
-    names = [
-        f"{case}{suffix}"
-        for case in CASES
-        for suffix in suffixes
-        if suffix == "" or (scenarios / f"{case}{suffix}.yaml").is_file()
-    ]
-    results = run_cases(scenarios, names, workers=args.workers, out_dir=args.out)
-    print(format_comparison(results))
-    print()
-    print(format_table(results))
-    missed = [r.name for r in results if not r.meets_goal]
-    if missed:
-        print(f"\ngoal missed by: {', '.join(missed)} (each case must meet it in some variant)")
     return 0

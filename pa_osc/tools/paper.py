@@ -8,23 +8,27 @@ is a separate, named file (``<case>_exact.yaml`` for the exact-realization QP).
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable, Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from pa_osc.errors import ConfigError
 from pa_osc.simulation.rollout import Rollout
 
 __all__ = [
     "CASES",
     "CaseResult",
+    "available_variants",
     "evaluate",
     "format_comparison",
     "format_table",
+    "missed_cases",
     "run_case",
     "run_cases",
+    "select_cases",
 ]
 
 CASES = ("pa2_stabilization", "pa2_tracking", "pa3_stabilization", "pa3_tracking")
@@ -136,32 +140,126 @@ def run_case(
     return result
 
 
+def available_variants(scenario_dir: str | os.PathLike[str]) -> dict[str, list[str]]:
+    """Variant suffix → the paper cases that have a file ``<case><suffix>.yaml``.
+
+    ``""`` is the paper's QP form (the case file itself); suffixes start with ``_``.
+    """
+    folder = Path(scenario_dir)
+    found: dict[str, list[str]] = {}
+    # longest case first: pa2_stabilization_x is a variant of pa2_stabilization, not pa2_
+    for case in sorted(CASES, key=len, reverse=True):
+        for path in sorted(folder.glob(f"{case}*.yaml")):
+            suffix = path.stem[len(case) :]
+            if suffix and not suffix.startswith("_"):
+                continue
+            if any(path.stem.startswith(other) for other in CASES if len(other) > len(case)):
+                continue
+            found.setdefault(suffix, []).append(case)
+    return {s: sorted(cases, key=CASES.index) for s, cases in sorted(found.items())}
+
+
+def _describe_variants(variants: Iterable[str]) -> str:
+    return ", ".join("'' (the paper's QP)" if v == "" else repr(v) for v in variants) or "none"
+
+
+def select_cases(scenario_dir: str | os.PathLike[str], suffixes: Iterable[str]) -> list[str]:
+    """The scenario names to run: each case in each variant that has a file, no repeats.
+
+    Args:
+        scenario_dir: folder of the case files.
+        suffixes: variant suffixes, e.g. ``["", "_exact"]``; repeats are dropped.
+
+    Raises:
+        ConfigError: the folder is missing, a suffix has no file for any case (the
+            message lists the variants that exist), or nothing is left to run.
+    """
+    folder = Path(scenario_dir)
+    if not folder.is_dir():
+        raise ConfigError(
+            f"{folder} is not a folder of scenario files; give --scenarios a folder that "
+            f"holds {CASES[0]}.yaml and the other cases, or leave it out for the shipped ones"
+        )
+    wanted = list(dict.fromkeys(s.strip() for s in suffixes))
+    variants = available_variants(folder)
+    unknown = [s for s in wanted if s not in variants]
+    if unknown or not wanted:
+        raise ConfigError(
+            f"variant {_describe_variants(unknown)} has no case file in {folder}; the "
+            f"variants that exist there: {_describe_variants(variants)} (e.g. --variants ,_exact)"
+        )
+    return [f"{case}{suffix}" for case in CASES for suffix in wanted if case in variants[suffix]]
+
+
 def run_cases(
     scenario_dir: str | os.PathLike[str],
     names: Sequence[str],
     *,
     workers: int = 1,
     out_dir: str | os.PathLike[str] | None = None,
+    on_result: Callable[[CaseResult], None] | None = None,
 ) -> list[CaseResult]:
-    """Run the scenario files ``<scenario_dir>/<name>.yaml`` (in parallel if ``workers`` > 1)."""
+    """Run the scenario files ``<scenario_dir>/<name>.yaml`` (in parallel if ``workers`` > 1).
+
+    Args:
+        scenario_dir: folder of the scenario files.
+        names: scenario file stems, run in this order (results come back in it).
+        workers: processes; 1 runs in this process.
+        out_dir: if given, each case's rollout (``.npz``) and figure (``.png``) go here.
+        on_result: called with each result as soon as its case finishes (progress).
+    """
     paths = [str(Path(scenario_dir) / f"{name}.yaml") for name in names]
-    if workers <= 1:
-        return [run_case(path, out_dir) for path in paths]
+    if workers <= 1 or len(paths) <= 1:
+        results = []
+        for path in paths:
+            results.append(run_case(path, out_dir))
+            if on_result is not None:
+                on_result(results[-1])
+        return results
     import multiprocessing
 
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        return list(pool.map(run_case, paths, [out_dir] * len(paths)))
+    done: dict[int, CaseResult] = {}
+    with ProcessPoolExecutor(max_workers=min(workers, len(paths)), mp_context=context) as pool:
+        futures = {pool.submit(run_case, path, out_dir): i for i, path in enumerate(paths)}
+        for future in as_completed(futures):
+            done[futures[future]] = future.result()
+            if on_result is not None:
+                on_result(done[futures[future]])
+    return [done[i] for i in range(len(paths))]
+
+
+def missed_cases(results: Sequence[CaseResult]) -> list[str]:
+    """The paper cases that missed their goal in every variant that was run."""
+    met: dict[str, bool] = {}
+    for r in results:
+        case = next((c for c in sorted(CASES, key=len, reverse=True) if r.name.startswith(c)), "")
+        met[case] = met.get(case, False) or r.meets_goal
+    return [case for case in CASES if met.get(case) is False]
+
+
+def _cell(text: str) -> str:
+    """``text`` safe inside a Markdown table cell (``|`` escaped)."""
+    return text.replace("|", "\\|")
 
 
 def format_table(results: Sequence[CaseResult]) -> str:
     """A Markdown table: case, metric, the paper's figure, ours, goal met, extras."""
-    header = (
-        "| scenario | metric | paper | ours | ‖e‖ at 10 s | goal | max |u| / limit [N·m] "
-        "| max |p1| | joints in range |\n"
-        "|---|---|---|---|---|---|---|---|---|"
+    titles = (
+        "scenario",
+        "metric",
+        "paper",
+        "ours",
+        "‖e‖ at 10 s",
+        "goal",
+        "max |u| / limit [N·m]",
+        "max |p1|",
+        "joints in range",
     )
-    lines = [header]
+    lines = [
+        "| " + " | ".join(_cell(t) for t in titles) + " |",
+        "|" + "---|" * len(titles),
+    ]
     for r in results:
         torques = ", ".join(
             f"{u:.2f}/{lim:g}" for u, lim in zip(r.max_abs_u, r.limits, strict=True)
