@@ -158,3 +158,49 @@ def test_unwritable_output_exits_2_with_one_line(
     assert code == 2
     assert len(err.splitlines()) == 1
     assert "check that the path exists and is writable" in err
+
+
+def test_template_nests_log_n_deep_so_n_300_renders_and_loads_in_pinocchio() -> None:
+    import sys
+
+    import pinocchio as pin
+
+    from pa_osc.config.robot import RobotConfig
+    from pa_osc.config.urdf import MAX_JOINTS, render_urdf
+
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(400)  # the old per-link recursion failed at N ≈ 250 with 1000
+    try:
+        text = render_urdf(RobotConfig.uniform(MAX_JOINTS), use_cache=False)
+    finally:
+        sys.setrecursionlimit(limit)
+    model = pin.buildModelFromXML(text)  # the model only: its Data is ~1.2 GB at N = 300
+    assert model.nv == MAX_JOINTS
+    assert list(model.names[1:]) == [f"joint{i}" for i in range(1, MAX_JOINTS + 1)]
+    assert list(model.parents[1:]) == list(range(MAX_JOINTS))  # one serial chain, in order
+    assert text.count("<transmission ") == MAX_JOINTS - 1
+
+
+@pytest.mark.slow
+def test_n_300_through_the_cli_loads(tmp_path: Path, cache: Path) -> None:
+    out = tmp_path / "pa300.urdf"
+    assert main(["urdf", "--n", "300", "-o", str(out), "--quiet"]) == 0
+    assert Robot.from_urdf(out).n == 300
+
+
+@pytest.mark.parametrize("n", ["301", "1000000000"])
+def test_n_above_the_supported_maximum_is_refused_at_once(
+    n: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["urdf", "--n", n, "-o", str(tmp_path / "x.urdf")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert f"N = {n} joints is above the supported maximum N = 300" in err[0]
+    assert "give --n 300 or fewer" in err[0]
+
+
+def test_output_that_is_a_directory_is_refused_before_rendering(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["urdf", "--n", "3", "-o", str(tmp_path)]) == 2
+    assert "is a directory; give the URDF file to write" in capsys.readouterr().err

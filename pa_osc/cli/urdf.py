@@ -17,7 +17,9 @@ def register(subparsers: Any) -> None:
     )
     source = parser.add_mutually_exclusive_group(required=True)
     source.add_argument("--config", type=Path, help="robot config YAML (configs/robots/*.yaml)")
-    source.add_argument("--n", type=int, help="number of joints N ≥ 3 (uniform 1 kg, 1 m links)")
+    source.add_argument(
+        "--n", type=int, help="number of joints N, 3 ≤ N ≤ 300 (uniform 1 kg, 1 m links)"
+    )
     parser.add_argument(
         "--convention",
         default="standard",
@@ -35,12 +37,27 @@ def run(args: argparse.Namespace) -> int:
 
     from pa_osc.config.io import atomic_write_text
     from pa_osc.config.robot import Robot, RobotConfig
-    from pa_osc.config.urdf import render_urdf
+    from pa_osc.config.urdf import MAX_JOINTS, pinocchio_data_bytes, render_urdf
+    from pa_osc.errors import ConfigError
+
+    def check(n: int) -> None:
+        if n > MAX_JOINTS:
+            fix = f"--n {MAX_JOINTS} or fewer" if args.config is None else "fewer links"
+            raise ConfigError(
+                f"N = {n} joints is above the supported maximum N = {MAX_JOINTS}: Pinocchio's "
+                f"Data grows as N³ (about {pinocchio_data_bytes(n) / 1e9:.3g} GB here); give "
+                f"{fix}"
+            )
+
+    if args.out is not None and args.out.is_dir():
+        raise ConfigError(f"-o {args.out} is a directory; give the URDF file to write")
 
     if args.config is not None:
         config = RobotConfig.from_yaml(args.config)
     else:
+        check(args.n)  # before building N links
         config = RobotConfig.uniform(args.n, convention=args.convention)
+    check(config.n)
     urdf = render_urdf(config)
     robot = Robot(urdf, config=config, source=config.source or config.name)
     if args.out is None:

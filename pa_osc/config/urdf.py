@@ -1,7 +1,9 @@
 """The xacro step: a :class:`RobotConfig` → URDF text, cached by content.
 
 The template ``pa_arm.urdf.xacro`` ships inside the package (``pa_osc/data/urdf``) and is
-found with :mod:`importlib.resources`, so a wheel works outside the source tree.
+found with :mod:`importlib.resources`, so a wheel works outside the source tree. It nests
+its macros only log2(N) deep, so any N renders; loading the result is what limits N
+(see :data:`MAX_JOINTS`).
 """
 
 from __future__ import annotations
@@ -23,7 +25,16 @@ from pa_osc.errors import ConfigError
 if TYPE_CHECKING:
     from pa_osc.config.robot import RobotConfig
 
-__all__ = ["render_urdf", "template_path", "write_urdf"]
+__all__ = ["MAX_JOINTS", "pinocchio_data_bytes", "render_urdf", "template_path", "write_urdf"]
+
+MAX_JOINTS = 300
+"""Largest N that ``pa-osc urdf`` generates and loads: Pinocchio's ``Data`` for an N-joint
+chain holds N×N×N derivative tensors, about 1.2 GB at N = 300 (measured), growing as N³."""
+
+
+def pinocchio_data_bytes(n: int) -> int:
+    """Estimated size in [bytes] of one Pinocchio ``Data`` of an N-joint chain (≈ 6 N³ doubles)."""
+    return 48 * n**3
 
 
 def template_path() -> Path:
@@ -71,7 +82,10 @@ def render_urdf(config: RobotConfig, *, use_cache: bool = True) -> str:
         try:
             document = xacro.process_file(str(template_path()), mappings={"params": str(params)})
         except Exception as exc:  # xacro raises its own XacroException and plain errors
-            raise ConfigError(f"xacro failed on {template_path()}: {exc}") from exc
+            detail = " ".join(str(exc).split())  # xacro's context comes on several lines
+            raise ConfigError(
+                f"xacro failed on {template_path()}: {detail}; check the robot config's values"
+            ) from exc
     document.documentElement.setAttribute("name", config.name)
     text = document.toprettyxml(indent="  ")
     if use_cache:

@@ -9,7 +9,12 @@ import numpy as np
 
 from pa_osc.simulation.rollout import Rollout
 
-__all__ = ["plot_rollout"]
+__all__ = ["LEGEND_MAX", "plot_rollout"]
+
+LEGEND_MAX = 8
+"""Up to this many joints the angle and torque panels name every curve in a legend; beyond,
+curves are coloured by joint index with a colour bar, and the legend keeps only the
+passive joint and the limits (a legend of N entries would overflow the panel)."""
 
 
 def plot_rollout(
@@ -50,23 +55,47 @@ def plot_rollout(
     ax_path.set_title("(a) end-effector position")
     ax_path.legend(loc="best", fontsize="small")
 
+    many = rollout.n > LEGEND_MAX
+    colours = _joint_colours(rollout.n) if many else [None] * rollout.n
     for j in range(rollout.n):
-        ax_q.plot(t, rollout.q[:, j], label=f"q{j + 1}" + (" (passive)" if j == 0 else ""))
+        if many and j == 0:
+            ax_q.plot(t, rollout.q[:, 0], color="k", lw=1.6, label="q1 (passive)")
+        elif many:
+            ax_q.plot(t, rollout.q[:, j], color=colours[j], lw=0.8)
+        else:
+            ax_q.plot(t, rollout.q[:, j], label=f"q{j + 1}" + (" (passive)" if j == 0 else ""))
     ax_q.set_xlabel("t [s]")
     ax_q.set_ylabel("joint angle [rad]")
     ax_q.set_title("(b) joint angles")
     ax_q.legend(loc="best", fontsize="small")
 
     limits = rollout.meta.get("torque_limits") or []
+    shared = len(limits) == 2 and many
     for j in range(rollout.u.shape[1]):
-        (line,) = ax_u.plot(t, rollout.u[:, j], label=f"u{j + 2}")
-        if len(limits) == 2:
+        if many:
+            (line,) = ax_u.plot(t, rollout.u[:, j], color=colours[j + 1], lw=0.8)
+        else:
+            (line,) = ax_u.plot(t, rollout.u[:, j], label=f"u{j + 2}")
+        if len(limits) == 2 and not shared:
             for bound in (limits[0][j], limits[1][j]):
                 ax_u.axhline(bound, color=line.get_color(), ls=":", lw=1)
+    if shared:  # N−1 pairs of lines would hide the curves: the envelope of the limits
+        lower, upper = float(np.min(limits[0])), float(np.max(limits[1]))
+        equal = np.ptp(limits[0]) == 0 and np.ptp(limits[1]) == 0
+        label = "torque limits" if equal else "widest torque limits"
+        ax_u.axhline(lower, color="0.3", ls=":", lw=1, label=label)
+        ax_u.axhline(upper, color="0.3", ls=":", lw=1)
     ax_u.set_xlabel("t [s]")
     ax_u.set_ylabel("torque [N·m]")
     ax_u.set_title("(c) motor torques (dotted: limits)")
-    ax_u.legend(loc="best", fontsize="small")
+    if not many or shared:
+        ax_u.legend(loc="best", fontsize="small")
+    if many:
+        from matplotlib.cm import ScalarMappable
+        from matplotlib.colors import Normalize
+
+        scale = ScalarMappable(norm=Normalize(1, rollout.n), cmap=_CMAP)
+        fig.colorbar(scale, ax=[ax_q, ax_u], label="joint index i (q_i, u_i)", shrink=0.8)
 
     ax_err.semilogy(t, np.maximum(rollout.err, 1e-16), color="tab:purple")
     ax_err.set_xlabel("t [s]")
@@ -78,6 +107,17 @@ def plot_rollout(
     if path is not None:
         _save_figure(fig, path)
     return fig
+
+
+_CMAP = "viridis"
+
+
+def _joint_colours(n: int) -> list[Any]:
+    """A colour per joint index 1..N from the colour map (index 0 unused: passive in black)."""
+    from matplotlib import colormaps
+
+    cmap = colormaps[_CMAP]
+    return [cmap(j / max(n - 1, 1)) for j in range(n)]
 
 
 def _save_figure(fig: Any, path: str | os.PathLike[str]) -> None:

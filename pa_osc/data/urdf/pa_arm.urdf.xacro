@@ -2,13 +2,15 @@
 <!--
   A planar, horizontal serial chain of N revolute joints with a passive first joint
   (a PA^(N-1) arm). Every parameter comes from one YAML file given as `params:=FILE`;
-  pa_osc.description writes that file from a robot config. Keys:
-    convention: standard | y_cw | y_ccw   (see DESIGN §7)
+  pa_osc.config.urdf writes that file from a robot config. Keys:
+    convention: standard | y_cw | y_ccw   (see docs/mathematics.md, "Conventions")
     links:      [{mass [kg], length [m], com [m], inertia [kg m^2] about the COM}, ...]
     efforts:    [0, u_max_2, ..., u_max_N]  joint torque limits [N m]; 0 marks the passive joint
     reductions: [n_2, ..., n_N]             mechanical reduction of each active joint
     position_limit [rad], velocity_limit [rad/s], width [m] (visual)
   Links lie along their local x axis; joint i sits at the tip of link i-1.
+  The chain is emitted by `segments`, which halves its range of links at each level:
+  the nesting depth grows as log2(N), so xacro's recursion limit never caps N.
 -->
 <robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="pa_arm">
   <xacro:arg name="params" default=""/>
@@ -78,12 +80,20 @@
         </actuator>
       </transmission>
     </xacro:unless>
-    <xacro:if value="${i &lt; n}">
-      <xacro:segment i="${i + 1}"/>
-    </xacro:if>
   </xacro:macro>
 
-  <xacro:segment i="1"/>
+  <!-- links lo .. hi-1, in order -->
+  <xacro:macro name="segments" params="lo hi">
+    <xacro:if value="${hi - lo == 1}">
+      <xacro:segment i="${lo}"/>
+    </xacro:if>
+    <xacro:unless value="${hi - lo == 1}">
+      <xacro:segments lo="${lo}" hi="${(lo + hi) // 2}"/>
+      <xacro:segments lo="${(lo + hi) // 2}" hi="${hi}"/>
+    </xacro:unless>
+  </xacro:macro>
+
+  <xacro:segments lo="1" hi="${n + 1}"/>
 
   <joint name="ee_joint" type="fixed">
     <parent link="link${n}"/>
