@@ -44,10 +44,13 @@ class ArgumentParser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand registered."""
+    from pa_osc import __version__
+
     parser = ArgumentParser(
         prog="pa-osc",
         description="Operational-space control of planar PA^(N-1) underactuated arms.",
     )
+    parser.add_argument("--version", action="version", version=f"pa-osc {__version__}")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in SUBCOMMANDS:
         if importlib.util.find_spec(name) is None:
@@ -59,14 +62,37 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``pa-osc`` with ``argv`` (default: the process arguments); return the exit code."""
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    known = parser._option_string_actions  # the top-level options: -h, --help, --version
+    if argv and argv[0].startswith("-") and argv[0].split("=")[0] not in known:
+        print(
+            f"pa-osc: error: unknown option {argv[0]!r} before the COMMAND; options go after "
+            "it (pa-osc COMMAND --option); see `pa-osc --help`",
+            file=sys.stderr,
+        )
+        return 2
     try:
-        args = parser.parse_args(argv)
+        args, extra = parser.parse_known_args(argv)
     except SystemExit as stop:  # --help, or an argument mistake already printed
         return stop.code if isinstance(stop.code, int) else 2
+    if extra:  # name the subcommand whose usage to read, not the top level
+        prog = f"pa-osc {args.command}"
+        print(
+            f"{prog}: error: unrecognized arguments: {' '.join(extra)}; see `{prog} --help`",
+            file=sys.stderr,
+        )
+        return 2
     try:
         return int(args.func(args) or 0)
     except PaOscError as exc:
         print(f"pa-osc {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except (FileExistsError, NotADirectoryError) as exc:  # a file where a folder is needed
+        print(
+            f"pa-osc {args.command}: error: cannot use {exc.filename!r}: a file is in the "
+            "way where a folder is needed; choose another path or move the file",
+            file=sys.stderr,
+        )
         return 2
     except OSError as exc:  # an output path that cannot be written, a missing input file
         where = f" {exc.filename!r}" if exc.filename else ""

@@ -164,6 +164,16 @@ def _report(args: argparse.Namespace) -> int:
         )
     if args.html is not None and args.html.suffix.lower() not in (".html", ".htm"):
         raise ConfigError(f"--html {args.html}: give a file name ending in .html")
+    for flag, path in (("--out", args.out), ("--html", args.html)):
+        if path is None:
+            continue
+        if path.is_dir():
+            raise ConfigError(f"{flag} {path} is a directory; give the file to write")
+        blocked = next((p for p in path.parents if p.exists()), None)
+        if blocked is not None and not blocked.is_dir():
+            raise ConfigError(
+                f"{flag} {path}: {blocked} is a file, not a folder; choose another path"
+            )
     from pa_osc.sweep.report import write_report
 
     written = write_report(args.results, args.out, html=args.html, tolerance=args.tolerance)
@@ -191,6 +201,12 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.scheduler is not None:
         check_scheduler(args.scheduler)
+    if Path(args.spec).is_dir():
+        raise ConfigError(
+            f"{args.spec} is a directory; `pa-osc sweep` runs a spec YAML file (e.g. "
+            f"configs/sweeps/pa2_workspace.yaml); to draw the report of results there: "
+            f"`pa-osc sweep report {args.spec} --out report.png`"
+        )
     spec = SweepSpec.from_yaml(args.spec)
     try:
         with _stop_on_signals():

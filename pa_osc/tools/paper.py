@@ -182,6 +182,11 @@ def select_cases(scenario_dir: str | os.PathLike[str], suffixes: Iterable[str]) 
         )
     wanted = list(dict.fromkeys(s.strip() for s in suffixes))
     variants = available_variants(folder)
+    if not variants:
+        raise ConfigError(
+            f"{folder} holds none of the paper's case files ({', '.join(CASES)}, as .yaml); "
+            "give --scenarios a folder that does, or leave it out for the shipped ones"
+        )
     unknown = [s for s in wanted if s not in variants]
     if unknown or not wanted:
         raise ConfigError(
