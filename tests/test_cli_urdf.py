@@ -157,7 +157,7 @@ def test_unwritable_output_exits_2_with_one_line(
     err = capsys.readouterr().err.strip()
     assert code == 2
     assert len(err.splitlines()) == 1
-    assert "check that the path exists and is writable" in err
+    assert "a file is in the way where a folder is needed; choose another path" in err
 
 
 def test_template_nests_log_n_deep_so_n_300_renders_and_loads_in_pinocchio() -> None:
