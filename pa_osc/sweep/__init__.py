@@ -8,11 +8,12 @@ map and histograms. Needs the ``sweep`` extra (pandas, pyarrow; dask for cluster
 
 from pa_osc.config.sweep import AXES, SweepSpec, annulus_grid
 from pa_osc.sweep.execute import SweepSummary, run_sweep
-from pa_osc.sweep.results import ResultStore, load_results
+from pa_osc.sweep.results import DamagedChunkWarning, ResultStore, load_results
 from pa_osc.sweep.worker import columns, rollout_metrics, run_row, settle_time
 
 __all__ = [
     "AXES",
+    "DamagedChunkWarning",
     "ResultStore",
     "SweepSpec",
     "SweepSummary",
