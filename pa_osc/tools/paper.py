@@ -223,9 +223,16 @@ def run_cases(
         return results
     import multiprocessing
 
+    from pa_osc.sweep.lifeline import die_with_parent
+
     context = multiprocessing.get_context("spawn")
     done: dict[int, CaseResult] = {}
-    with ProcessPoolExecutor(max_workers=min(workers, len(paths)), mp_context=context) as pool:
+    with ProcessPoolExecutor(
+        max_workers=min(workers, len(paths)),
+        mp_context=context,
+        initializer=die_with_parent,  # a killed `pa-osc paper` leaves no worker behind
+        initargs=(os.getpid(),),
+    ) as pool:
         futures = {pool.submit(run_case, path, out_dir): i for i, path in enumerate(paths)}
         for future in as_completed(futures):
             done[futures[future]] = future.result()
