@@ -221,11 +221,12 @@ def _run(args: argparse.Namespace) -> int:
             )
     except (KeyboardInterrupt, _Stopped) as stop:
         signum = stop.signum if isinstance(stop, _Stopped) else int(signal.SIGINT)
-        print(
-            f"stopped by {signal.Signals(signum).name}: the finished rows are in {args.out}; "
-            "rerun the same command to resume where it stopped",
-            file=sys.stderr,
-        )
+        with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
+            print(
+                f"stopped by {signal.Signals(signum).name}: the finished rows are in "
+                f"{args.out}; rerun the same command to resume where it stopped",
+                file=sys.stderr,
+            )
         return 128 + signum
     print(summary)
     return 0
