@@ -135,3 +135,9 @@ def test_missed_cases_needs_a_miss_in_every_variant() -> None:
     assert missed_cases([result("pa2_tracking", 2, 1), result("pa3_tracking", 0, 1)]) == [
         "pa2_tracking"
     ]
+
+
+def test_the_old_import_path_of_the_handler_still_works() -> None:
+    from pa_osc.cli import paper, simulate
+
+    assert simulate.run_paper is paper.run_paper  # type: ignore[attr-defined]

@@ -104,3 +104,11 @@ def run_simulate(args: argparse.Namespace) -> int:
 
         run_viz_from_args(rollout, args)
     return 0
+
+
+def __getattr__(name: str) -> object:
+    if name == "run_paper":  # moved to pa_osc.cli.paper; the old path keeps working
+        from pa_osc.cli.paper import run_paper
+
+        return run_paper
+    raise AttributeError(f"module 'pa_osc.cli.simulate' has no attribute {name!r}")
