@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -70,11 +71,18 @@ def run_paper(args: argparse.Namespace) -> int:
             )
         args.out.mkdir(parents=True, exist_ok=True)  # unwritable: refused before any run
     bar = None
+    ticking = threading.Event()
     if not args.no_progress and sys.stderr.isatty():
         from tqdm import tqdm
 
         bar = tqdm(total=len(names), unit="case", desc="paper cases", file=sys.stderr)
         bar.set_postfix_str(f"{len(names)} runs on {min(args.workers, len(names))} processes")
+
+        def tick(bar: Any = bar) -> None:  # a case takes tens of seconds: keep the clock moving
+            while not ticking.wait(1.0):
+                bar.refresh()
+
+        threading.Thread(target=tick, name="pa-osc-paper-progress", daemon=True).start()
 
     def finished(result: Any) -> None:
         if bar is not None:
@@ -86,6 +94,7 @@ def run_paper(args: argparse.Namespace) -> int:
             scenarios, names, workers=args.workers, out_dir=args.out, on_result=finished
         )
     finally:
+        ticking.set()
         if bar is not None:
             bar.close()
     print(format_comparison(results))
