@@ -1,7 +1,8 @@
 """An independent closed-form model of a planar, horizontal serial chain (plain numpy).
 
 Nothing here touches Pinocchio or URDF: the kinematics follow the tip-position
-formulas of DESIGN §7 directly, and the dynamics follow from the kinetic energy
+formulas of docs/mathematics.md ("Conventions") directly, and the dynamics follow
+from the kinetic energy
 
     T = ½ Σᵢ mᵢ |ṗ_cᵢ|² + ½ Σᵢ Iᵢ ωᵢ²,   ṗ_cᵢ = J_cᵢ q̇,   ωᵢ = aᵢ q̇,
 
@@ -81,7 +82,7 @@ def closed_form_terms(
     """M, h, Ṁ, x, Jx, J̇x of the planar chain from first principles.
 
     Args:
-        convention: ``standard``, ``y_cw`` or ``y_ccw`` (DESIGN §7).
+        convention: ``standard``, ``y_cw`` or ``y_ccw`` (docs/mathematics.md, "Conventions").
         masses: link masses in [kg].
         lengths: link lengths (joint to next joint, last one to the tip) in [m].
         coms: COM distance along each link from its joint in [m].

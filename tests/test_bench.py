@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from pa_osc.cli import main
+from pa_osc.errors import ConfigError
 from pa_osc.tools import bench
 
 CASE_KEYS = {
@@ -29,6 +30,8 @@ CASE_KEYS = {
     "qp_iterations",
     "stages",
     "ratio",
+    "full_step_median",
+    "full_ratio",
 }
 
 
@@ -39,8 +42,11 @@ def test_cli_prints_the_tables_and_writes_the_json(
     code = main(["bench", "--quick", "--iterations", "5", "--sizes", "3,4", "--json", str(out)])
     assert code == 0
     printed = capsys.readouterr().out
-    assert "| N | law | step median | step p99 | floor median | floor p99 | ratio" in printed
-    assert "| N | law | terms | project | law | qp | rest |" in printed
+    assert (
+        "| N | law | step median [µs] | step p99 [µs] | floor median [µs] | floor p99 [µs] | ratio"
+        in printed
+    )
+    assert "| N | law | terms [µs] | project [µs] | law [µs] | qp [µs] | rest [µs] |" in printed
     assert "rollout pa2_stabilization" in printed
     report = json.loads(out.read_text())
     assert set(report) == {"machine", "iterations", "units", "cases", "rollout"}
@@ -52,7 +58,15 @@ def test_cli_prints_the_tables_and_writes_the_json(
         assert set(case) == CASE_KEYS
         assert case["samples"] == 5
         assert set(case["stages"]) == {"terms", "project", "law", "qp", "rest"}
-        for key in ("step_median", "step_p99", "floor_median", "floor_p99", "ratio"):
+        assert all(value >= 0 for value in case["stages"].values()), case["stages"]
+        for key in (
+            "step_median",
+            "step_p99",
+            "floor_median",
+            "floor_p99",
+            "ratio",
+            "full_step_median",
+        ):
             assert math.isfinite(case[key]) and case[key] > 0, key
         assert case["ratio"] == pytest.approx(case["step_median"] / case["floor_median"])
     rollout = report["rollout"]
@@ -68,23 +82,44 @@ def bench_quick_duration() -> float:
     return QUICK_ROLLOUT_DURATION
 
 
-def test_floor_makes_the_same_pinocchio_calls_as_terms() -> None:
-    # the floor must time exactly the library work of a step: same outputs as Robot.terms
-    # (with M⁻¹ for the inverse-dynamics law, which reads it)
-    scenario = bench.case_scenario(4, "id", duration=0.01)
+@pytest.mark.parametrize("law", ["pd", "id"])
+def test_floor_makes_the_same_pinocchio_calls_as_the_lean_step(law: str) -> None:
+    # the floor must time exactly the library work of a step: the same Pinocchio outputs
+    # as the controller's pass (with M⁻¹ for the inverse-dynamics law, which reads it),
+    # on a solver made by the library's factory with the controller's settings
+    from pa_osc.tools.bench_floor import Floor
+
+    scenario = bench.case_scenario(4, law, duration=0.01)
     robot = scenario.robot
-    floor = bench._Floor(robot, scenario.qp, *robot.torque_limits, minverse=True)
+    minverse = law == "id"
+    floor = Floor(robot, scenario.qp, *robot.torque_limits, minverse=minverse)
+    assert floor.solver.settings.eps_abs == scenario.qp.eps_abs
     rng = np.random.default_rng(3)
     q, dq = rng.uniform(-np.pi, np.pi, 4), rng.uniform(-1.0, 1.0, 4)
     H, g = np.eye(3), np.zeros(3)
     *_, (M, C, x, Jx, dJx, Minv) = floor(q, dq, H, g)
-    terms = robot.terms(q, dq)
-    np.testing.assert_array_equal(Minv, terms.Minv)
-    np.testing.assert_array_equal(M, terms.M)
-    np.testing.assert_array_equal(C, terms.C)
-    np.testing.assert_array_equal(x[:2], terms.x)
-    np.testing.assert_array_equal(Jx[:2], terms.Jx)
-    np.testing.assert_array_equal(dJx[:2], terms.dJx)
+    controller = scenario.make_controller()
+    controller.torques(0.0, q, dq)
+    step = controller.last
+    assert step is not None
+    arrays = step.arrays
+    for mine, theirs in ((M, arrays.M), (C, arrays.C), (Jx[:2], arrays.Jx), (dJx[:2], arrays.dJx)):
+        np.testing.assert_array_equal(mine, theirs)
+    np.testing.assert_array_equal(x[:2], (arrays.xx, arrays.xy))
+    if minverse:
+        np.testing.assert_array_equal(Minv, arrays.Minv)
+    else:
+        assert Minv is None and arrays.Minv is None
+
+
+def test_a_bad_scenario_fails_before_any_timing(capsys: pytest.CaptureFixture[str]) -> None:
+    calls: list[str] = []
+    with pytest.raises(ConfigError, match="no shipped scenario"):
+        bench.run(5, sizes=(3,), rollout_path="no_such_scenario", progress=calls.append)
+    assert calls == []  # not one case was set up
+    assert main(["bench", "--quick", "--scenario", "no_such_scenario"]) == 2
+    err = capsys.readouterr().err
+    assert "no_such_scenario" in err and "bench: N =" not in err
 
 
 def test_bad_arguments_are_one_line_errors(capsys: pytest.CaptureFixture[str]) -> None:

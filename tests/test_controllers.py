@@ -223,3 +223,80 @@ def test_controller_default_limits_are_the_robots() -> None:
     q = np.array([0.3, 0.4, 0.5])
     u = controller.torques(0.0, q, np.zeros(3))
     assert np.all(np.abs(u) <= arm.torque_limits[1] + 1e-9)
+
+
+def _controller(n: int, law: str) -> OperationalSpaceController:
+    control_law = PDLaw(KP, KD) if law == "pd" else InverseDynamicsLaw(KP, KD)
+    task = Sinusoid(center=[0.5, 1.0], amplitude=[0.2, 0.1], omega=2.0)
+    limit = np.full(n - 1, 0.8)  # tight, so that the limits bind in some states
+    return OperationalSpaceController(
+        robot(n), control_law, task, qp=QPSettings(r=5.0), torque_limits=(-limit, limit)
+    )
+
+
+@pytest.mark.parametrize("n", [3, 5])
+@pytest.mark.parametrize("law", ["pd", "id"])
+def test_lean_torques_and_full_step_agree_to_the_bit(n: int, law: str) -> None:
+    # torques() is the lean path of step(): the same u, τ_osc and diagnostics at every
+    # state of a sequence (each controller warm-starts its own QP along the same path)
+    lean, full = _controller(n, law), _controller(n, law)
+    for k, (q, dq, _) in enumerate(states(n, seed=7, count=8)):
+        t = 0.05 * k
+        u = lean.torques(t, q, dq)
+        step = full.step(t, q, dq)
+        np.testing.assert_array_equal(u, step.u)
+        diagnostics = lean.diagnostics()
+        last = lean.last
+        assert last is not None and full.last is step
+        for record in (diagnostics, full.diagnostics()):
+            np.testing.assert_array_equal(record.u, u)
+            np.testing.assert_array_equal(record.tau_osc, step.tau_osc)
+            np.testing.assert_array_equal(record.x, step.x)
+            np.testing.assert_array_equal(record.x_des, step.x_des)
+            assert (record.err, record.sigma_min, record.p1) == (step.err, step.sigma_min, step.p1)
+            assert record.qp_iterations == step.qp.iterations
+            assert record.qp_status == step.qp.status_code == 0
+            np.testing.assert_array_equal(record.saturated, step.qp.saturated)
+        np.testing.assert_array_equal(last.tau_osc, step.tau_osc)
+        assert last.sigma_min == step.sigma_min == step.state.sigma_min()
+        assert last.p1 == pytest.approx(step.state.p1, abs=0)
+        np.testing.assert_array_equal(last.state.P, step.state.P)
+        np.testing.assert_array_equal(step.qp.realized, step.qp.realized)
+        assert not step.x.flags.writeable and not step.state.J.flags.writeable
+
+
+def test_the_diagnostics_of_a_controller_that_has_not_stepped_are_refused() -> None:
+    controller = _controller(3, "pd")
+    with pytest.raises(RuntimeError, match="call torques"):
+        controller.diagnostics()
+    controller.torques(0.0, np.array([0.3, 0.4, 0.5]), np.zeros(3))
+    controller.reset()
+    assert controller.last is None
+    with pytest.raises(RuntimeError, match="no control step yet"):
+        controller.diagnostics()
+
+
+def test_a_step_keeps_its_values_after_later_steps() -> None:
+    # the step's arrays are its own: the controller's next pass (its own pin.Data, the
+    # QP's work arrays) must not change a ControlStep already handed out
+    import copy
+
+    controller = _controller(4, "id")
+    sequence = list(states(4, seed=8, count=3))
+    first = controller.step(0.0, sequence[0][0], sequence[0][1])
+    saved = copy.deepcopy(first)
+    for k, (q, dq, _) in enumerate(sequence[1:], start=1):
+        controller.torques(0.1 * k, q, dq)
+    for name in ("u", "tau_osc", "x", "x_des"):
+        np.testing.assert_array_equal(getattr(first, name), getattr(saved, name))
+    np.testing.assert_array_equal(first.qp.problem.H, saved.qp.problem.H)
+    np.testing.assert_array_equal(first.state.Mbar, saved.state.Mbar)
+    np.testing.assert_array_equal(first.terms.q, sequence[0][0])
+
+
+def test_controller_refuses_a_state_of_the_wrong_shape() -> None:
+    from pa_osc.errors import ModelError
+
+    controller = _controller(3, "pd")
+    with pytest.raises(ModelError, match=r"shape \(3,\)"):
+        controller.torques(0.0, np.zeros(4), np.zeros(4))

@@ -64,7 +64,7 @@ def test_terms_match_closed_form(n: int, convention: str) -> None:
 
 @pytest.mark.parametrize("convention", CONVENTIONS)
 def test_tip_position_follows_the_convention_table(convention: str) -> None:
-    # DESIGN §7, written out per convention with θ the absolute link angles
+    # docs/mathematics.md "Conventions", written out with θ the absolute link angles
     params, robot = random_chain(4, convention)
     lengths = np.array(params.lengths)
     for q, _ in random_states(4, seed=2):
@@ -107,8 +107,8 @@ def test_coriolis_matrix_structure(n: int) -> None:
 
 @pytest.mark.parametrize("n", [3, 6, 30])
 def test_inverse_inertia_is_the_inverse_of_M(n: int) -> None:
-    # M⁻¹ comes from Pinocchio's computeMinverse on first access, after the Jacobians
-    # were read from the same data: it must be M's inverse at this q, read-only
+    # M⁻¹ comes from a Cholesky factorization of M on first access: it must be M's
+    # inverse at this q, exactly symmetric, read-only
     _, robot = random_chain(n, "y_ccw")
     for q, dq in random_states(n, seed=6):
         terms = robot.terms(q, dq)
@@ -160,10 +160,46 @@ def test_joint_positions_end_at_the_tip() -> None:
     )
 
 
-def test_terms_refuses_wrong_shapes() -> None:
+@pytest.mark.parametrize(
+    ("q", "dq", "phrase"),
+    [
+        (np.zeros(4), np.zeros(4), r"must have shape \(3,\)"),
+        (np.zeros(3), np.zeros((3, 1)), r"must have shape \(3,\)"),
+        (np.zeros(2), np.zeros(3), r"must have shape \(3,\)"),
+        ([0.0, "a", 1.0], np.zeros(3), r"arrays of 3 numbers \(shape \(3,\)\)"),
+        (np.array([0.0, np.nan, 0.0]), np.zeros(3), "must be finite"),
+        (np.zeros(3), np.array([0.0, 0.0, np.inf]), "must be finite"),
+    ],
+)
+def test_terms_refuses_wrong_shapes_and_non_finite_states(q, dq, phrase: str) -> None:
+    from pa_osc.errors import ModelError
+
     _, robot = random_chain(3, "standard")
-    with pytest.raises(ValueError, match=r"shape \(3,\)"):
-        robot.terms(np.zeros(4), np.zeros(4))
+    with pytest.raises(ModelError, match=phrase):
+        robot.terms(q, dq)
+
+
+def test_terms_hold_no_pinocchio_objects_and_minv_is_reentrant() -> None:
+    # the deferred M⁻¹ is a function of M alone: another state computed in between on the
+    # robot's shared pin.Data (or a copy made before the access) cannot change it
+    import copy
+    import dataclasses
+    import pickle
+
+    _, robot = random_chain(4, "y_cw")
+    q, dq = np.array([0.3, -0.2, 0.9, 0.1]), np.array([0.5, 0.1, -0.3, 0.2])
+    terms = robot.terms(q, dq)
+    copies = [copy.deepcopy(terms), pickle.loads(pickle.dumps(terms))]
+    robot.terms(-q, 2 * dq, inverse_inertia=True)  # the shared data now holds another state
+    values = [*vars(terms).values(), *(getattr(terms, f.name) for f in dataclasses.fields(terms))]
+    assert not any(type(v).__module__.startswith("pinocchio") for v in values)
+    Minv = terms.Minv
+    for other in copies:
+        np.testing.assert_array_equal(other.Minv, Minv)
+    np.testing.assert_array_equal(robot.terms(q, dq, inverse_inertia=True).Minv, Minv)
+    assert relative_error(Minv @ terms.M, np.eye(4)) <= 1e-12
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        terms.M = terms.M  # type: ignore[misc]
 
 
 def test_terms_are_copies_of_the_inputs() -> None:

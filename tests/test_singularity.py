@@ -1,4 +1,7 @@
-"""Singularity awareness: a PD run that stalls where J is rank-deficient warns (DESIGN §7)."""
+"""Singularity awareness: a PD run that stalls where J is rank-deficient warns.
+
+See docs/mathematics.md, "Conventions" (the zero of joint 1 decides where PD settles).
+"""
 
 from __future__ import annotations
 
@@ -30,7 +33,7 @@ def parse_stall(message: str) -> tuple[float, float, np.ndarray]:
 
 
 def test_pd_stabilization_under_the_standard_convention_stalls_and_warns() -> None:
-    """DESIGN §7: PA² stabilization under `standard` stalls at 0.67 m with J singular."""
+    """PA² stabilization under `standard` stalls at 0.67 m with J singular."""
     config = RobotConfig.from_yaml(ROOT / "configs/robots/pa2_y_cw.yaml")
     standard = dataclasses.replace(config, convention="standard", name="pa2_standard")
     robot = Robot.from_config(standard)

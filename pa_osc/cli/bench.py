@@ -44,9 +44,9 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--scenario",
-        type=Path,
         default=None,
-        help="scenario of the rollout timing (default configs/scenarios/pa2_stabilization.yaml)",
+        help="scenario of the rollout timing: a shipped name or a YAML path "
+        "(default pa2_stabilization); checked before any timing",
     )
     parser.add_argument(
         "--repeats", type=int, default=3, help="complete rollouts timed (default 3)"
@@ -71,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
         iterations = QUICK_ITERATIONS if args.quick else 2000
     if iterations < 1:
         raise ConfigError(f"--iterations must be ≥ 1, got {iterations}")
+    # the rollout's scenario first: a bad --scenario fails before minutes of timing
+    bench.rollout_scenario(args.scenario or bench.REFERENCE_ROLLOUT)
     report = bench.run(
         iterations,
         sizes=sizes,

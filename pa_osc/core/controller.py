@@ -1,23 +1,40 @@
-"""The controller: terms → projection → law → torque QP → u, for any plant, simulated or real."""
+"""The controller: terms → projection → law → torque QP → u, for any plant, simulated or real.
+
+Two entry points share one lean computation (docs/performance.md):
+
+* :meth:`OperationalSpaceController.torques` computes only what u needs: the Pinocchio
+  pass on the controller's own ``pinocchio.Data``, P and J, the law's kernel on the plain
+  arrays, and the QP through :meth:`TorqueQP.solve_u <pa_osc.core.qp.TorqueQP.solve_u>`
+  (Hessian filled in place; no value objects, no read-only flags, no diagnostics);
+* :meth:`OperationalSpaceController.step` does the same and returns the
+  :class:`ControlStep` (u, τ_osc, ‖e‖, σ_min, p1, the QP's report, the state), which
+  :attr:`OperationalSpaceController.last` also gives after either call, built on demand.
+"""
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
+from typing import Any, NamedTuple
 
 import numpy as np
+import pinocchio as pin
 
 from pa_osc.core.laws import Law
-from pa_osc.core.model import RobotModel
-from pa_osc.core.projection import ProjectedState, project
+from pa_osc.core.model import RobotModel, Terms
+from pa_osc.core.projection import ProjectedState, projector, sigma_min
 from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
-from pa_osc.core.tasks import Task
+from pa_osc.core.step_work import StepArrays
+from pa_osc.core.tasks import Reference, Task
 
-__all__ = ["ControlStep", "OperationalSpaceController"]
+__all__ = ["ControlStep", "OperationalSpaceController", "StepDiagnostics"]
+
+_LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-@dataclass(frozen=True, init=False)
+@dataclass(frozen=True)
 class ControlStep:
     """What one control step computed.
 
@@ -25,14 +42,16 @@ class ControlStep:
         t: time in [s].
         u: motor torques in [N·m], (N−1,).
         tau_osc: the law's desired generalized force in [N·m], (N,).
-        x: end-effector position in [m], (2,).
+        x: end-effector position in [m], (2,), read-only.
         x_des: reference position in [m], (2,).
         err: ‖x_des − x‖ in [m].
         sigma_min: smallest singular value of the task Jacobian J.
         p1: momentum A q̇ in [kg·m²/s].
         qp: the QP's result.
         compute_time: wall time of the step in [s].
-        state: the projected state (for inspection).
+
+    :attr:`terms` and :attr:`state` (the step's read-only value objects) are built from
+    the step's own arrays on first access.
     """
 
     t: float
@@ -45,37 +64,49 @@ class ControlStep:
     p1: float
     qp: QPResult
     compute_time: float
-    state: ProjectedState = field(repr=False)
+    arrays: StepArrays = field(repr=False, compare=False)
 
-    def __init__(
-        self,
-        t: float,
-        u: np.ndarray,
-        tau_osc: np.ndarray,
-        x: np.ndarray,
-        x_des: np.ndarray,
-        err: float,
-        sigma_min: float,
-        p1: float,
-        qp: QPResult,
-        compute_time: float,
-        state: ProjectedState,
-    ) -> None:
-        # written straight into __dict__: the same frozen instance the generated
-        # __init__ builds through object.__setattr__, field by field, at twice the cost
-        self.__dict__.update(
-            t=t,
-            u=u,
-            tau_osc=tau_osc,
-            x=x,
-            x_des=x_des,
-            err=err,
-            sigma_min=sigma_min,
-            p1=p1,
-            qp=qp,
-            compute_time=compute_time,
-            state=state,
-        )
+    @functools.cached_property
+    def terms(self) -> Terms:
+        """The step's :class:`~pa_osc.core.model.Terms`."""
+        return self.arrays.terms()
+
+    @functools.cached_property
+    def state(self) -> ProjectedState:
+        """The projected state (for inspection)."""
+        return ProjectedState(self.terms)
+
+
+class StepDiagnostics(NamedTuple):
+    """The per-step numbers a rollout records, without the value objects (a hot record).
+
+    Attributes:
+        t: time in [s].
+        u: motor torques in [N·m], (N−1,).
+        tau_osc: the law's desired generalized force in [N·m], (N,).
+        x: end-effector position in [m], (2,).
+        x_des: reference position in [m], (2,).
+        err: ‖x_des − x‖ in [m].
+        sigma_min: smallest singular value of the task Jacobian J.
+        p1: momentum A q̇ in [kg·m²/s].
+        qp_iterations: ProxQP iterations.
+        qp_status: QP status code (0 solved).
+        saturated: which torques sit at a limit, (N−1,) bool.
+        compute_time: wall time of the step in [s].
+    """
+
+    t: float
+    u: np.ndarray
+    tau_osc: np.ndarray
+    x: np.ndarray
+    x_des: np.ndarray
+    err: float
+    sigma_min: float
+    p1: float
+    qp_iterations: int
+    qp_status: int
+    saturated: np.ndarray
+    compute_time: float
 
 
 class OperationalSpaceController:
@@ -83,7 +114,7 @@ class OperationalSpaceController:
 
     Args:
         robot: the controller's model of the arm.
-        law: :class:`PDLaw` or :class:`InverseDynamicsLaw`.
+        law: :class:`PDLaw` or :class:`InverseDynamicsLaw` (or any :class:`Law`).
         task: the end-effector reference.
         qp: QP settings (mode, r, tolerances).
         torque_limits: (u_min, u_max) in [N·m], each (N−1,); default the robot's.
@@ -105,43 +136,146 @@ class OperationalSpaceController:
         self.torque_limits = (np.asarray(lower, float), np.asarray(upper, float))
         self._qp = TorqueQP(robot.n - 1, lower, upper, self.qp_settings)
         self._inverse_inertia = law.uses_inverse_inertia
-        self.last: ControlStep | None = None
+        # the controller's own Pinocchio data: its pass never touches the robot's
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._ee = robot.ee_frame_id
+        self._shape = (robot.n,)
+        self._record: tuple[Any, ...] | None = None
+        self._last: ControlStep | None = None
 
     def reset(self) -> None:
         """Forget the previous step (a fresh QP, no warm start from an old run)."""
         lower, upper = self.torque_limits
         self._qp = TorqueQP(self.robot.n - 1, lower, upper, self.qp_settings)
-        self.last = None
+        self._record = None
+        self._last = None
 
-    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> ControlStep:
-        """One control step at time ``t`` [s], state ``q`` [rad], ``dq`` [rad/s]."""
-        start = time.perf_counter()
-        terms = self.robot.terms(q, dq, inverse_inertia=self._inverse_inertia)
-        state = project(terms)
-        ref = self.task.reference(t)
-        tau = self.law.tau_osc(state, ref)
-        result = self._qp(state.P, tau)
-        x = terms.x
-        (xdx, xdy), (xx, xy) = ref.x.tolist(), x.tolist()
-        err = math.hypot(xdx - xx, xdy - xy)
-        sigma_min = state.sigma_min()
-        elapsed = time.perf_counter() - start
-        step = ControlStep(
-            t=t,
-            u=result.u,
-            tau_osc=tau,
-            x=x,
-            x_des=ref.x,
-            err=err,
-            sigma_min=sigma_min,
-            p1=state.p1,
-            qp=result,
-            compute_time=elapsed,
-            state=state,
+    @property
+    def last(self) -> ControlStep | None:
+        """The last step's :class:`ControlStep` (after :meth:`step` or :meth:`torques`), or None.
+
+        After :meth:`torques` it is built on first access from what the step kept; read
+        it before the next step.
+        """
+        if self._last is None and self._record is not None:
+            self._last = self._diagnose(*self._record)
+        return self._last
+
+    def diagnostics(self) -> StepDiagnostics:
+        """The last step's :class:`StepDiagnostics` (after :meth:`torques` or :meth:`step`).
+
+        The same numbers as :attr:`last` (``qp_iterations``, ``qp_status`` and
+        ``saturated`` are ``last.qp``'s), computed without building the value objects;
+        call it before the next step.
+
+        Raises:
+            RuntimeError: no step was made since the controller was built or reset.
+        """
+        last = self._last
+        if last is not None:
+            qp = last.qp
+            return StepDiagnostics(
+                last.t,
+                last.u,
+                last.tau_osc,
+                last.x,
+                last.x_des,
+                last.err,
+                last.sigma_min,
+                last.p1,
+                qp.iterations,
+                qp.status_code,
+                qp.saturated,
+                last.compute_time,
+            )
+        if self._record is None:
+            raise RuntimeError("no control step yet: call torques() or step() first")
+        t, arrays, ref, tau, u, elapsed = self._record
+        xx, xy = arrays.xx, arrays.xy
+        xdx, xdy = ref.x.tolist()
+        iterations, status_code, saturated = self._qp.last_report(u)
+        return StepDiagnostics(
+            t,
+            u,
+            tau,
+            np.array((xx, xy)),
+            ref.x,
+            math.hypot(xdx - xx, xdy - xy),
+            sigma_min(arrays.J),
+            float(arrays.M[0].dot(arrays.dq)),
+            iterations,
+            status_code,
+            saturated,
+            elapsed,
         )
-        self.last = step
-        return step
 
     def torques(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        """Motor torques u (N−1,) in [N·m] for state (q, q̇) at time ``t``."""
-        return self.step(t, q, dq).u
+        """Motor torques u (N−1,) in [N·m] at time ``t`` [s], state ``q`` [rad], ``dq`` [rad/s].
+
+        The lean step: only what u needs (see the module docstring).
+
+        Raises:
+            ModelError: q or q̇ has the wrong shape.
+            QPError: the torque QP did not solve.
+        """
+        start = time.perf_counter()
+        arrays, ref, tau, u = self._compute(t, q, dq)
+        self._record = (t, arrays, ref, tau, u, time.perf_counter() - start)
+        self._last = None
+        return u
+
+    def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> ControlStep:
+        """One control step at ``t`` [s], ``q`` [rad], ``dq`` [rad/s], with its diagnostics."""
+        start = time.perf_counter()
+        arrays, ref, tau, u = self._compute(t, q, dq)
+        step = self._diagnose(t, arrays, ref, tau, u, None, start)
+        self._record = None
+        self._last = step
+        return step
+
+    def _compute(
+        self, t: float, q: np.ndarray, dq: np.ndarray
+    ) -> tuple[StepArrays, Reference, np.ndarray, np.ndarray]:
+        """The lean step: Pinocchio pass, P and J, the law's kernel, the QP's u."""
+        q = np.array(q, dtype=float)  # own copies: the step's arrays outlive the call
+        dq = np.array(dq, dtype=float)
+        if q.shape != self._shape or dq.shape != self._shape:
+            self.robot.check_state(q, dq)  # raises ModelError naming the shape
+        # the calls of RobotModel.pinocchio_pass, inline (one Python frame less)
+        model, data, ee = self._model, self._data, self._ee
+        M = pin.crba(model, data, q)
+        C = pin.computeCoriolisMatrix(model, data, q, dq)
+        xx, xy, _ = pin.updateFramePlacement(model, data, ee).translation.tolist()
+        Jx = pin.getFrameJacobian(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
+        dJx = pin.getFrameJacobianTimeVariation(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
+        # after the Jacobian reads: computeMinverse runs a pass of its own on the data
+        Minv = pin.computeMinverse(model, data, q) if self._inverse_inertia else None
+        P = projector(M)[0]
+        arrays = StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, P, Jx.dot(P))
+        ref = self.task.reference(t)
+        tau = self.law.tau_osc_arrays(arrays, ref)
+        return arrays, ref, tau, self._qp.solve_u(P, tau)
+
+    def _diagnose(
+        self,
+        t: float,
+        arrays: StepArrays,
+        ref: Reference,
+        tau: np.ndarray,
+        u: np.ndarray,
+        elapsed: float | None,
+        start: float = 0.0,
+    ) -> ControlStep:
+        """The :class:`ControlStep` of a step whose QP was the last one solved."""
+        xx, xy = arrays.xx, arrays.xy
+        xdx, xdy = ref.x.tolist()
+        err = math.hypot(xdx - xx, xdy - xy)
+        sigma = sigma_min(arrays.J)
+        p1 = float(arrays.M[0].dot(arrays.dq))
+        result = self._qp.last_result(u)
+        x = np.array((xx, xy))
+        x.setflags(write=False)
+        if elapsed is None:
+            elapsed = time.perf_counter() - start
+        return ControlStep(t, u, tau, x, ref.x, err, sigma, p1, result, elapsed, arrays)

@@ -1,7 +1,9 @@
 """Operational-space laws (paper §III-A): projected state + reference → τ_osc.
 
 A law knows nothing about the QP; :mod:`pa_osc.core.controller` chains
-terms → projection → law → QP → u.
+terms → projection → law → QP → u. The laws here are the fast kernels the control step
+runs; :mod:`pa_osc.core.reference_laws` has eqs. 15, 20 and 22 as printed, and the tests
+hold the kernels to them (docs/mathematics.md, "Laws").
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from typing import ClassVar
 import numpy as np
 
 from pa_osc.core.projection import ProjectedState
+from pa_osc.core.step_work import StepArrays
 from pa_osc.core.tasks import JointRangeObjective, Reference
 from pa_osc.errors import ConfigError
 
@@ -39,10 +42,13 @@ def gain_matrix(value: float | list[float] | np.ndarray, name: str = "gain") -> 
 class Law(ABC):
     """An operational-space law: projected state + reference → τ_osc (N,) in [N·m].
 
+    Subclasses define :meth:`tau_osc`; a law may also override :meth:`tau_osc_arrays`,
+    which the control step calls, to work on the step's plain arrays without building
+    the value objects (it must return the same τ_osc).
+
     Attributes:
-        uses_inverse_inertia: the law reads ``state.terms.Minv`` at every step, so the
-            controller has :meth:`Robot.terms <pa_osc.model.Robot.terms>` compute M⁻¹
-            in its pass rather than on first access.
+        uses_inverse_inertia: the law reads M⁻¹ at every step, so the control step has
+            Pinocchio compute it in its pass (``computeMinverse``).
     """
 
     uses_inverse_inertia: ClassVar[bool] = False
@@ -50,6 +56,10 @@ class Law(ABC):
     @abstractmethod
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """The desired generalized force."""
+
+    def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
+        """τ_osc from the control step's arrays; by default :meth:`tau_osc` on their state."""
+        return self.tau_osc(arrays.state(), ref)
 
 
 @dataclass(frozen=True)
@@ -63,16 +73,30 @@ class PDLaw(Law):
 
     kp: np.ndarray
     kd: np.ndarray
+    _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
         object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
+        object.__setattr__(
+            self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
+        )
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """Eq. 15 (the reference velocity is not used: this is a stabilizer)."""
-        J = state.J
-        e = ref.x - state.x
-        return J.T.dot(self.kp.dot(e) - self.kd.dot(J.dot(state.terms.dq)))
+        return self.tau_osc_arrays(_arrays_of(state, minverse=False), ref)
+
+    def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
+        """Eq. 15 on the step's arrays: the 2-vectors on Python floats (at small N a numpy
+        call on a (2,) array costs more than its arithmetic)."""
+        J = arrays.J
+        vx, vy = J.dot(arrays.dq).tolist()  # J q̇
+        xdx, xdy = ref.x.tolist()
+        ex, ey = xdx - arrays.xx, xdy - arrays.xy  # e = x_d − x
+        kp00, kp01, kp10, kp11, kd00, kd01, kd10, kd11 = self._gains
+        fx = kp00 * ex + kp01 * ey - (kd00 * vx + kd01 * vy)
+        fy = kp10 * ex + kp11 * ey - (kd10 * vx + kd11 * vy)
+        return J.T.dot((fx, fy))  # Jᵀ (Kp e − Kd J q̇)
 
 
 @dataclass(frozen=True)
@@ -103,48 +127,70 @@ class InverseDynamicsLaw(Law):
         object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
         if self.kv < 0:
             raise ConfigError(f"secondary-task kv must be ≥ 0 [1/s], got {self.kv}")
-        # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for tau_osc
+        # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for the kernel
         object.__setattr__(
             self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
         )
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
-        """Eq. 20 with τ0 from eq. 22.
+        """Eq. 20 with τ0 from eq. 22: :meth:`tau_osc_arrays` on the state's arrays.
+
+        M⁻¹ is the terms' (:attr:`Terms.Minv <pa_osc.core.model.Terms.Minv>`).
+        """
+        tau, JM, Lambda = self._task_force(_arrays_of(state, minverse=True), ref)
+        if self.secondary is None:
+            return tau
+        return self._null_space(self.secondary, tau, state, JM, Lambda)
+
+    def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
+        """Eq. 20 (+ eq. 22) on the step's arrays, with the M⁻¹ of the step's pass."""
+        tau, JM, Lambda = self._task_force(arrays, ref)
+        if self.secondary is None:
+            return tau
+        return self._null_space(self.secondary, tau, arrays.state(), JM, Lambda)
+
+    def _task_force(
+        self, arrays: StepArrays, ref: Reference
+    ) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float, float]]:
+        """Jᵀ F of eq. 20 (τ0 = 0), and Jx M⁻¹ and Λ for the null-space term.
 
         M̄⁻¹ is never formed. Because A = e₁ᵀM, the constrained inverse inertia
         N_c = M⁻¹ − e₁e₁ᵀ/M₁₁ satisfies A N_c = 0, N_c = P N_c P and M̄ N_c b = b for
         every b in the range of P, while M̄ is the identity on the span of A⁺ (which J
         annihilates). Hence J M̄⁻¹ Jᵀ = Jx N_c Jxᵀ, J M̄⁻¹ c̄ = Jx N_c (h + M Ṗ q̇) and
-        J M̄⁻¹ P = Jx N_c, with M⁻¹ from the terms (Pinocchio's ``computeMinverse``).
+        J M̄⁻¹ P = Jx N_c.
 
         Ṗ and J̇ are not formed either. With w = P q̇, J̇ q̇ = J̇x w + Jx Ṗ q̇, and
         N_c M = I − e₁A/M₁₁ with A Ṗ q̇ = −Ȧ w (A P = 0), so the bias term is
         J M̄⁻¹ c̄ − J̇ q̇ = Jx M⁻¹ h − J̇x w + Jx e₁ (Ȧ w − h₁)/M₁₁ with
-        Ȧ w = (C w)₁ + (Cᵀ w)₁ (Ṁ = C + Cᵀ). Everything past the three N-vector
-        products is 2-vector arithmetic, done on Python floats: at small N a numpy call
-        on a (2,) array costs more than the arithmetic.
+        Ȧ w = (C w)₁ + (Cᵀ w)₁ (Ṁ = C + Cᵀ). Everything past the N-vector products is
+        2-vector arithmetic, done on Python floats: at small N a numpy call on a (2,)
+        array costs more than the arithmetic.
         """
-        terms = state.terms
-        C, dq, Jx = terms.C, terms.dq, terms.Jx
-        h = C.dot(dq)  # = terms.h, without the deferred-field lookup
-        w = state.P.dot(dq)  # P q̇ (= q̇ along admissible motion)
-        JM = Jx.dot(terms.Minv)  # Jx M⁻¹
+        C, dq, Jx = arrays.C, arrays.dq, arrays.Jx
+        h = C.dot(dq)
+        w = arrays.P.dot(dq)  # P q̇ (= q̇ along admissible motion)
+        Minv = arrays.Minv
+        if Minv is None:  # a caller that did not ask the pass for M⁻¹
+            Minv = arrays.terms().Minv
+        JM = Jx.dot(Minv)  # Jx M⁻¹
         (r00, r01), (r10, r11) = JM.dot(Jx.T).tolist()  # Jx M⁻¹ Jxᵀ
         jx, jy = Jx.item(0, 0), Jx.item(1, 0)  # Jx e₁
-        inv_m11 = 1.0 / terms.M.item(0, 0)
+        inv_m11 = 1.0 / arrays.M.item(0, 0)
         # Λ = (Jx N_c Jxᵀ)⁻¹
-        l00, l01, l10, l11 = _inverse_2x2(
+        Lambda = _inverse_2x2(
             r00 - jx * jx * inv_m11,
             r01 - jx * jy * inv_m11,
             r10 - jy * jx * inv_m11,
             r11 - jy * jy * inv_m11,
         )
+        l00, l01, l10, l11 = Lambda
         k = (C.dot(w).item(0) + w.dot(C).item(0) - h.item(0)) * inv_m11  # (Ȧ w − h₁)/M₁₁
         bx, by = JM.dot(h).tolist()  # Jx M⁻¹ h
-        djx, djy = terms.dJx.dot(w).tolist()  # J̇x w
+        djx, djy = arrays.dJx.dot(w).tolist()  # J̇x w
         vx, vy = Jx.dot(w).tolist()  # J q̇ = Jx P q̇
-        (xdx, xdy), (xx, xy) = ref.x.tolist(), terms.x.tolist()
-        ex, ey = xdx - xx, xdy - xy  # e = x_d − x
+        xdx, xdy = ref.x.tolist()
+        ex, ey = xdx - arrays.xx, xdy - arrays.xy  # e = x_d − x
         dxdx, dxdy = ref.dx.tolist()
         dex, dey = dxdx - vx, dxdy - vy  # ė = ẋ_d − J q̇
         ax, ay = ref.ddx.tolist()
@@ -152,19 +198,47 @@ class InverseDynamicsLaw(Law):
         # ẍ_d + Kd ė + Kp e + J M̄⁻¹ c̄ − J̇ q̇
         fx = ax + kd00 * dex + kd01 * dey + kp00 * ex + kp01 * ey + bx - djx + jx * k
         fy = ay + kd10 * dex + kd11 * dey + kp10 * ex + kp11 * ey + by - djy + jy * k
-        J = state.J
-        tau = J.T.dot((l00 * fx + l01 * fy, l10 * fx + l11 * fy))  # Jᵀ Λ (…)
-        if self.secondary is not None:
-            dq0, ddq0 = self.secondary.desired_motion(terms.q, dq)
-            if self.kv > 0:
-                ddq0 = ddq0 + self.kv * (dq0 - dq)
-            tau0 = state.Mbar.dot(ddq0) + state.cbar
-            # (I − Jᵀ J^T#) τ0 with J^T# = Λ J M̄⁻¹ P = Λ Jx N_c
-            JN = JM.copy()
-            JN[:, 0] -= Jx[:, 0] * inv_m11  # Jx N_c
-            Lambda = np.array([[l00, l01], [l10, l11]])
-            tau = tau + tau0 - J.T.dot(Lambda.dot(JN.dot(tau0)))
-        return tau
+        tau = arrays.J.T.dot((l00 * fx + l01 * fy, l10 * fx + l11 * fy))  # Jᵀ Λ (…)
+        return tau, JM, Lambda
+
+    def _null_space(
+        self,
+        secondary: JointRangeObjective,
+        tau: np.ndarray,
+        state: ProjectedState,
+        JM: np.ndarray,
+        Lambda: tuple[float, float, float, float],
+    ) -> np.ndarray:
+        """τ + (I − Jᵀ J^T#) τ0 with τ0 of eq. 22 and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c."""
+        terms = state.terms
+        dq, Jx = terms.dq, terms.Jx
+        dq0, ddq0 = secondary.desired_motion(terms.q, dq)
+        if self.kv > 0:
+            ddq0 = ddq0 + self.kv * (dq0 - dq)
+        tau0 = state.Mbar.dot(ddq0) + state.cbar
+        JN = JM.copy()
+        JN[:, 0] -= Jx[:, 0] * (1.0 / terms.M.item(0, 0))  # Jx N_c
+        L = np.array(Lambda).reshape(2, 2)
+        return tau + tau0 - state.J.T.dot(L.dot(JN.dot(tau0)))
+
+
+def _arrays_of(state: ProjectedState, *, minverse: bool) -> StepArrays:
+    """The step arrays of a projected state (M⁻¹ the terms' when ``minverse``)."""
+    terms = state.terms
+    xx, xy = terms.x.tolist()
+    return StepArrays(
+        terms.q,
+        terms.dq,
+        terms.M,
+        terms.C,
+        xx,
+        xy,
+        terms.Jx,
+        terms.dJx,
+        terms.Minv if minverse else None,
+        state.P,
+        state.J,
+    )
 
 
 def _inverse_2x2(a: float, b: float, c: float, d: float) -> tuple[float, float, float, float]:

@@ -1,21 +1,32 @@
-"""The Pinocchio model of a PA^(N-1) arm: validation, B, limits, and all terms in one pass."""
+"""The Pinocchio model of a PA^(N-1) arm: B, limits, and all terms at a state in one pass.
+
+The URDF and chain checks run at load time and live in :mod:`pa_osc.core.urdf_checks`.
+"""
 
 from __future__ import annotations
 
-import math
+import dataclasses
+import functools
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from pa_osc.core.urdf_checks import (
+    Transmission,
+    check_horizontal,
+    check_inertia,
+    check_xml,
+    find_ee_frame,
+    find_passive_joint,
+    parse_transmissions,
+    validate_chain,
+)
 from pa_osc.errors import ModelError
 
-__all__ = ["RobotModel", "Terms", "Transmission"]
+__all__ = ["RobotModel", "Terms", "Transmission", "inverse_inertia"]
 
-_REVOLUTE_JOINTS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
-_PLANAR_TOL = 1e-9
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -25,7 +36,26 @@ def _readonly(array: np.ndarray) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True, init=False)
+def inverse_inertia(M: np.ndarray) -> np.ndarray:
+    """M⁻¹ from a Cholesky factorization of M itself: M = L Lᵀ, M⁻¹ = L⁻ᵀ L⁻¹.
+
+    A pure function of M (exactly symmetric; no Pinocchio data involved), so it reads
+    the same whenever and wherever it is called.
+
+    Raises:
+        ModelError: M is not symmetric positive definite.
+    """
+    try:
+        L_inv = np.linalg.inv(np.linalg.cholesky(M))
+    except np.linalg.LinAlgError:
+        raise ModelError(
+            "the inertia matrix is not positive definite at this state; check q and the "
+            "link inertias (every link needs positive mass and izz)"
+        ) from None
+    return L_inv.T.dot(L_inv)
+
+
+@dataclasses.dataclass(frozen=True)
 class Terms:
     """Everything the controllers need at one state, from one Pinocchio pass.
 
@@ -33,162 +63,63 @@ class Terms:
         q: joint angles in [rad], shape (N,).
         dq: joint velocities in [rad/s], shape (N,).
         M: inertia matrix in [kg·m²], (N, N), symmetric.
-        h: Coriolis/centrifugal vector C(q, q̇) q̇ in [N·m], (N,).
         C: Coriolis matrix with Ṁ = C + Cᵀ, (N, N).
-        Mdot: time derivative of M along q̇, (N, N).
         x: end-effector position (x, y) in the base frame in [m], (2,).
         Jx: translational Jacobian ∂x/∂q in [m/rad], (2, N).
         dJx: its time derivative along q̇, (2, N).
-        Minv: inverse inertia M⁻¹ in [1/(kg·m²)], (N, N), symmetric.
 
-    :meth:`Robot.terms` computes h and Ṁ from C, and M⁻¹ with Pinocchio's
-    ``computeMinverse`` (unless asked for it at once), each on first access (a law that
-    needs none of them does not pay for them); they read the same either way. Pickling
-    or copying takes every field, deferred ones included.
+    Derived on first access (``functools.cached_property``, pure functions of the fields,
+    so they read the same whenever they are read, and a copy or pickle computes them
+    the same way): :attr:`h` = C q̇, :attr:`Mdot` = C + Cᵀ and :attr:`Minv` = M⁻¹ (from
+    a Cholesky factorization of M, :func:`inverse_inertia`). Nothing here refers to a
+    Pinocchio model or data. Arrays are read-only when built by :meth:`RobotModel.terms`.
     """
 
     q: np.ndarray
     dq: np.ndarray
     M: np.ndarray
-    h: np.ndarray
     C: np.ndarray
-    Mdot: np.ndarray
     x: np.ndarray
     Jx: np.ndarray
     dJx: np.ndarray
-    Minv: np.ndarray
 
-    def __init__(
-        self,
-        q: np.ndarray,
-        dq: np.ndarray,
-        M: np.ndarray,
-        h: np.ndarray,
-        C: np.ndarray,
-        Mdot: np.ndarray,
-        x: np.ndarray,
-        Jx: np.ndarray,
-        dJx: np.ndarray,
-        Minv: np.ndarray,
-    ) -> None:
-        # written straight into __dict__: the same frozen instance the generated
-        # __init__ builds through object.__setattr__, field by field, at twice the cost
-        self.__dict__.update(q=q, dq=dq, M=M, h=h, C=C, Mdot=Mdot, x=x, Jx=Jx, dJx=dJx, Minv=Minv)
+    @functools.cached_property
+    def h(self) -> np.ndarray:
+        """Coriolis/centrifugal vector C(q, q̇) q̇ in [N·m], (N,), read-only."""
+        h = self.C.dot(self.dq)
+        h.setflags(write=False)
+        return h
 
-    def __getattr__(self, name: str) -> np.ndarray:
-        # called only for attributes not in __dict__: h, Mdot and Minv deferred by
-        # Robot.terms (which leaves C, q and the Pinocchio model and data behind)
-        fields = self.__dict__
-        if name == "h" and "C" in fields:
-            value = fields["C"].dot(fields["dq"])
-        elif name == "Mdot" and "C" in fields:
-            C = fields["C"]
-            value = C + C.T
-        elif name == "Minv" and "_pinocchio" in fields:
-            model, data = fields.pop("_pinocchio")
-            value = pin.computeMinverse(model, data, fields["q"])  # a fresh, symmetric array
-        else:
-            raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
-        value.setflags(write=False)
-        fields[name] = value
-        return value
+    @functools.cached_property
+    def Mdot(self) -> np.ndarray:
+        """Time derivative of M along q̇, C + Cᵀ, (N, N), read-only."""
+        C = self.C
+        Mdot = C + C.T
+        Mdot.setflags(write=False)
+        return Mdot
 
-    def __getstate__(self) -> dict[str, np.ndarray]:
-        # pickle and copy take the fields, deferred ones computed: the Pinocchio model
-        # and data behind a pending M⁻¹ are not part of the value
-        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+    @functools.cached_property
+    def Minv(self) -> np.ndarray:
+        """Inverse inertia M⁻¹ in [1/(kg·m²)], (N, N), symmetric, read-only."""
+        Minv = inverse_inertia(self.M)
+        Minv.setflags(write=False)
+        return Minv
 
     @property
     def n(self) -> int:
         """Number of joints N."""
         return int(self.q.shape[0])
 
+    def __getstate__(self) -> dict[str, np.ndarray]:
+        # the fields only: the derived values are recomputed (identically) after a copy
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
-@dataclass(frozen=True)
-class Transmission:
-    """A ros-style ``<transmission>``: joint → actuator with a mechanical reduction."""
-
-    name: str
-    joint: str
-    actuator: str
-    reduction: float
-
-
-def _parse_transmissions(root: ET.Element) -> tuple[Transmission, ...]:
-    found = []
-    for element in root.findall("transmission"):
-        joint = element.find("joint")
-        actuator = element.find("actuator")
-        if joint is None or actuator is None:
-            continue
-        reduction_text = actuator.findtext("mechanicalReduction") or "1"
-        try:
-            reduction = float(reduction_text)
-        except ValueError:
-            raise ModelError(
-                f"transmission {element.get('name', '')!r}: <mechanicalReduction> "
-                f"{reduction_text!r} is not a number; give the joint/actuator ratio"
-            ) from None
-        found.append(
-            Transmission(
-                name=element.get("name", ""),
-                joint=joint.get("name", ""),
-                actuator=actuator.get("name", ""),
-                reduction=reduction,
-            )
-        )
-    return tuple(found)
-
-
-def _check_xml(root: ET.Element, source: str) -> None:
-    """Catch the URDF mistakes urdfdom reports only on stderr, naming the element."""
-    links = {link.get("name") for link in root.findall("link")}
-    if not links:
-        raise ModelError(f"{source}: the URDF has no <link> elements; describe the arm's links")
-    for joint in root.findall("joint"):
-        name = joint.get("name")
-        for tag in ("parent", "child"):
-            element = joint.find(tag)
-            link = None if element is None else element.get("link")
-            if link not in links:
-                raise ModelError(
-                    f"{source}: joint {name!r} names {tag} link {link!r}, which is not defined; "
-                    f"define it or fix the name (links are {', '.join(sorted(map(str, links)))})"
-                )
-        limit = joint.find("limit")
-        effort = None if limit is None else limit.get("effort")
-        if effort is not None:
-            try:
-                value = float(effort)
-            except ValueError:
-                value = math.nan
-            if not value >= 0:
-                raise ModelError(
-                    f"{source}: joint {name!r} has <limit effort={effort!r}>; the effort is a "
-                    "torque magnitude in [N·m]: give a positive number (0 marks the passive joint)"
-                )
-
-
-def _describe_joint(kind: str) -> str:
-    """A URDF-level name for a Pinocchio joint model short name."""
-    if "RUB" in kind or "Unbounded" in kind:
-        return "continuous"
-    if kind.startswith("JointModelP"):
-        return "prismatic"
-    if "Planar" in kind:
-        return "planar"
-    if "FreeFlyer" in kind:
-        return "floating"
-    return "not a revolute joint"
-
-
-def _joint_hint(kind: str) -> str:
-    if _describe_joint(kind) == "continuous":
-        return (
-            " (Pinocchio turns a continuous joint into a cos/sin pair, so q has N+1 entries: "
-            "declare it type='revolute' with wide <limit lower upper>)"
-        )
-    return ": make it type='revolute' or 'fixed'"
+    def __setstate__(self, state: dict[str, np.ndarray]) -> None:
+        # a copy is as read-only as the original (pickle hands back writeable arrays)
+        for name, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, name, value)
 
 
 class RobotModel:
@@ -227,7 +158,7 @@ class RobotModel:
             raise ModelError(f"{source}: not well-formed XML ({exc}); fix the URDF text") from exc
         if root.tag != "robot":
             raise ModelError(f"{source}: the root element is <{root.tag}>, a URDF needs <robot>")
-        _check_xml(root, source)
+        check_xml(root, source)
         try:
             self.model = pin.buildModelFromXML(urdf)
         except Exception as exc:  # urdfdom/Pinocchio raise RuntimeError, ValueError, ...
@@ -235,168 +166,21 @@ class RobotModel:
                 f"{source}: Pinocchio cannot read this URDF ({exc}); the parser's details "
                 "are printed on stderr: check the element it names"
             ) from exc
-        self.transmissions = _parse_transmissions(root)
-        self._validate_chain()
+        self.transmissions = parse_transmissions(root)
+        validate_chain(self.model, source)
         self.joint_names = tuple(self.model.names[1:])
         self.n = self.model.nv
         self._shape = (self.n,)
-        self.passive_joint = self._find_passive_joint(passive_joint)
-        self.ee_frame = self._find_ee_frame(ee_frame)
+        self.passive_joint = find_passive_joint(self.model, passive_joint, source)
+        self.ee_frame = find_ee_frame(self.model, ee_frame, source)
         self._ee_id = self.model.getFrameId(self.ee_frame)
         effort = np.asarray(self.model.effortLimit, dtype=float)[1:]
         self.torque_limits = (_readonly(-effort), _readonly(effort))
         self._B = np.vstack([np.zeros((1, self.n - 1)), np.eye(self.n - 1)])
         self._B.flags.writeable = False
         self.data = self.model.createData()
-        self._check_horizontal()
-        self._check_inertia()
-
-    # --------------------------------------------------------------- validation
-    def _validate_chain(self) -> None:
-        model, source = self.model, self.source
-        if model.njoints - 1 == 0:
-            raise ModelError(
-                f"{source}: the URDF has no movable joints; a PA^(N-1) arm needs N ≥ 3"
-            )
-        for jid in range(1, model.njoints):
-            kind = model.joints[jid].shortname()
-            if kind not in _REVOLUTE_JOINTS:
-                raise ModelError(
-                    f"{source}: joint {model.names[jid]!r} is {_describe_joint(kind)} "
-                    f"({kind}), not revolute; a PA^(N-1) chain has revolute joints only"
-                    f"{_joint_hint(kind)}"
-                )
-            if model.parents[jid] != jid - 1:
-                raise ModelError(
-                    f"{source}: joint {model.names[jid]!r} hangs off "
-                    f"{model.names[model.parents[jid]]!r}, so the chain is not serial; "
-                    "a PA^(N-1) arm is one unbranched chain from the base"
-                )
-        n = model.nv
-        if n < 3:
-            raise ModelError(
-                f"{source}: the chain has N = {n} joints; a PA^(N-1) arm needs N ≥ 3 "
-                "(one passive joint and at least two motors)"
-            )
-        data = model.createData()
-        rng = np.random.default_rng(0)
-        q = rng.uniform(-np.pi, np.pi, n)
-        pin.computeJointJacobians(model, data, q)
-        axes = np.array(data.J[3:6, :]).T  # world-frame rotation axis of each joint
-        reference = axes[0] / np.linalg.norm(axes[0])
-        for jid, axis in enumerate(axes[1:], start=2):
-            if np.linalg.norm(np.cross(reference, axis)) > _PLANAR_TOL:
-                raise ModelError(
-                    f"{source}: the axis of joint {model.names[jid]!r} is not parallel to the "
-                    f"axis of {model.names[1]!r}, so the chain is not planar; "
-                    "every joint of a PA^(N-1) arm turns about the same (vertical) axis"
-                )
-
-    def _check_horizontal(self) -> None:
-        # x and Jx are the (x, y) rows of the base frame, so the common joint axis
-        # must be the base z axis; a chain turning about x or y is not horizontal even
-        # where gravity happens to do no work (e.g. every COM on the axis)
-        pin.computeJointJacobians(self.model, self.data, pin.neutral(self.model))
-        axis = np.array(self.data.J[3:6, 0])
-        axis = axis / np.linalg.norm(axis)
-        if np.linalg.norm(np.cross(axis, [0.0, 0.0, 1.0])) > _PLANAR_TOL:
-            raise ModelError(
-                f"{self.source}: the joint axes point along "
-                f"({axis[0]:.3g}, {axis[1]:.3g}, {axis[2]:.3g}) in the base frame, not along "
-                "its z axis, so the plane of motion is not the horizontal (x, y) plane; "
-                "give every joint <axis xyz='0 0 ±1'> (gravity along −z)"
-            )
-        model = pin.Model(self.model)  # a copy: the check sets its own gravity
-        if np.linalg.norm(model.gravity.linear) == 0:
-            model.gravity.linear = np.array([0.0, 0.0, -9.81])
-        data = model.createData()
-        scale = max(1.0, float(sum(inertia.mass for inertia in model.inertias)))
-        rng = np.random.default_rng(1)
-        for _ in range(3):
-            q = rng.uniform(-np.pi, np.pi, self.n)
-            g = pin.computeGeneralizedGravity(model, data, q)
-            if np.max(np.abs(g)) > 1e-9 * scale:
-                raise ModelError(
-                    f"{self.source}: gravity does work on this chain "
-                    f"(|g(q)| = {np.max(np.abs(g)):.3g} N·m at a random q), so the plane of "
-                    "motion is not horizontal; the joint axes must be parallel to gravity "
-                    "(URDF axes ±z with gravity along −z)"
-                )
-
-    def _check_inertia(self) -> None:
-        model = self.model
-        for jid in range(1, model.njoints):
-            inertia = model.inertias[jid]
-            if not inertia.mass >= 0:
-                raise ModelError(
-                    f"{self.source}: the body moved by joint {model.names[jid]!r} has mass "
-                    f"{inertia.mass:g} kg; masses must be ≥ 0: fix its <inertial><mass>"
-                )
-        rng = np.random.default_rng(2)
-        M = pin.crba(model, self.data, rng.uniform(-np.pi, np.pi, self.n))
-        M = np.triu(M) + np.triu(M, 1).T
-        eigenvalues = np.linalg.eigvalsh(M)
-        if not eigenvalues[0] > 1e-12 * max(1.0, eigenvalues[-1]):
-            masses = ", ".join(f"{model.inertias[j].mass:g}" for j in range(1, model.njoints))
-            raise ModelError(
-                f"{self.source}: the inertia matrix is not positive definite "
-                f"(smallest eigenvalue {eigenvalues[0]:.3g} kg·m²); some link has no mass or "
-                f"rotational inertia beyond its joint (masses {masses} kg): give every link "
-                "an <inertial> with positive mass and izz"
-            )
-
-    def _find_passive_joint(self, requested: str | None) -> str:
-        names = self.joint_names
-        if requested is not None:
-            if requested not in names:
-                raise ModelError(
-                    f"{self.source}: passive joint {requested!r} does not exist; "
-                    f"joints are {', '.join(names)}"
-                )
-            passive = [requested]
-        else:
-            effort = np.asarray(self.model.effortLimit, dtype=float)
-            passive = [name for name, e in zip(names, effort, strict=True) if e == 0.0]
-            if not passive:
-                raise ModelError(
-                    f"{self.source}: no passive joint: every joint has a nonzero "
-                    '<limit effort>; mark the passive first joint with effort="0" '
-                    "or pass passive_joint="
-                )
-            if len(passive) > 1:
-                raise ModelError(
-                    f"{self.source}: {len(passive)} joints have effort 0 ({', '.join(passive)}), "
-                    "but a PA^(N-1) arm has exactly one passive joint, the first; "
-                    "give the active joints their torque limits"
-                )
-        if passive[0] != names[0]:
-            raise ModelError(
-                f"{self.source}: the passive joint {passive[0]!r} is not the first joint "
-                f"({names[0]!r}); this package handles arms whose base joint is the passive one"
-            )
-        effort = np.asarray(self.model.effortLimit, dtype=float)[1:]
-        for name, e in zip(names[1:], effort, strict=True):
-            if not e > 0:
-                raise ModelError(
-                    f"{self.source}: active joint {name!r} has torque limit {e}; "
-                    "give every active joint a positive <limit effort>"
-                )
-        return passive[0]
-
-    def _find_ee_frame(self, requested: str | None) -> str:
-        frames = [frame.name for frame in self.model.frames]
-        if requested is not None:
-            if requested not in frames:
-                raise ModelError(
-                    f"{self.source}: end-effector frame {requested!r} does not exist; "
-                    f"frames are {', '.join(frames)}"
-                )
-            return requested
-        if "ee" in frames:
-            return "ee"
-        last_joint = self.model.njoints - 1
-        on_tip = [f.name for f in self.model.frames if f.parentJoint == last_joint]
-        return on_tip[-1]
+        check_horizontal(self.model, source)
+        check_inertia(self.model, source)
 
     # ------------------------------------------------------------------ queries
     @property
@@ -410,52 +194,84 @@ class RobotModel:
         return str(self.model.name)
 
     def terms(self, q: np.ndarray, dq: np.ndarray, *, inverse_inertia: bool = False) -> Terms:
-        """M, h, C, Ṁ, x, Jx, J̇x and M⁻¹ at (q, q̇), in one Pinocchio pass.
+        """M, C, x, Jx, J̇x at (q, q̇) in one Pinocchio pass; h, Ṁ and M⁻¹ derived from them.
 
         Args:
-            q: joint angles in [rad], shape (N,).
-            dq: joint velocities in [rad/s], shape (N,).
-            inverse_inertia: compute M⁻¹ now (for a law that reads it) rather than on
-                first access; the value is the same either way.
+            q: joint angles in [rad], shape (N,), finite.
+            dq: joint velocities in [rad/s], shape (N,), finite.
+            inverse_inertia: compute M⁻¹ now rather than on first access; the value
+                is the same either way (see :attr:`Terms.Minv`).
+
+        Raises:
+            ModelError: q or q̇ has the wrong shape or a non-finite entry.
         """
-        q = np.array(q, dtype=float)  # own copies: they are handed out read-only
-        dq = np.array(dq, dtype=float)
-        if q.shape != self._shape or dq.shape != self._shape:
-            raise ValueError(f"q and dq must have shape ({self.n},), got {q.shape} and {dq.shape}")
-        M, C, x, Jx, dJx = self._pinocchio_pass(q, dq)
+        q, dq = self.check_state(q, dq)
+        M, C, x, Jx, dJx = self.pinocchio_pass(self.data, q, dq)
+        x = x[:2].copy()  # the translation is a view into the data
         for array in (q, dq, M, C, x, Jx, dJx):
             array.setflags(write=False)
-        # h = C q̇, Ṁ = C + Cᵀ and (unless computed now) M⁻¹ follow on first access
-        terms = Terms.__new__(Terms)
-        fields = terms.__dict__
-        fields.update(q=q, dq=dq, M=M, C=C, x=x, Jx=Jx, dJx=dJx)
+        terms = Terms(q, dq, M, C, x, Jx, dJx)
         if inverse_inertia:
-            # after the Jacobian reads: computeMinverse runs a pass of its own on the data
-            Minv = pin.computeMinverse(self.model, self.data, q)
-            Minv.setflags(write=False)
-            fields["Minv"] = Minv
-        else:
-            fields["_pinocchio"] = (self.model, self.data)
+            _ = terms.Minv
         return terms
 
-    def _pinocchio_pass(
-        self, q: np.ndarray, dq: np.ndarray
+    def check_state(self, q: Any, dq: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(q, q̇) as fresh float arrays of shape (N,), or ModelError naming the shape.
+
+        Args:
+            q: joint angles in [rad].
+            dq: joint velocities in [rad/s].
+        """
+        try:
+            q = np.array(q, dtype=float)
+            dq = np.array(dq, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ModelError(
+                f"q and dq must be arrays of {self.n} numbers (shape ({self.n},)): {exc}"
+            ) from None
+        if q.shape != self._shape or dq.shape != self._shape:
+            raise ModelError(
+                f"q and dq must have shape ({self.n},) for this {self.n}-joint arm, got "
+                f"{q.shape} and {dq.shape}; pass one angle [rad] and one velocity [rad/s] "
+                "per joint"
+            )
+        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+            raise ModelError(
+                f"q and dq must be finite, got q = {q.tolist()} rad, dq = {dq.tolist()} "
+                "rad/s; the state diverged or a sensor reading is missing"
+            )
+        return q, dq
+
+    def pinocchio_pass(
+        self, data: Any, q: np.ndarray, dq: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The Pinocchio calls behind :meth:`terms`: M, C, x, Jx, J̇x as fresh arrays.
+        """The Pinocchio calls behind :meth:`terms` on ``data``: M, C, x, Jx, J̇x.
 
         ``crba`` fills M (Pinocchio's Python binding returns it symmetrized, as a
         copy); ``computeCoriolisMatrix`` runs the one forward pass that leaves the
         joint placements, ``data.J`` and ``data.dJ`` behind, so the frame Jacobian
         and its time variation are read from it without a second kinematics pass
-        (``computeJointJacobiansTimeVariation`` would redo the same work).
+        (``computeJointJacobiansTimeVariation`` would redo the same work). M, C, Jx
+        and J̇x are fresh arrays; x is the (3,) translation of the end-effector frame,
+        a view into ``data`` (copy what you keep).
+
+        Args:
+            data: a ``pinocchio.Data`` of :attr:`model` (the caller's: not reentrant).
+            q: joint angles in [rad], (N,) float array.
+            dq: joint velocities in [rad/s], (N,) float array.
         """
-        model, data, ee = self.model, self.data, self._ee_id
+        model, ee = self.model, self._ee_id
         M = pin.crba(model, data, q)
         C = pin.computeCoriolisMatrix(model, data, q, dq)
-        x = pin.updateFramePlacement(model, data, ee).translation[:2].copy()
+        x = pin.updateFramePlacement(model, data, ee).translation
         Jx = pin.getFrameJacobian(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
         dJx = pin.getFrameJacobianTimeVariation(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
         return M, C, x, Jx, dJx
+
+    @property
+    def ee_frame_id(self) -> int:
+        """Pinocchio frame index of :attr:`ee_frame`."""
+        return int(self._ee_id)
 
     def ee_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector (x, y) in the base frame in [m] at joint angles ``q`` [rad]."""

@@ -1,106 +1,135 @@
-"""The projection layer: constrained dynamics of the momentum constraint A(q) q̇ = 0 (DESIGN §3)."""
+"""The projection layer: constrained dynamics of the momentum constraint A(q) q̇ = 0.
+
+See docs/mathematics.md, "Projection".
+"""
 
 from __future__ import annotations
 
 import functools
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from pa_osc.core.model import Terms
 
-__all__ = ["ProjectedState", "project"]
+__all__ = ["ProjectedState", "project", "projector", "sigma_min"]
 
 
-@dataclass(frozen=True, init=False)
+@functools.cache
+def _identity(n: int) -> np.ndarray:
+    eye = np.eye(n)
+    eye.setflags(write=False)
+    return eye
+
+
+def projector(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """P = I − A⁺A for A = e₁ᵀM, and I − P, as fresh arrays (N, N).
+
+    With u = Aᵀ/‖A‖ the constraint's unit normal, I − P = u uᵀ and P = I − u uᵀ are
+    exactly symmetric; no inverse is formed. The control step and :func:`project`
+    both compute P here, so they agree to the bit.
+    """
+    a = M[0]  # A as a vector
+    u = a * (1.0 / math.sqrt(float(a.dot(a))))
+    uu = u[:, None] * u
+    return _identity(a.shape[0]) - uu, uu
+
+
+def sigma_min(J: np.ndarray) -> float:
+    """Smallest singular value of a 2×N Jacobian: → 0 at a constrained singularity.
+
+    σ_min² is the smaller eigenvalue of the 2×2 G = J Jᵀ, in closed form:
+    λ_min = det G / λ_max (no cancellation; accurate to round-off while
+    σ_min ≳ 1e-8 σ_max, far below any singularity threshold).
+    """
+    (a, b), (_, d) = J.dot(J.T).tolist()
+    lam_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
+    if lam_max <= 0.0:
+        return 0.0
+    return math.sqrt(max((a * d - b * b) / lam_max, 0.0))
+
+
+def _frozen(array: np.ndarray) -> np.ndarray:
+    array.setflags(write=False)
+    return array
+
+
+@dataclass(frozen=True)
 class ProjectedState:
     """The constrained dynamics M̄ q̈ + c̄ = P B u at one state, and the task Jacobian.
 
-    Attributes:
-        terms: the :class:`pa_osc.model.Terms` this was computed from.
-        A: constraint row, the first row of M, (1, N).
-        Adot: its time derivative, the first row of Ṁ, (1, N).
-        A_pinv: Moore–Penrose inverse Aᵀ / (A Aᵀ), (N, 1).
-        P: null-space projector I − A⁺A (symmetric, idempotent, rank N−1), (N, N).
-        Pdot: its time derivative −A⁺ȦP − PȦᵀA⁺ᵀ, (N, N).
-        Mbar: constrained inertia P M P + I − P (symmetric positive definite), (N, N).
-        cbar: C̄ q̇ = P h + P M Ṗ q̇ + A⁺ Ȧ q̇ in [N·m], (N,).
-        J: task Jacobian Jx P, (2, N).
-        Jdot: its time derivative J̇x P + Jx Ṗ, (2, N).
-        p1: momentum conjugate to q1, A q̇, in [kg·m²/s].
+    Built from its :class:`~pa_osc.core.model.Terms` alone (:func:`project`); every
+    other quantity is derived from them on first access (``functools.cached_property``:
+    a law that reads only J, such as PD, eq. 15, does not pay for M̄ and c̄). Each is a
+    pure function of the terms, so it reads the same whenever it is read, and a copy
+    or pickle computes it the same way. Arrays are read-only.
 
-    :func:`project` computes P, J and p1 at once, A (a copy of M's first row) on first
-    access, and the other fields (Ȧ, A⁺, Ṗ, M̄, c̄, J̇) together on first access, from
-    the same read-only terms: a law that needs only J (PD, eq. 15) does not pay for M̄
-    and c̄. Every field reads the same either way; constructing the class directly
-    takes all fields.
+    Attributes:
+        terms: the terms this was computed from.
     """
 
     terms: Terms
-    A: np.ndarray
-    Adot: np.ndarray
-    A_pinv: np.ndarray
-    P: np.ndarray
-    Pdot: np.ndarray
-    Mbar: np.ndarray
-    cbar: np.ndarray
-    J: np.ndarray
-    Jdot: np.ndarray
-    p1: float
 
-    def __init__(
-        self,
-        terms: Terms,
-        A: np.ndarray,
-        Adot: np.ndarray,
-        A_pinv: np.ndarray,
-        P: np.ndarray,
-        Pdot: np.ndarray,
-        Mbar: np.ndarray,
-        cbar: np.ndarray,
-        J: np.ndarray,
-        Jdot: np.ndarray,
-        p1: float,
-    ) -> None:
-        # written straight into __dict__: the same frozen instance the generated
-        # __init__ builds through object.__setattr__, field by field, at twice the cost
-        self.__dict__.update(
-            terms=terms,
-            A=A,
-            Adot=Adot,
-            A_pinv=A_pinv,
-            P=P,
-            Pdot=Pdot,
-            Mbar=Mbar,
-            cbar=cbar,
-            J=J,
-            Jdot=Jdot,
-            p1=p1,
-        )
+    @functools.cached_property
+    def _projector(self) -> tuple[np.ndarray, np.ndarray]:
+        P, uu = projector(self.terms.M)
+        return _frozen(P), uu
 
-    @classmethod
-    def _partial(
-        cls, terms: Terms, P: np.ndarray, J: np.ndarray, p1: float, uu: np.ndarray
-    ) -> ProjectedState:
-        """A state whose remaining fields :meth:`_complete` fills on first access."""
-        state = cls.__new__(cls)
-        state.__dict__.update(terms=terms, P=P, J=J, p1=p1, _uu=uu)
-        return state
+    @functools.cached_property
+    def P(self) -> np.ndarray:
+        """Null-space projector I − A⁺A (symmetric, idempotent, rank N−1), (N, N)."""
+        return self._projector[0]
 
-    def __getattr__(self, name: str) -> np.ndarray:
-        # called only for attributes not in __dict__: the deferred fields of project()
-        fields = self.__dict__
-        if name == "A" and "terms" in fields:
-            A = fields["terms"].M[0:1].copy()  # a copy: it must not alias the terms
-            A.setflags(write=False)
-            fields["A"] = A
-            return A
-        if name in _DEFERRED and "_uu" in fields:
-            fields.update(_complete(fields["terms"], fields["P"], fields["_uu"]))
-            del fields["_uu"]
-            return fields[name]
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+    @functools.cached_property
+    def J(self) -> np.ndarray:
+        """Task Jacobian Jx P in [m/rad], (2, N)."""
+        return _frozen(self.terms.Jx.dot(self.P))
+
+    @functools.cached_property
+    def p1(self) -> float:
+        """Momentum conjugate to q1, A q̇, in [kg·m²/s]."""
+        return float(self.terms.M[0].dot(self.terms.dq))
+
+    @functools.cached_property
+    def A(self) -> np.ndarray:
+        """Constraint row, the first row of M, (1, N) (a copy)."""
+        return _frozen(self.terms.M[0:1].copy())
+
+    @functools.cached_property
+    def _dynamics(self) -> dict[str, np.ndarray]:
+        return _complete(self.terms, self.P, self._projector[1])
+
+    @functools.cached_property
+    def Adot(self) -> np.ndarray:
+        """Time derivative of A, the first row of Ṁ, (1, N)."""
+        return self._dynamics["Adot"]
+
+    @functools.cached_property
+    def A_pinv(self) -> np.ndarray:
+        """Moore–Penrose inverse Aᵀ / (A Aᵀ), (N, 1)."""
+        return self._dynamics["A_pinv"]
+
+    @functools.cached_property
+    def Pdot(self) -> np.ndarray:
+        """Time derivative of P, −A⁺ȦP − PȦᵀA⁺ᵀ, (N, N)."""
+        return self._dynamics["Pdot"]
+
+    @functools.cached_property
+    def Mbar(self) -> np.ndarray:
+        """Constrained inertia P M P + I − P (symmetric positive definite), (N, N)."""
+        return self._dynamics["Mbar"]
+
+    @functools.cached_property
+    def cbar(self) -> np.ndarray:
+        """C̄ q̇ = P h + P M Ṗ q̇ + A⁺ Ȧ q̇ in [N·m], (N,)."""
+        return self._dynamics["cbar"]
+
+    @functools.cached_property
+    def Jdot(self) -> np.ndarray:
+        """Time derivative of J, J̇x P + Jx Ṗ, (2, N)."""
+        return self._dynamics["Jdot"]
 
     @property
     def n(self) -> int:
@@ -118,51 +147,25 @@ class ProjectedState:
         return self.J @ self.terms.dq
 
     def sigma_min(self) -> float:
-        """Smallest singular value of J: → 0 at a constrained singularity.
+        """Smallest singular value of J (see :func:`sigma_min`)."""
+        return sigma_min(self.J)
 
-        J is 2×N, so σ_min² is the smaller eigenvalue of the 2×2 G = J Jᵀ, in closed
-        form: λ_min = det G / λ_max (no cancellation; accurate to round-off while
-        σ_min ≳ 1e-8 σ_max, far below any singularity threshold).
-        """
-        J = self.J
-        (a, b), (_, d) = J.dot(J.T).tolist()
-        lam_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
-        if lam_max <= 0.0:
-            return 0.0
-        return math.sqrt(max((a * d - b * b) / lam_max, 0.0))
-
-
-@functools.cache
-def _identity(n: int) -> np.ndarray:
-    eye = np.eye(n)
-    eye.setflags(write=False)
-    return eye
-
-
-_DEFERRED = frozenset(("Adot", "A_pinv", "Pdot", "Mbar", "cbar", "Jdot"))
+    def __getstate__(self) -> dict[str, Any]:
+        # the fields only: derived values are recomputed (identically) after a copy
+        return {"terms": self.terms}
 
 
 def project(terms: Terms) -> ProjectedState:
     """Project the dynamics in ``terms`` onto the null space of A (paper §II-B, corrected).
 
-    With u = Aᵀ/‖A‖ the constraint's unit normal, P = I − u uᵀ (exactly symmetric)
-    and I − P = u uᵀ; every product is a vector or matrix product (no inverse).
-    P, J and p1 are computed here, the rest on first access (see
-    :class:`ProjectedState`).
+    See docs/mathematics.md, "Projection". Every quantity of the result is derived on
+    first access (see :class:`ProjectedState`).
     """
-    M = terms.M
-    a = M[0]  # A as a vector
-    u = a * (1.0 / math.sqrt(float(a.dot(a))))
-    uu = u[:, None] * u  # I − P
-    P = _identity(a.shape[0]) - uu
-    J = terms.Jx.dot(P)
-    P.setflags(write=False)
-    J.setflags(write=False)
-    return ProjectedState._partial(terms, P, J, float(a.dot(terms.dq)), uu)
+    return ProjectedState(terms)
 
 
 def _complete(terms: Terms, P: np.ndarray, uu: np.ndarray) -> dict[str, np.ndarray]:
-    """Ȧ, A⁺, Ṗ, M̄, c̄ and J̇ for a state whose P = I − uu was computed by :func:`project`."""
+    """Ȧ, A⁺, Ṗ, M̄, c̄ and J̇ for a state whose P = I − uu was computed by :func:`projector`."""
     M, Mdot, dq, Jx = terms.M, terms.Mdot, terms.dq, terms.Jx
     a, adot = M[0], Mdot[0]  # A and Ȧ as vectors
     s = float(a.dot(a))  # A Aᵀ

@@ -21,13 +21,16 @@ Two modes:
 
 The QP is built once per controller and updated in place with a warm start.
 :meth:`TorqueQP.build` returns the inspectable :class:`TorqueQPProblem`;
-:meth:`TorqueQP.solve` solves it.
+:meth:`TorqueQP.solve` solves it; :meth:`TorqueQP.solve_u` is the control step's lean
+path (the same arithmetic, u only, no result objects). See docs/mathematics.md,
+"Torque QP".
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -35,7 +38,7 @@ import proxsuite
 
 from pa_osc.errors import ConfigError, QPError
 
-__all__ = ["QP_MODES", "QPResult", "QPSettings", "TorqueQP", "TorqueQPProblem"]
+__all__ = ["QP_MODES", "QPResult", "QPSettings", "TorqueQP", "TorqueQPProblem", "proxqp_solver"]
 
 QP_MODES = ("paper", "exact")
 
@@ -83,7 +86,33 @@ class QPSettings:
             raise ConfigError(f"qp max_iter must be ≥ 1, got {self.max_iter}")
 
 
-@dataclass(frozen=True, init=False)
+def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
+    """A ProxQP dense solver for N−1 variables with box constraints and ``settings``.
+
+    The one place the torque QP's solver is configured (tolerances, iteration cap,
+    warm start from the previous result); :mod:`pa_osc.tools.bench` times the same one.
+
+    Args:
+        n_active: number of motors N−1.
+        settings: the QP settings.
+    """
+    solver = proxsuite.proxqp.dense.QP(n_active, 0, 0, True)
+    solver_settings = solver.settings
+    solver_settings.eps_abs = settings.eps_abs
+    solver_settings.eps_rel = settings.eps_rel
+    solver_settings.max_iter = int(settings.max_iter)
+    solver_settings.verbose = False
+    if settings.warm_start:
+        solver_settings.initial_guess = (
+            proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        )
+    return solver
+
+
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+
+
+@dataclass(frozen=True)
 class TorqueQPProblem:
     """One instance of the QP: min ½ uᵀHu + gᵀu s.t. lower ≤ u ≤ upper.
 
@@ -105,22 +134,8 @@ class TorqueQPProblem:
     P: np.ndarray
     mode: str
 
-    def __init__(
-        self,
-        H: np.ndarray,
-        g: np.ndarray,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        tau_osc: np.ndarray,
-        P: np.ndarray,
-        mode: str,
-    ) -> None:
-        # written straight into __dict__: the same frozen instance the generated
-        # __init__ builds through object.__setattr__, field by field, at twice the cost
-        self.__dict__.update(H=H, g=g, lower=lower, upper=upper, tau_osc=tau_osc, P=P, mode=mode)
 
-
-@dataclass(frozen=True, init=False)
+@dataclass(frozen=True)
 class QPResult:
     """Solution of one torque QP.
 
@@ -131,12 +146,8 @@ class QPResult:
         iterations: ProxQP iterations.
         primal_residual: ProxQP's primal residual.
         dual_residual: ProxQP's dual residual.
-        realized: P(Bu − τ_osc) in [N·m], (N,): zero when the law is realized exactly.
         saturated: which torques sit at a limit (within tolerance), (N−1,) bool.
-
-    :meth:`TorqueQP.solve` computes ``realized`` on first access (the control loop does
-    not read it); it reads the same either way. Constructing the class directly takes
-    all fields.
+        problem: the problem that was solved (P and τ_osc for :attr:`realized`).
     """
 
     u: np.ndarray
@@ -145,42 +156,18 @@ class QPResult:
     iterations: int
     primal_residual: float
     dual_residual: float
-    realized: np.ndarray
     saturated: np.ndarray
+    problem: TorqueQPProblem = field(repr=False, compare=False)
 
-    def __init__(
-        self,
-        u: np.ndarray,
-        status: str,
-        status_code: int,
-        iterations: int,
-        primal_residual: float,
-        dual_residual: float,
-        realized: np.ndarray,
-        saturated: np.ndarray,
-    ) -> None:
-        # written straight into __dict__: the same frozen instance the generated
-        # __init__ builds through object.__setattr__, field by field, at twice the cost
-        self.__dict__.update(
-            u=u,
-            status=status,
-            status_code=status_code,
-            iterations=iterations,
-            primal_residual=primal_residual,
-            dual_residual=dual_residual,
-            realized=realized,
-            saturated=saturated,
-        )
-
-    def __getattr__(self, name: str) -> np.ndarray:
-        # called only for attributes not in __dict__: realized, deferred by TorqueQP.solve
-        fields = self.__dict__
-        if name == "realized" and "_realize" in fields:
-            P, B, tau_osc = fields.pop("_realize")
-            realized = P.dot(B.dot(fields["u"]) - tau_osc)
-            fields["realized"] = realized
-            return realized
-        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+    @functools.cached_property
+    def realized(self) -> np.ndarray:
+        """P(Bu − τ_osc) in [N·m], (N,): zero when the law is realized exactly (on first access)."""
+        problem = self.problem
+        Bu = np.zeros(problem.tau_osc.shape[0])
+        Bu[1:] = self.u  # B = [0; I]
+        realized = problem.P.dot(Bu - problem.tau_osc)
+        realized.setflags(write=False)
+        return realized
 
     @property
     def realization_error(self) -> float:
@@ -208,31 +195,19 @@ class TorqueQP:
         self.settings = settings or QPSettings()
         self.n_active = n_active
         self.lower, self.upper = self._check_limits(lower, upper, n_active)
-        self._solver = self._new_solver()
+        self._solver = proxqp_solver(n_active, self.settings)
         self._initialized = False
         self._solver_lower, self._solver_upper = self.lower, self.upper
-        self._B = np.vstack([np.zeros((1, n_active)), np.eye(n_active)])
         self._eye = np.eye(n_active)
+        self._paper = self.settings.mode == "paper"
         # ±2r as 0-d arrays: numpy multiplies an array by a 0-d array faster than by a
         # Python float (no scalar conversion), with the same IEEE product
         self._two_r = np.array(2.0 * self.settings.r)
         self._minus_two_r = np.array(-2.0 * self.settings.r)
-        tol = 10 * self.settings.eps_abs + 1e-12
-        self._saturation_bounds = (self.lower + tol, self.upper - tol)
-
-    def _new_solver(self) -> Any:
-        """A ProxQP dense solver with box constraints and this QP's settings."""
-        solver = proxsuite.proxqp.dense.QP(self.n_active, 0, 0, True)
-        solver_settings = solver.settings
-        solver_settings.eps_abs = self.settings.eps_abs
-        solver_settings.eps_rel = self.settings.eps_rel
-        solver_settings.max_iter = int(self.settings.max_iter)
-        solver_settings.verbose = False
-        if self.settings.warm_start:
-            solver_settings.initial_guess = (
-                proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-            )
-        return solver
+        self._tol = 10 * self.settings.eps_abs + 1e-12
+        self._saturation_bounds = (self.lower + self._tol, self.upper - self._tol)
+        self._H = np.empty((n_active, n_active))  # the lean path's Hessian, filled in place
+        self._lean: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0),) * 3
 
     @staticmethod
     def _check_limits(
@@ -255,20 +230,24 @@ class TorqueQP:
         upper.flags.writeable = False
         return lower, upper
 
+    def _fill(self, P: np.ndarray, tau_osc: np.ndarray, H: np.ndarray) -> np.ndarray:
+        """H of the mode into ``H`` (in place); g as a fresh array."""
+        # B = [0; I] selects the active joints: Bᵀ P B = P[1:, 1:], Bᵀ P τ = (P τ)[1:]
+        g = P[1:].dot(tau_osc)
+        if self._paper:
+            np.multiply(P[1:, 1:], self._two_r, out=H)
+            H += self._eye
+            g *= self._minus_two_r
+        else:
+            H[...] = P[1:, 1:]
+            np.negative(g, out=g)
+        return g
+
     def build(self, P: np.ndarray, tau_osc: np.ndarray) -> TorqueQPProblem:
         """The QP for projector ``P`` (N, N) and desired force ``tau_osc`` (N,) [N·m]."""
         tau_osc = np.asarray(tau_osc, dtype=float)
-        # B = [0; I] selects the active joints: Bᵀ P B = P[1:, 1:], Bᵀ P τ = (P τ)[1:]
-        BtPB = P[1:, 1:]
-        BtPtau = P[1:].dot(tau_osc)
-        if self.settings.mode == "paper":
-            H = self._two_r * BtPB
-            H += self._eye
-            g = BtPtau
-            g *= self._minus_two_r
-        else:
-            H = BtPB.copy()
-            g = np.negative(BtPtau, out=BtPtau)
+        H = np.empty((self.n_active, self.n_active))
+        g = self._fill(P, tau_osc, H)
         return TorqueQPProblem(H, g, self.lower, self.upper, tau_osc, P, self.settings.mode)
 
     def solve(self, problem: TorqueQPProblem) -> QPResult:
@@ -277,38 +256,70 @@ class TorqueQP:
         Raises:
             QPError: the solver did not report success; carries the problem.
         """
-        # a NaN or inf anywhere in H or g reaches gᵀHg: a cheap screen before the exact test
-        if not math.isfinite(problem.g.dot(problem.H.dot(problem.g))) and not (
-            np.isfinite(problem.H).all() and np.isfinite(problem.g).all()
-        ):
+        u = self._solve(
+            problem.H, problem.g, problem.lower, problem.upper, problem.P, problem.tau_osc, problem
+        )
+        return self.result(u, problem)
+
+    def solve_u(self, P: np.ndarray, tau_osc: np.ndarray) -> np.ndarray:
+        """u (N−1,) in [N·m] for ``P`` and ``tau_osc``: :meth:`build` + :meth:`solve`, lean.
+
+        The same arithmetic and solver calls, without the result objects; read the
+        solver's report with :meth:`result` before the next solve.
+
+        Raises:
+            QPError: the solver did not report success; carries the problem.
+        """
+        H = self._H
+        g = self._fill(P, tau_osc, H)
+        self._lean = (g, P, tau_osc)
+        return self._solve(H, g, self.lower, self.upper, P, tau_osc, None)
+
+    def last_result(self, u: np.ndarray) -> QPResult:
+        """The :class:`QPResult` of the last :meth:`solve_u`, whose solution was ``u``."""
+        g, P, tau_osc = self._lean
+        return self.result(u, self._problem(self._H, g, P, tau_osc))
+
+    def _solve(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        P: np.ndarray,
+        tau_osc: np.ndarray,
+        problem: TorqueQPProblem | None,
+    ) -> np.ndarray:
+        # a NaN or inf anywhere in H or g reaches gᵀHg: a cheap screen before the exact
+        # test. On the lean path H and g come from the same P (g = ±c P[1:] τ), and a
+        # non-finite entry of H = c P[1:, 1:] (+ I) or of τ makes g non-finite: gᵀg is enough.
+        screen = g.dot(g) if problem is None else g.dot(H.dot(g))
+        if not math.isfinite(screen) and not (np.isfinite(H).all() and np.isfinite(g).all()):
             raise QPError(
                 "the torque QP has non-finite data (τ_osc or P contains NaN or inf); "
                 "the state or the law diverged: check the gains, the time step and "
                 "whether the arm passed through a singularity",
-                problem=problem,
+                problem=problem or self._problem(H, g, P, tau_osc),
                 status="INVALID_DATA",
             )
-        same_box = problem.lower is self._solver_lower and problem.upper is self._solver_upper
-        if self._initialized and same_box:
-            solver = self._solver
-            solver.update(H=problem.H, g=problem.g, update_preconditioner=False)
+        solver = self._solver
+        if self._initialized and lower is self._solver_lower and upper is self._solver_upper:
+            solver.update(H=H, g=g, update_preconditioner=False)
         else:
             # First solve, or a problem built with other limits: a fresh solver. Updating
             # the box in place is not enough: a warm start keeps the old active set's
             # multipliers, which pass ProxQP's residual test at the old solution.
             if self._initialized:
-                self._solver = self._new_solver()
-            solver = self._solver
-            solver.init(
-                problem.H, problem.g, None, None, None, None, None, problem.lower, problem.upper
-            )
+                solver = self._solver = proxqp_solver(self.n_active, self.settings)
+            solver.init(H, g, None, None, None, None, None, lower, upper)
             self._initialized = True
-            self._solver_lower, self._solver_upper = problem.lower, problem.upper
+            self._solver_lower, self._solver_upper = lower, upper
         solver.solve()
         results = solver.results
         info = results.info
-        status = info.status.name
-        if status != "PROXQP_SOLVED":
+        if info.status != _SOLVED:
+            problem = problem or self._problem(H, g, P, tau_osc)
+            status = info.status.name
             raise QPError(
                 f"the torque QP did not solve: {status} after {info.iter} iterations "
                 f"(primal residual {info.pri_res:.3g}, dual residual {info.dua_res:.3g}); "
@@ -317,26 +328,44 @@ class TorqueQP:
                 problem=problem,
                 status=status,
             )
-        u = np.maximum(results.x, problem.lower)  # a fresh array, clipped in place
-        np.minimum(u, problem.upper, out=u)
+        u = np.maximum(results.x, lower)  # a fresh array, clipped in place
+        np.minimum(u, upper, out=u)
+        return u
+
+    def _problem(
+        self, H: np.ndarray, g: np.ndarray, P: np.ndarray, tau_osc: np.ndarray
+    ) -> TorqueQPProblem:
+        """The lean path's problem as a value (H copied out of the work array)."""
+        return TorqueQPProblem(H.copy(), g, self.lower, self.upper, tau_osc, P, self.settings.mode)
+
+    def last_report(self, u: np.ndarray) -> tuple[int, int, np.ndarray]:
+        """(iterations, status code, saturated) of the last :meth:`solve_u`, whose u was ``u``."""
+        info = self._solver.results.info
+        lower_tol, upper_tol = self._saturation_bounds
+        return (
+            int(info.iter),
+            _STATUS_CODES.get(info.status.name, -1),
+            (u <= lower_tol) | (u >= upper_tol),
+        )
+
+    def result(self, u: np.ndarray, problem: TorqueQPProblem) -> QPResult:
+        """The :class:`QPResult` of the last solve, whose solution is ``u``, for ``problem``."""
+        info = self._solver.results.info
+        status = info.status.name
         if problem.lower is self.lower and problem.upper is self.upper:
             lower_tol, upper_tol = self._saturation_bounds
         else:
-            tol = 10 * self.settings.eps_abs + 1e-12
-            lower_tol, upper_tol = problem.lower + tol, problem.upper - tol
-        saturated = (u <= lower_tol) | (u >= upper_tol)
-        result = QPResult.__new__(QPResult)  # realized = P(Bu − τ_osc) follows on first access
-        result.__dict__.update(
-            u=u,
-            status=status,
-            status_code=_STATUS_CODES.get(status, -1),
-            iterations=int(info.iter),
-            primal_residual=float(info.pri_res),
-            dual_residual=float(info.dua_res),
-            saturated=saturated,
-            _realize=(problem.P, self._B, problem.tau_osc),
+            lower_tol, upper_tol = problem.lower + self._tol, problem.upper - self._tol
+        return QPResult(
+            u,
+            status,
+            _STATUS_CODES.get(status, -1),
+            int(info.iter),
+            float(info.pri_res),
+            float(info.dua_res),
+            (u <= lower_tol) | (u >= upper_tol),
+            problem,
         )
-        return result
 
     def __call__(self, P: np.ndarray, tau_osc: np.ndarray) -> QPResult:
         """Build and solve in one call."""

@@ -6,6 +6,7 @@ import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,9 +32,8 @@ def _vec2(value: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
     return array
 
 
-@dataclass(frozen=True, init=False)
-class Reference:
-    """The desired end-effector motion at one instant.
+class Reference(NamedTuple):
+    """The desired end-effector motion at one instant (a hot record: one per control step).
 
     Attributes:
         x: position x_d in [m], (2,).
@@ -44,11 +44,6 @@ class Reference:
     x: np.ndarray
     dx: np.ndarray
     ddx: np.ndarray
-
-    def __init__(self, x: np.ndarray, dx: np.ndarray, ddx: np.ndarray) -> None:
-        # written straight into __dict__: the same frozen instance the generated
-        # __init__ builds through object.__setattr__, field by field, at twice the cost
-        self.__dict__.update(x=x, dx=dx, ddx=ddx)
 
 
 _ZERO2 = np.zeros(2)
@@ -81,13 +76,16 @@ class SetPoint(Task):
     """
 
     target: np.ndarray
+    _reference: Reference = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "target", _vec2(self.target, "set-point target"))
+        target = _vec2(self.target, "set-point target")
+        object.__setattr__(self, "target", target)
+        object.__setattr__(self, "_reference", Reference(target, _ZERO2, _ZERO2))
 
     def reference(self, t: float) -> Reference:
-        """The constant target."""
-        return Reference(self.target, _ZERO2, _ZERO2)
+        """The constant target (the same read-only record at every ``t``)."""
+        return self._reference
 
     @property
     def is_setpoint(self) -> bool:

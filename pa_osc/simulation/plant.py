@@ -12,6 +12,8 @@ from pa_osc.errors import ConfigError
 
 __all__ = ["Friction", "Plant"]
 
+_TWO = np.array(2.0)
+
 
 @dataclass(frozen=True)
 class Friction:
@@ -81,7 +83,9 @@ class Plant:
         """Advance (q, q̇) by ``dt`` [s] holding ``u``, with ``substeps`` RK4 steps.
 
         B u is formed once (u is held over the period); without friction each stage
-        is one ``pinocchio.aba`` call on it.
+        is one ``pinocchio.aba`` call on it. The step sizes are 0-d arrays: numpy
+        multiplies an array by a 0-d array faster than by a Python number, with the
+        same IEEE product.
         """
         h = dt / substeps
         tau = self._input(u)
@@ -95,14 +99,16 @@ class Plant:
             def accel(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
                 return self._aba(q, dq, tau)
 
+        full, half, sixth = np.array(h), np.array(0.5 * h), np.array(h / 6.0)
+        two = _TWO
         for _ in range(substeps):
             k1q, k1v = dq, accel(q, dq)
-            k2q = dq + 0.5 * h * k1v
-            k2v = accel(q + 0.5 * h * k1q, k2q)
-            k3q = dq + 0.5 * h * k2v
-            k3v = accel(q + 0.5 * h * k2q, k3q)
-            k4q = dq + h * k3v
-            k4v = accel(q + h * k3q, k4q)
-            q = q + (h / 6.0) * (k1q + 2 * k2q + 2 * k3q + k4q)
-            dq = dq + (h / 6.0) * (k1v + 2 * k2v + 2 * k3v + k4v)
+            k2q = dq + half * k1v
+            k2v = accel(q + half * k1q, k2q)
+            k3q = dq + half * k2v
+            k3v = accel(q + half * k2q, k3q)
+            k4q = dq + full * k3v
+            k4v = accel(q + full * k3q, k4q)
+            q = q + sixth * (k1q + two * k2q + two * k3q + k4q)
+            dq = dq + sixth * (k1v + two * k2v + two * k3v + k4v)
         return q, dq

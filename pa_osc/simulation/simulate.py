@@ -39,6 +39,10 @@ def simulate(
 
     The controller runs every ``scenario.dt`` seconds and its torques are held
     (zero-order hold) while the plant advances by ``scenario.substeps`` RK4 steps.
+    Each period calls the lean :meth:`~pa_osc.core.controller.OperationalSpaceController.torques`
+    and records its :meth:`~pa_osc.core.controller.OperationalSpaceController.diagnostics`
+    (the same numbers :meth:`~pa_osc.core.controller.OperationalSpaceController.step`
+    returns); the full :class:`ControlStep` is built only for ``on_step``.
 
     Args:
         scenario: the case to run.
@@ -66,27 +70,30 @@ def simulate(
     try:
         for k in range(steps + 1):
             t = k * dt
-            step = controller.step(t, q, dq)
+            u = controller.torques(t, q, dq)  # the lean step; its numbers follow
+            d = controller.diagnostics()
             buffer.append(
                 t=t,
                 q=q,
                 dq=dq,
-                u=step.u,
-                tau_osc=step.tau_osc,
-                x=step.x,
-                x_des=step.x_des,
-                err=step.err,
-                p1=step.p1,
-                sigma_min=step.sigma_min,
-                qp_iters=step.qp.iterations,
-                qp_status=step.qp.status_code,
-                saturated=step.qp.saturated,
-                step_time=step.compute_time,
+                u=u,
+                tau_osc=d.tau_osc,
+                x=d.x,
+                x_des=d.x_des,
+                err=d.err,
+                p1=d.p1,
+                sigma_min=d.sigma_min,
+                qp_iters=d.qp_iterations,
+                qp_status=d.qp_status,
+                saturated=d.saturated,
+                step_time=d.compute_time,
             )
             if on_step is not None:
-                on_step(step)
+                step = controller.last  # built on demand from what torques() kept
+                if step is not None:
+                    on_step(step)
             if k < steps:
-                q, dq = plant.step(q, dq, step.u, dt, substeps)
+                q, dq = plant.step(q, dq, u, dt, substeps)
             if bar is not None:
                 bar.update(1)
     finally:
