@@ -74,7 +74,11 @@ class ControlStep:
     @functools.cached_property
     def state(self) -> ProjectedState:
         """The projected state (for inspection)."""
-        return ProjectedState(self.terms)
+        terms = self.terms
+        arrays = self.arrays
+        for array in (arrays.P, arrays.J):
+            array.setflags(write=False)
+        return ProjectedState(terms, arrays.P, arrays.J, self.p1)
 
 
 class StepDiagnostics(NamedTuple):

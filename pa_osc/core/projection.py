@@ -5,6 +5,7 @@ See docs/mathematics.md, "Projection".
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -60,37 +61,23 @@ def _frozen(array: np.ndarray) -> np.ndarray:
 class ProjectedState:
     """The constrained dynamics M̄ q̈ + c̄ = P B u at one state, and the task Jacobian.
 
-    Built from its :class:`~pa_osc.core.model.Terms` alone (:func:`project`); every
-    other quantity is derived from them on first access (``functools.cached_property``:
-    a law that reads only J, such as PD, eq. 15, does not pay for M̄ and c̄). Each is a
-    pure function of the terms, so it reads the same whenever it is read, and a copy
-    or pickle computes it the same way. Arrays are read-only.
+    :func:`project` computes P, J and p1 from the terms; the other quantities are
+    derived on first access (``functools.cached_property``: a law that reads only J,
+    such as PD, eq. 15, does not pay for M̄ and c̄). Each is a pure function of the
+    terms, so it reads the same whenever it is read, and a copy or pickle computes it
+    the same way. Arrays are read-only.
 
     Attributes:
         terms: the terms this was computed from.
+        P: null-space projector I − A⁺A (symmetric, idempotent, rank N−1), (N, N).
+        J: task Jacobian Jx P in [m/rad], (2, N).
+        p1: momentum conjugate to q1, A q̇, in [kg·m²/s].
     """
 
     terms: Terms
-
-    @functools.cached_property
-    def _projector(self) -> tuple[np.ndarray, np.ndarray]:
-        P, uu = projector(self.terms.M)
-        return _frozen(P), uu
-
-    @functools.cached_property
-    def P(self) -> np.ndarray:
-        """Null-space projector I − A⁺A (symmetric, idempotent, rank N−1), (N, N)."""
-        return self._projector[0]
-
-    @functools.cached_property
-    def J(self) -> np.ndarray:
-        """Task Jacobian Jx P in [m/rad], (2, N)."""
-        return _frozen(self.terms.Jx.dot(self.P))
-
-    @functools.cached_property
-    def p1(self) -> float:
-        """Momentum conjugate to q1, A q̇, in [kg·m²/s]."""
-        return float(self.terms.M[0].dot(self.terms.dq))
+    P: np.ndarray
+    J: np.ndarray
+    p1: float
 
     @functools.cached_property
     def A(self) -> np.ndarray:
@@ -99,7 +86,8 @@ class ProjectedState:
 
     @functools.cached_property
     def _dynamics(self) -> dict[str, np.ndarray]:
-        return _complete(self.terms, self.P, self._projector[1])
+        # I − P = u uᵀ as projector() forms it (the same bits as when P was formed)
+        return _complete(self.terms, self.P, projector(self.terms.M)[1])
 
     @functools.cached_property
     def Adot(self) -> np.ndarray:
@@ -152,16 +140,28 @@ class ProjectedState:
 
     def __getstate__(self) -> dict[str, Any]:
         # the fields only: derived values are recomputed (identically) after a copy
-        return {"terms": self.terms}
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        # a copy is as read-only as the original (pickle hands back writeable arrays)
+        for name, value in state.items():
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            object.__setattr__(self, name, value)
 
 
 def project(terms: Terms) -> ProjectedState:
     """Project the dynamics in ``terms`` onto the null space of A (paper §II-B, corrected).
 
-    See docs/mathematics.md, "Projection". Every quantity of the result is derived on
+    See docs/mathematics.md, "Projection". P, J and p1 are computed here, the rest on
     first access (see :class:`ProjectedState`).
     """
-    return ProjectedState(terms)
+    M = terms.M
+    P = projector(M)[0]
+    J = terms.Jx.dot(P)
+    P.setflags(write=False)
+    J.setflags(write=False)
+    return ProjectedState(terms, P, J, float(M[0].dot(terms.dq)))
 
 
 def _complete(terms: Terms, P: np.ndarray, uu: np.ndarray) -> dict[str, np.ndarray]:

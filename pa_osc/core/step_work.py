@@ -55,5 +55,8 @@ class StepArrays(NamedTuple):
         return Terms(self.q, self.dq, self.M, self.C, x, self.Jx, self.dJx)
 
     def state(self) -> ProjectedState:
-        """The step's :class:`~pa_osc.core.projection.ProjectedState` (P, J recomputed alike)."""
-        return ProjectedState(self.terms())
+        """The step's :class:`~pa_osc.core.projection.ProjectedState` (its P and J)."""
+        terms = self.terms()
+        self.P.setflags(write=False)
+        self.J.setflags(write=False)
+        return ProjectedState(terms, self.P, self.J, float(self.M[0].dot(self.dq)))
