@@ -3,7 +3,7 @@
 Kept so that existing imports keep working; new code imports from the module named here.
 """
 
-from pa_osc.core.controller import ControlStep, OperationalSpaceController
+from pa_osc.core.controller import ControlStep, OperationalSpaceController, StepDiagnostics
 from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw, gain_matrix
 
 __all__ = [
@@ -12,5 +12,6 @@ __all__ = [
     "Law",
     "OperationalSpaceController",
     "PDLaw",
+    "StepDiagnostics",
     "gain_matrix",
 ]

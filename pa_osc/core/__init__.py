@@ -5,11 +5,20 @@ no optional dependency. Everything above it (configs, simulation, hardware, view
 command line) imports from here; nothing here imports from above.
 """
 
-from pa_osc.core.controller import ControlStep, OperationalSpaceController
+from pa_osc.core.controller import ControlStep, OperationalSpaceController, StepDiagnostics
 from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw, gain_matrix
-from pa_osc.core.model import RobotModel, Terms, Transmission
-from pa_osc.core.projection import ProjectedState, project
-from pa_osc.core.qp import QP_MODES, QPResult, QPSettings, TorqueQP, TorqueQPProblem
+from pa_osc.core.model import RobotModel, Terms, Transmission, inverse_inertia
+from pa_osc.core.projection import ProjectedState, project, projector, sigma_min
+from pa_osc.core.qp import (
+    QP_MODES,
+    QPResult,
+    QPSettings,
+    TorqueQP,
+    TorqueQPProblem,
+    proxqp_solver,
+)
+from pa_osc.core.reference_laws import inverse_dynamics_reference, pd_reference
+from pa_osc.core.step_work import StepArrays
 from pa_osc.core.tasks import (
     CallableTask,
     JointRangeObjective,
@@ -37,6 +46,8 @@ __all__ = [
     "RobotModel",
     "SetPoint",
     "Sinusoid",
+    "StepArrays",
+    "StepDiagnostics",
     "Task",
     "Terms",
     "TorqueQP",
@@ -45,5 +56,11 @@ __all__ = [
     "Waypoints",
     "check_reachable",
     "gain_matrix",
+    "inverse_dynamics_reference",
+    "inverse_inertia",
+    "pd_reference",
     "project",
+    "projector",
+    "proxqp_solver",
+    "sigma_min",
 ]
