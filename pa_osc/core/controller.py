@@ -49,9 +49,11 @@ class ControlStep:
         p1: momentum A q̇ in [kg·m²/s].
         qp: the QP's result.
         compute_time: wall time of the step in [s].
+        arrays: the step's own arrays as the law saw them
+            (:class:`~pa_osc.core.step_work.StepArrays`; no other step writes to them).
 
     :attr:`terms` and :attr:`state` (the step's read-only value objects) are built from
-    the step's own arrays on first access.
+    :attr:`arrays` on first access.
     """
 
     t: float
