@@ -41,6 +41,11 @@ def run(args: argparse.Namespace) -> int:
     from pa_osc.errors import ConfigError
 
     def check(n: int) -> None:
+        if n < 3 and args.config is None:
+            raise ConfigError(
+                f"--n {n}: a PA^(N-1) arm needs N ≥ 3 joints (one passive, two motors or "
+                "more); pass n ≥ 3"
+            )
         if n > MAX_JOINTS:
             fix = f"--n {MAX_JOINTS} or fewer" if args.config is None else "fewer links"
             raise ConfigError(
