@@ -13,6 +13,7 @@ import yaml
 
 from pa_osc.cli import main
 from pa_osc.hardware import vesc
+from pa_osc.hardware.timing import MISSED_KEPT
 from pa_osc.simulation import Rollout
 
 can = pytest.importorskip("can")
@@ -89,7 +90,15 @@ def test_rig_run_emulated_realtime(tmp_path: Path, capsys) -> None:
     assert 0 < timing["steps"] == len(log) <= 200
     assert np.all(np.diff(log.t) > 0)
     assert log.t[-1] <= 0.4
-    assert timing["overruns"] >= 0
+    # the report agrees with the log: the rate is the logged steps over their span, and
+    # the step after each missed deadline starts no earlier than the late work ended
+    span = log.t[-1] - log.t[0]
+    assert timing["achieved_rate"] == pytest.approx((len(log) - 1) / span, rel=1e-6)
+    assert timing["jitter_max"] >= timing["jitter_rms"]
+    assert min(timing["overruns"], MISSED_KEPT) == len(timing["missed"])
+    for missed in timing["missed"]:
+        if missed["step"] < len(log):
+            assert log.t[missed["step"]] >= missed["deadline"] + missed["late_by"] - 1e-9
 
 
 def test_rig_run_silent_motor_exits_nonzero_naming_it(tmp_path: Path, capsys) -> None:

@@ -36,6 +36,18 @@ def config() -> RigConfig:
     return load_rig(RIG)
 
 
+def test_every_public_name_of_the_runner_is_importable_from_it() -> None:
+    import pa_osc.hardware.runner as runner
+    from pa_osc.hardware import loop, preflight, session
+
+    for name in runner.__all__:
+        assert getattr(runner, name) is not None, name
+    # the names it always had are the objects of the modules that now hold them
+    assert runner.RigRunner is loop.RigRunner
+    assert runner.open_session is session.open_session
+    assert runner.check_target is preflight.check_target
+
+
 class Recorder:
     """An independent node on the bus that records every frame in order."""
 
@@ -136,6 +148,11 @@ def test_silent_device_stops_the_run_within_one_period(
     log = _assert_log_loads(tmp_path / "fault.npz", result)
     assert log.t[-1] < t_zero  # the log runs up to the fault
     assert log.meta["fault"]["kind"] == "stale"
+    # the evidence: how old the sample was against the timeout, and the step's deadline
+    evidence = log.meta["fault"]["evidence"]
+    assert evidence["age"] > evidence["timeout"] == config.staleness_timeout
+    assert evidence["step"] == len(log)
+    assert evidence["late_by"] == 0.0  # lock-step: the loop itself was never late
 
 
 def test_envelope_violation_stops_the_run(config: RigConfig, tmp_path: Path) -> None:
@@ -152,6 +169,7 @@ def test_envelope_violation_stops_the_run(config: RigConfig, tmp_path: Path) -> 
     assert result.fault is not None and result.fault.kind == "envelope"
     assert "joint3" in str(result.fault)
     assert "safety.velocity_limit.joint3" in str(result.fault)
+    assert abs(result.fault.evidence["dq"]) > result.fault.evidence["limit"] == 0.5
     _assert_zero_is_last(commands, (23, 24))
     log = _assert_log_loads(tmp_path / "env.npz", result)
     assert abs(log.dq[-1, 2]) <= 0.5  # the violating sample is not a logged step
@@ -166,11 +184,14 @@ def test_ctrl_c_stops_the_run(session, tmp_path: Path) -> None:
 
     result = rig.runner.run(TARGET, 2.0, log_path=tmp_path / "int.npz", on_step=press_ctrl_c)
     assert result.exit_code == 130
-    assert result.fault is not None and result.fault.kind == "interrupt"
+    assert result.fault is not None and result.fault.kind == "signal"
     assert "Ctrl-C" in str(result.fault)
+    assert result.fault.evidence["signal"] == "SIGINT"
     _assert_zero_is_last(recorder.set_currents(), (23, 24))
     log = _assert_log_loads(tmp_path / "int.npz", result)
     assert len(log) == 101
+    assert log.meta["fault"]["kind"] == "signal"
+    assert log.meta["fault"]["evidence"]["signum"] == signal.SIGINT
 
 
 class _FailingController:
@@ -291,6 +312,12 @@ def test_an_overrun_skips_to_the_next_period_instead_of_bursting(session) -> Non
     assert result.timing.overruns == 1
     t = result.rollout.t
     period = rig.config.period
+    # the report names the deadline that was missed: step 11, due at 22 ms, by 3 ms
+    (missed,) = result.timing.missed
+    assert (missed.step, missed.what) == (11, "overrun")
+    assert missed.deadline == pytest.approx(11 * period)
+    assert missed.late_by == pytest.approx(0.003)
+    assert result.timing.worst is None  # every step started on its deadline
     assert t[10] == pytest.approx(10 * period)
     # the late step's successor waits for the next boundary after the work ended (25 ms →
     # 26 ms) instead of running at once to catch up

@@ -1,0 +1,288 @@
+"""The control loop on the real (or emulated) rig.
+
+Each period (:class:`~pa_osc.hardware.timing.RateKeeper` keeps the deadlines): drain the
+CAN receive queue → read every encoder → check staleness → counts → angles (multi-turn) →
+filtered velocities → check the envelope (the checks are
+:class:`~pa_osc.hardware.safety.SafetyMonitor`'s) → PD law (eq. 15) and torque QP with the
+envelope's torque box → currents (clipped at each motor's limit) → SET_CURRENT → log.
+
+Any exception, signal, stale sensor, envelope violation or QP failure sends zero current
+to every motor first, then records the fault (:func:`~pa_osc.hardware.safety.classify`)
+and saves the log (:mod:`pa_osc.hardware.rig_log`), on every exit path.
+
+The loop is the same code for the real rig and the lock-step emulation: only the clock
+(:mod:`pa_osc.hardware.clock`) differs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pa_osc.config.rig import RigConfig
+from pa_osc.hardware.clock import Clock
+from pa_osc.hardware.encoders import EncoderSource
+from pa_osc.hardware.errors import RigFault
+from pa_osc.hardware.mapping import CurrentCommand, TurnTracker, VelocityFilter
+from pa_osc.hardware.preflight import CheckReport, check_target, run_check
+from pa_osc.hardware.rig_log import extra_shapes, log_meta
+from pa_osc.hardware.safety import EXIT_OK, SafetyMonitor, classify
+from pa_osc.hardware.timing import RateKeeper, TimingReport
+from pa_osc.hardware.transport import VescBus
+
+__all__ = ["RigRunner", "RunResult"]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """The outcome of :meth:`RigRunner.run`.
+
+    Attributes:
+        rollout: the log (possibly partial).
+        log_path: where it was saved, or None.
+        fault: the fault that stopped the run, or None for a clean end.
+        timing: loop timing.
+        exit_code: 0 clean, 1 fault, 128 + the signal number for a signal (130 Ctrl-C).
+        zero_failures: motors the final zero-current command could not reach.
+    """
+
+    rollout: Any
+    log_path: Path | None
+    fault: RigFault | None
+    timing: TimingReport
+    exit_code: int
+    zero_failures: tuple[str, ...] = ()
+
+    def final_error(self) -> float:
+        """‖x_d − x‖ at the last logged step in [m] (from the encoders)."""
+        return float(self.rollout.err[-1]) if len(self.rollout) else float("nan")
+
+
+class RigRunner:
+    """Drives a rig: :meth:`check` before, :meth:`run` for a set-point.
+
+    Args:
+        config: the rig config.
+        bus: the VESC motors on their CAN bus.
+        encoders: the encoder source (SPI or emulated), one channel per joint.
+        clock: wall clock (real rig) or stepped clock (lock-step emulation).
+        truth: optional callable returning the true joint angles [rad] (emulation only),
+            logged as ``extra/q_true``.
+        out: where progress lines go (default ``print``).
+    """
+
+    def __init__(
+        self,
+        config: RigConfig,
+        bus: VescBus,
+        encoders: EncoderSource,
+        clock: Clock,
+        *,
+        truth: Callable[[], np.ndarray] | None = None,
+        out: Callable[[str], None] | None = None,
+    ) -> None:
+        self.config = config
+        self.bus = bus
+        self.encoders = encoders
+        self.clock = clock
+        self.truth = truth
+        self.out = out or print
+        self.currents = CurrentCommand(config.motors)
+
+    def make_controller(self, target: Sequence[float]) -> Any:
+        """The PD law (eq. 15) + torque QP with the rig's gains and torque envelope."""
+        from pa_osc.core.controller import OperationalSpaceController
+        from pa_osc.core.laws import PDLaw
+        from pa_osc.core.qp import QPSettings
+        from pa_osc.core.tasks import SetPoint
+
+        spec = self.config.controller
+        check_target(self.config, target)
+        return OperationalSpaceController(
+            self.config.robot,
+            law=PDLaw(kp=np.diag(spec.kp), kd=np.diag(spec.kd)),
+            task=SetPoint(np.asarray(target, dtype=float)),
+            qp=QPSettings(r=spec.r, mode=spec.qp_mode),
+            torque_limits=self.config.torque_limits(),
+        )
+
+    def check(self, timeout: float | None = None) -> CheckReport:
+        """The pre-flight check (:func:`~pa_osc.hardware.preflight.run_check`).
+
+        Args:
+            timeout: how long to wait for the answers in [s] (default 1 s, or the
+                staleness timeout if longer).
+        """
+        return run_check(self.config, self.bus, self.encoders, self.clock, timeout)
+
+    def run(
+        self,
+        target: Sequence[float],
+        duration: float,
+        *,
+        dry_run: bool = False,
+        log_path: str | Path | None = None,
+        on_step: Callable[[int, float], None] | None = None,
+        print_every: float = 0.2,
+        meta: dict[str, Any] | None = None,
+    ) -> RunResult:
+        """Stabilize the end effector at ``target`` (x, y) [m] for ``duration`` [s].
+
+        Args:
+            dry_run: read the sensors and print the currents it would command; send none
+                (except the zero current at the end).
+            log_path: where to save the log (always saved when given).
+            on_step: called as ``on_step(k, t)`` after each step (tests, monitoring).
+            print_every: dry-run print interval in [s].
+            meta: extra metadata for the log.
+
+        Returns:
+            A :class:`RunResult`; a fault is reported there, after zero current was sent.
+        """
+        from pa_osc.simulation import RolloutBuffer
+
+        config = self.config
+        n = config.n
+        steps = max(1, round(duration / config.period))
+        controller = self.make_controller(target)
+        controller.reset()
+        buffer = RolloutBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))
+        tracker = TurnTracker([j.encoder for j in config.joints])
+        velocity = VelocityFilter(n, config.velocity_filter)
+        monitor = SafetyMonitor(config, self.bus, self.encoders)
+        keeper = RateKeeper(self.clock, config.period, steps)
+        stage, t, next_print = "start", 0.0, 0.0
+        fault: RigFault | None = None
+        exit_code = EXIT_OK
+        self.bus.poll()
+        t0 = keeper.start()
+        try:
+            for k in range(steps):
+                stage = "waiting for the period"
+                now = keeper.wait(k)
+                t = now - t0
+                if t > duration:  # overruns skipped periods: the time is up before the steps
+                    break
+                stage = "reading the CAN bus"
+                self.bus.poll()
+                stage = "reading the encoders"
+                reading = self.encoders.read()
+                ages = now - reading.stamps
+                stage = "checking sensor staleness"
+                monitor.check_sensors(ages, now, t0, t, keeper.late_start(k))
+                stage = "mapping counts to angles"
+                q = tracker.angles(reading.counts)
+                dq = velocity.update(float(np.max(reading.stamps)), q)
+                stage = "checking the safety envelope"
+                monitor.check_envelope(q, dq, t)
+                stage = "computing the control (PD law + QP)"
+                step = controller.step(t, q, dq)
+                monitor.check_control(step, t)
+                currents, _ = self.currents.currents(step.u)
+                if not dry_run:
+                    stage = "sending SET_CURRENT"
+                    self.bus.send_currents(currents)
+                stage = "logging"
+                buffer.append(**self._row(t, q, dq, step, reading, ages, currents, dry_run, keeper))
+                if dry_run and t >= next_print - 1e-12:
+                    next_print += print_every
+                    self.out(self._dry_run_line(t, q, step, currents))
+                if on_step is not None:
+                    stage = "running the on_step hook"
+                    on_step(k, t)
+                keeper.done(k)
+        except BaseException as exc:  # every exit path stops the motors
+            zero_failures = tuple(self.bus.zero_all())  # first: stop the motors
+            fault, exit_code = classify(exc, stage, t)
+            if not isinstance(exc, (Exception, KeyboardInterrupt)):
+                self._finish(buffer, target, dry_run, fault, log_path, meta, zero_failures)
+                raise
+        else:
+            zero_failures = tuple(self.bus.zero_all())
+        timing = keeper.report(buffer.size)
+        rollout, path = self._finish(
+            buffer, target, dry_run, fault, log_path, meta, zero_failures, timing
+        )
+        return RunResult(rollout, path, fault, timing, exit_code, zero_failures)
+
+    def _row(
+        self,
+        t: float,
+        q: np.ndarray,
+        dq: np.ndarray,
+        step: Any,
+        reading: Any,
+        ages: np.ndarray,
+        currents: np.ndarray,
+        dry_run: bool,
+        keeper: RateKeeper,
+    ) -> dict[str, Any]:
+        """One log row: the controller's step, the raw readings and the bus state."""
+        states = [self.bus.state[m.can_id] for m in self.config.motors]
+        row: dict[str, Any] = {
+            "t": t,
+            "q": q,
+            "dq": dq,
+            "u": step.u,
+            "tau_osc": step.tau_osc,
+            "x": step.x,
+            "x_des": step.x_des,
+            "err": step.err,
+            "p1": step.p1,
+            "sigma_min": step.sigma_min,
+            "qp_iters": step.qp.iterations,
+            "qp_status": step.qp.status_code,
+            "saturated": step.qp.saturated,
+            "step_time": keeper.elapsed(),
+            "counts": reading.counts,
+            "current_cmd": currents if not dry_run else np.zeros(self.config.n - 1),
+            "current_meas": [s.status.current if s.status else np.nan for s in states],
+            "erpm": [s.status.erpm if s.status else np.nan for s in states],
+            "encoder_age": float(np.max(ages)),
+        }
+        if self.truth is not None:
+            row["q_true"] = self.truth()
+        return row
+
+    def _dry_run_line(self, t: float, q: np.ndarray, step: Any, currents: np.ndarray) -> str:
+        """What a dry run prints: the state and the currents it would command."""
+        motors = self.config.motors
+        return (
+            f"t={t:6.2f} s q=[{', '.join(f'{v:+.3f}' for v in q)}] rad "
+            f"x=({step.x[0]:+.4f}, {step.x[1]:+.4f}) m would command "
+            + ", ".join(
+                f"VESC {m.can_id}: {c:+.3f} A ({u:+.4f} N·m)"
+                for m, c, u in zip(motors, currents, step.u, strict=True)
+            )
+        )
+
+    def _finish(
+        self,
+        buffer: Any,
+        target: Sequence[float],
+        dry_run: bool,
+        fault: RigFault | None,
+        log_path: str | Path | None,
+        meta: dict[str, Any] | None,
+        zero_failures: tuple[str, ...],
+        timing: TimingReport | None = None,
+    ) -> tuple[Any, Path | None]:
+        """Freeze the log with its metadata and save it when a path is given."""
+        info = log_meta(
+            self.config,
+            target,
+            dry_run=dry_run,
+            fault=fault,
+            zero_failures=zero_failures,
+            timing=timing,
+            meta=meta,
+        )
+        rollout = buffer.freeze(info)
+        path = Path(log_path) if log_path is not None else None
+        if path is not None:
+            rollout.save(path)
+        return rollout, path
