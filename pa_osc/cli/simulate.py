@@ -53,10 +53,8 @@ def register(subparsers: Any) -> None:
 
 
 def _add_viz_arguments(parser: argparse.ArgumentParser) -> None:
-    try:
-        from pa_osc.viz import add_viz_arguments
-    except ImportError:  # the viewer is optional
-        return
+    from pa_osc.cli.viz_args import add_viz_arguments
+
     add_viz_arguments(parser)
 
 
@@ -122,7 +120,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         plot_rollout(rollout, args.plot)
         print(f"wrote {args.plot}")
     if hasattr(args, "viz"):
-        from pa_osc.viz import run_viz_from_args
+        from pa_osc.cli.viz_args import run_viz_from_args
 
         run_viz_from_args(rollout, args)
     return 0

@@ -9,7 +9,7 @@ from typing import Any
 
 def register(subparsers: Any) -> None:
     """Add the ``view`` subcommand."""
-    from pa_osc.viz import add_viz_arguments
+    from pa_osc.cli.viz_args import add_viz_arguments
 
     parser = subparsers.add_parser(
         "view",
@@ -26,8 +26,8 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Load the rollout, then write the HTML and/or serve it (serving when neither is asked)."""
+    from pa_osc.cli.viz_args import run_viz_from_args
     from pa_osc.simulation.rollout import Rollout
-    from pa_osc.viz import run_viz_from_args
 
     rollout = Rollout.load(args.run)
     if not args.html and not args.viz:
