@@ -22,20 +22,20 @@ pytest.importorskip("meshcat")
 import umsgpack
 
 from pa_osc.cli import main as cli_main
+from pa_osc.cli.viz_args import add_viz_arguments, run_viz_from_args
 from pa_osc.config.robot import Robot
 from pa_osc.errors import ConfigError, RolloutError
 from pa_osc.simulation import Plant, RolloutBuffer
 from pa_osc.simulation.rollout import Rollout
 from pa_osc.viz import (
-    add_viz_arguments,
     build_replay_scene,
     replay_html,
-    run_viz_from_args,
     serve_replay,
     show_replay,
     write_replay_html,
 )
-from pa_osc.viz.meshcat_scene import ROOT, parse_visuals
+from pa_osc.viz.scene_commands import ROOT
+from pa_osc.viz.urdf_visuals import parse_visuals
 
 
 def make_rollout(

@@ -1,4 +1,4 @@
-"""A rollout as a Meshcat scene: the arm from its URDF visuals, target, trace, animation.
+"""A rollout as a Meshcat scene: the arm, target, trace, camera and the animation.
 
 The scene is a list of Meshcat viewer commands (the msgpack messages the browser
 viewer executes), built without any server: the same list feeds the live server
@@ -7,13 +7,10 @@ viewer executes), built without any server: the same list feeds the live server
 
 What is drawn, under ``/meshcat/pa_osc``:
 
-* ``robot/<link>/visual_<k>``: every ``<visual>`` box, cylinder and sphere of the URDF
-  with its material colour (the template draws links blue, the passive joint red,
-  motors grey, the tip yellow). A URDF without visuals gets grey bars joint to joint.
-* ``robot/<child of the passive joint>/passive_ring``: a translucent red disc around
-  the passive joint, so it stands out whatever the URDF's colours.
+* ``robot/…``: the arm from its URDF visuals and the passive ring
+  (:mod:`pa_osc.viz.arm_drawing`);
 * ``target``: a green sphere at ``x_des``, animated when the reference moves, and
-  ``target_path``, the desired path as a green line, for tracking runs.
+  ``target_path``, the desired path as a green line, for tracking runs;
 * ``trace/chunk_<k>``: the end-effector path as an orange line that grows as the
   replay plays (each chunk turns visible at its start time).
 
@@ -26,7 +23,6 @@ give play, pause, reset, a time scrubber and a time-scale slider.
 from __future__ import annotations
 
 import math
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -34,6 +30,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pa_osc.errors import ConfigError, RolloutError
+from pa_osc.viz.arm_drawing import ArmDrawing, draw_arm
+from pa_osc.viz.scene_commands import (
+    INSTALL_HINT,
+    ROOT,
+    SceneCommands,
+    require_meshcat,
+    translation,
+)
+from pa_osc.viz.urdf_visuals import Visual, parse_visuals
 
 if TYPE_CHECKING:
     from pa_osc.config.robot import Robot
@@ -49,129 +54,10 @@ __all__ = [
     "require_meshcat",
 ]
 
-INSTALL_HINT = "the Meshcat viewer needs meshcat: pip install 'pa_osc[viz]'"
-ROOT = "/meshcat/pa_osc"
-"""Scene path under which everything pa_osc draws lives."""
-
 TARGET_RGB = 0x1FA33A
 TRACE_RGB = 0xF08C1E
-PASSIVE_RGB = 0xE0261A
-FALLBACK_LINK_RGB = 0x808080
 MAX_TRACE_CHUNKS = 60
 FIELD_OF_VIEW_DEG = 75.0  # the Meshcat viewer's default perspective camera
-
-
-def require_meshcat() -> Any:
-    """Import and return the ``meshcat`` package, or raise ImportError with the install hint."""
-    try:
-        import meshcat
-        import meshcat.geometry
-    except ImportError as exc:  # pragma: no cover - exercised only without the extra
-        raise ImportError(INSTALL_HINT) from exc
-    return meshcat
-
-
-@dataclass(frozen=True)
-class Visual:
-    """One URDF ``<visual>``: a primitive shape fixed in a link frame.
-
-    Attributes:
-        link: name of the link the visual belongs to.
-        kind: ``"box"``, ``"cylinder"`` or ``"sphere"``.
-        size: box (x, y, z) lengths, cylinder (radius, length) or sphere (radius,), in [m].
-        origin: 4×4 pose of the shape in the link frame (URDF ``<origin>``).
-        rgba: colour, components in [0, 1].
-    """
-
-    link: str
-    kind: str
-    size: tuple[float, ...]
-    origin: np.ndarray
-    rgba: tuple[float, float, float, float]
-
-
-def _floats(text: str | None, count: int, default: float = 0.0) -> list[float]:
-    if not text:
-        return [default] * count
-    values = [float(v) for v in text.split()]
-    if len(values) != count:
-        raise ConfigError(f"URDF: expected {count} numbers, got {text!r}")
-    return values
-
-
-def _pose(origin: ET.Element | None) -> np.ndarray:
-    xyz = _floats(origin.get("xyz") if origin is not None else None, 3)
-    roll, pitch, yaw = _floats(origin.get("rpy") if origin is not None else None, 3)
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
-    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
-    pose = np.eye(4)
-    pose[:3, :3] = rz @ ry @ rx  # URDF rpy: fixed-axis roll, then pitch, then yaw
-    pose[:3, 3] = xyz
-    return pose
-
-
-def parse_visuals(urdf: str) -> tuple[Visual, ...]:
-    """The box, cylinder and sphere visuals of a URDF, with their material colours.
-
-    Mesh visuals are skipped (a replay file must stay self-contained); a visual
-    without a colour is drawn light grey.
-
-    Raises:
-        ConfigError: the URDF text is not well-formed XML.
-    """
-    try:
-        root = ET.fromstring(urdf)
-    except ET.ParseError as exc:
-        raise ConfigError(f"URDF: not well-formed XML ({exc})") from exc
-    named: dict[str, tuple[float, float, float, float]] = {}
-    for material in root.iter("material"):
-        color = material.find("color")
-        if material.get("name") and color is not None:
-            r, g, b, a = _floats(color.get("rgba"), 4, 1.0)
-            named[material.get("name", "")] = (r, g, b, a)
-    visuals = []
-    for link in root.findall("link"):
-        for visual in link.findall("visual"):
-            geometry = visual.find("geometry")
-            if geometry is None or len(geometry) == 0:
-                continue
-            shape = geometry[0]
-            if shape.tag == "box":
-                size: tuple[float, ...] = tuple(_floats(shape.get("size"), 3))
-            elif shape.tag == "cylinder":
-                size = (float(shape.get("radius", 0)), float(shape.get("length", 0)))
-            elif shape.tag == "sphere":
-                size = (float(shape.get("radius", 0)),)
-            else:
-                continue
-            rgba = (0.8, 0.8, 0.8, 1.0)
-            used = visual.find("material")
-            if used is not None:
-                inline = used.find("color")
-                if inline is not None:
-                    r, g, b, a = _floats(inline.get("rgba"), 4, 1.0)
-                    rgba = (r, g, b, a)
-                else:
-                    rgba = named.get(used.get("name", ""), rgba)
-            visuals.append(
-                Visual(
-                    link=link.get("name", ""),
-                    kind=shape.tag,
-                    size=size,
-                    origin=_pose(visual.find("origin")),
-                    rgba=rgba,
-                )
-            )
-    return tuple(visuals)
-
-
-def _rgb_int(rgba: Sequence[float]) -> int:
-    r, g, b = (round(255 * min(max(c, 0.0), 1.0)) for c in rgba[:3])
-    return (r << 16) | (g << 8) | b
 
 
 @dataclass(frozen=True)
@@ -221,6 +107,79 @@ def _sample(rollout: Rollout, times: np.ndarray, channel: np.ndarray) -> np.ndar
     )
 
 
+def _draw_trace(scene: SceneCommands, rollout: Rollout, frames: int) -> list[float]:
+    """The end-effector path in chunks; return each chunk's start time [s]."""
+    t0, t1 = float(rollout.t[0]), float(rollout.t[-1])
+    x = np.asarray(rollout.x, dtype=float)
+    chunks = min(MAX_TRACE_CHUNKS, max(1, frames - 1))
+    bounds = np.linspace(t0, t1, chunks + 1)
+    for c in range(chunks):
+        lo = int(np.searchsorted(rollout.t, bounds[c], side="left"))
+        hi = int(np.searchsorted(rollout.t, bounds[c + 1], side="right"))
+        segment = x[max(0, lo - 1) : max(hi, lo + 1)]
+        if segment.shape[0] < 2:
+            segment = np.vstack([segment, segment])
+        scene.set_line(f"trace/chunk_{c:02d}", segment, TRACE_RGB)
+    return [float(b) for b in bounds[:-1]]
+
+
+def _place_camera(scene: SceneCommands, points: np.ndarray, width: float) -> None:
+    """Look straight down on the plane from high enough to see every point (K, 2) [m].
+
+    Meshcat's orbit controls always look at the world origin (the passive joint), so the
+    camera goes straight above it. It lives in /Cameras/default/rotated, whose y axis is
+    our z; the small offset along our −y keeps +y of the plane pointing up on the screen.
+    """
+    half = float(np.max(np.abs(points))) * 1.12 + 2 * width
+    height = half / math.tan(math.radians(FIELD_OF_VIEW_DEG / 2))
+    camera = ("Cameras", "default", "rotated", "<object>")
+    scene.set_property(camera, "position", [0.0, height, 0.01 * height])
+    # The page paints a light gradient behind a transparent canvas (the viewer's own
+    # gradient texture renders black under software WebGL).
+    scene.set_property(("Background",), "visible", False)
+
+
+def _animation(
+    arm: ArmDrawing,
+    poses: dict[str, list[np.ndarray]],
+    frame_index: list[float],
+    fps: float,
+    target_frames: np.ndarray | None,
+    chunk_frames: list[float],
+    play: bool,
+) -> dict[str, Any]:
+    """The ``set_animation`` command: link poses, the moving target, trace visibility."""
+    import pinocchio as pin
+
+    animations: list[dict[str, Any]] = []
+    for name in arm.links:
+        positions, quaternions = [], []
+        for pose in poses[name]:
+            positions.append([float(v) for v in pose[:3, 3]])
+            quat = pin.Quaternion(pose[:3, :3])
+            quaternions.append([float(quat.x), float(quat.y), float(quat.z), float(quat.w)])
+        tracks = [
+            _track(".position", "vector3", frame_index, positions),
+            _track(".quaternion", "quaternion", frame_index, quaternions),
+        ]
+        animations.append(_clip(f"{ROOT}/robot/{name}", fps, tracks))
+    if target_frames is not None:
+        positions = [[float(a), float(b), 0.0] for a, b in target_frames]
+        track = _track(".position", "vector3", frame_index, positions)
+        animations.append(_clip(f"{ROOT}/target", fps, [track]))
+    for c, frame in enumerate(chunk_frames):
+        if c == 0:
+            continue
+        track = _track(".visible", "boolean", [0.0, frame], [False, True])
+        animations.append(_clip(f"{ROOT}/trace/chunk_{c:02d}", fps, [track]))
+    return {
+        "type": "set_animation",
+        "path": "",
+        "animations": animations,
+        "options": {"play": bool(play), "repetitions": 1},
+    }
+
+
 def build_replay_scene(
     rollout: Rollout,
     *,
@@ -249,10 +208,7 @@ def build_replay_scene(
     if len(rollout) == 0:
         raise RolloutError("the rollout has no samples: nothing to replay")
     require_meshcat()
-    import pinocchio as pin
     from meshcat import geometry as g
-    from meshcat.commands import SetObject, SetProperty, SetTransform
-    from meshcat.path import Path
 
     robot = _robot_for(rollout, robot)
     if robot.n != rollout.n:
@@ -260,189 +216,52 @@ def build_replay_scene(
             f"the rollout has {rollout.n} joints but its robot has {robot.n}; "
             "pass the robot it was recorded with"
         )
-    root = Path(tuple(p for p in ROOT.split("/") if p))
-    commands: list[dict[str, Any]] = []
+    scene = SceneCommands()
+    arm = draw_arm(scene, robot)
 
-    def set_object(path: str, geometry: Any, material: Any) -> None:
-        commands.append(SetObject(geometry, material, root.append(path)).lower())
-
-    def set_line(path: str, points_xy: np.ndarray, color: int) -> None:
-        points = np.zeros((3, points_xy.shape[0]), dtype=np.float32)
-        points[:2] = points_xy.T
-        points[2] = 0.002  # just above the grid
-        commands.append(
-            SetObject(
-                g.Line(g.PointsGeometry(points), g.LineBasicMaterial(color=color, linewidth=2)),
-                path=root.append(path),
-            ).lower()
-        )
-
-    def set_transform(path: str, matrix: np.ndarray) -> None:
-        commands.append(SetTransform(np.asarray(matrix, dtype=float), root.append(path)).lower())
-
-    # ------------------------------------------------------------ the arm, static
-    model = robot.model
-    data = model.createData()
-    link_frames = {
-        frame.name: fid
-        for fid, frame in enumerate(model.frames)
-        if frame.type == pin.FrameType.BODY
-    }
-    visuals = [v for v in parse_visuals(robot.urdf) if v.link in link_frames]
-    widths = [min(v.size[1:]) for v in visuals if v.kind == "box"]
-    scale = float(robot.reach()[1])
-    width = float(np.median(widths)) if widths else 0.04 * scale
-    if visuals:
-        counts: dict[str, int] = {}
-        for visual in visuals:
-            k = counts.get(visual.link, 0)
-            counts[visual.link] = k + 1
-            path = f"robot/{visual.link}/visual_{k}"
-            pose = visual.origin
-            if visual.kind == "box":
-                shape: Any = g.Box(list(visual.size))
-            elif visual.kind == "cylinder":
-                shape = g.Cylinder(visual.size[1], visual.size[0])
-                pose = pose @ _rot_x(math.pi / 2)  # three.js cylinders run along y, URDF's z
-            else:
-                shape = g.Sphere(visual.size[0])
-            material = g.MeshPhongMaterial(color=_rgb_int(visual.rgba), opacity=visual.rgba[3])
-            set_object(path, shape, material)
-            set_transform(path, pose)
-    else:  # a foreign URDF without visuals: grey bars from each joint to the next
-        points = robot.joint_positions(np.zeros(robot.n))
-        for i in range(robot.n):
-            length = float(np.linalg.norm(points[i + 1] - points[i]))
-            link_name = _child_link(robot, i)
-            path = f"robot/{link_name}/bar"
-            set_object(
-                path, g.Box([length, width, width]), g.MeshPhongMaterial(color=FALLBACK_LINK_RGB)
-            )
-            set_transform(path, _translation([length / 2, 0.0, 0.0]))
-    passive_link = _child_link(robot, 0)
-    ring = f"robot/{passive_link}/passive_ring"
-    set_object(
-        ring,
-        g.Cylinder(0.4 * width, 2.6 * width),
-        g.MeshPhongMaterial(color=PASSIVE_RGB, opacity=0.45),
-    )
-    set_transform(ring, _rot_x(math.pi / 2))
-    animated_links = sorted({v.link for v in visuals} | {passive_link}, key=_link_order(model))
-    if not visuals:
-        animated_links = [_child_link(robot, i) for i in range(robot.n)]
-
-    # ------------------------------------------------------------ sampling in time
+    # sampling in time: one keyframe per replay frame
     t0, t1 = float(rollout.t[0]), float(rollout.t[-1])
     duration = (t1 - t0) / speed
     frames = max(2, math.ceil(duration * fps) + 1) if t1 > t0 else 1
     times = np.linspace(t0, t1, frames)
     q = _sample(rollout, times, np.asarray(rollout.q))
-    x = np.asarray(rollout.x, dtype=float)
+    poses = arm.link_poses(q)
+    for name in arm.links:
+        scene.set_transform(f"robot/{name}", poses[name][0])
+
+    # target and trace
     x_des = np.asarray(rollout.x_des, dtype=float)
-    x_des_frames = _sample(rollout, times, x_des)
-
-    poses: dict[str, list[np.ndarray]] = {name: [] for name in animated_links}
-    reach_points = [np.zeros(2)]
-    for k in range(frames):
-        pin.framesForwardKinematics(model, data, q[k])
-        for name in animated_links:
-            poses[name].append(np.array(data.oMf[link_frames[name]].homogeneous))
-        if k % max(1, frames // 50) == 0 or k == frames - 1:
-            reach_points.extend(robot.joint_positions(q[k]))
-    for name in animated_links:
-        set_transform(f"robot/{name}", poses[name][0])
-
-    # ------------------------------------------------------------ target and trace
-    target_radius = 1.1 * width
-    set_object("target", g.Sphere(target_radius), g.MeshPhongMaterial(color=TARGET_RGB))
-    set_transform("target", _translation([*x_des[0], 0.0]))
+    scene.set_object("target", g.Sphere(1.1 * arm.width), g.MeshPhongMaterial(color=TARGET_RGB))
+    scene.set_transform("target", translation([*x_des[0], 0.0]))
     moving_target = float(np.ptp(x_des, axis=0).max()) > 1e-9
     if moving_target:
-        set_line("target_path", x_des, TARGET_RGB)
-    chunks = min(MAX_TRACE_CHUNKS, max(1, frames - 1))
-    bounds = np.linspace(t0, t1, chunks + 1)
-    chunk_starts = []
-    for c in range(chunks):
-        lo = int(np.searchsorted(rollout.t, bounds[c], side="left"))
-        hi = int(np.searchsorted(rollout.t, bounds[c + 1], side="right"))
-        segment = x[max(0, lo - 1) : max(hi, lo + 1)]
-        if segment.shape[0] < 2:
-            segment = np.vstack([segment, segment])
-        set_line(f"trace/chunk_{c:02d}", segment, TRACE_RGB)
-        chunk_starts.append(bounds[c])
+        scene.set_line("target_path", x_des, TARGET_RGB)
+    chunk_starts = _draw_trace(scene, rollout, frames)
 
-    # ------------------------------------------------------------ camera, background
-    # Meshcat's orbit controls always look at the world origin (the passive joint), so
-    # the camera goes straight above it, high enough to see every point of the run.
-    # It lives in /Cameras/default/rotated, whose y axis is our z; the small offset
-    # along our −y keeps +y of the plane pointing up on the screen.
-    reach_points.extend(x_des)
-    half = float(np.max(np.abs(np.asarray(reach_points)))) * 1.12 + 2 * width
-    height = half / math.tan(math.radians(FIELD_OF_VIEW_DEG / 2))
-    commands.append(
-        SetProperty(
-            "position",
-            [0.0, height, 0.01 * height],
-            Path(("Cameras", "default", "rotated", "<object>")),
-        ).lower()
-    )
-    # The page paints a light gradient behind a transparent canvas (the viewer's own
-    # gradient texture renders black under software WebGL).
-    commands.append(SetProperty("visible", False, Path(("Background",))).lower())
+    every = max(1, frames // 50)
+    shown = [k for k in range(frames) if k % every == 0 or k == frames - 1]
+    reach = [np.zeros(2), *(p for k in shown for p in robot.joint_positions(q[k])), *x_des]
+    _place_camera(scene, np.asarray(reach), arm.width)
 
-    # ------------------------------------------------------------ the animation
     if frames > 1:
-        animations: list[dict[str, Any]] = []
-        frame_index = [float(v) for v in (times - t0) / speed * fps]  # in [frames]
-        for name in animated_links:
-            positions, quaternions = [], []
-            for pose in poses[name]:
-                positions.append([float(v) for v in pose[:3, 3]])
-                quat = pin.Quaternion(pose[:3, :3])
-                quaternions.append([float(quat.x), float(quat.y), float(quat.z), float(quat.w)])
-            animations.append(
-                _clip(
-                    f"{ROOT}/robot/{name}",
-                    fps,
-                    [
-                        _track(".position", "vector3", frame_index, positions),
-                        _track(".quaternion", "quaternion", frame_index, quaternions),
-                    ],
-                )
+        scene.append(
+            _animation(
+                arm,
+                poses,
+                [float(v) for v in (times - t0) / speed * fps],  # in [frames]
+                fps,
+                _sample(rollout, times, x_des) if moving_target else None,
+                [(start - t0) / speed * fps for start in chunk_starts],
+                play,
             )
-        if moving_target:
-            positions = [[float(a), float(b), 0.0] for a, b in x_des_frames]
-            animations.append(
-                _clip(
-                    f"{ROOT}/target",
-                    fps,
-                    [_track(".position", "vector3", frame_index, positions)],
-                )
-            )
-        for c, start in enumerate(chunk_starts):
-            if c == 0:
-                continue
-            frame = (start - t0) / speed * fps
-            animations.append(
-                _clip(
-                    f"{ROOT}/trace/chunk_{c:02d}",
-                    fps,
-                    [_track(".visible", "boolean", [0.0, frame], [False, True])],
-                )
-            )
-        commands.append(
-            {
-                "type": "set_animation",
-                "path": "",
-                "animations": animations,
-                "options": {"play": bool(play), "repetitions": 1},
-            }
         )
     name = str(rollout.meta.get("scenario") or robot.name)
     title = f"{name}: PA^{robot.n - 1} (N = {robot.n}), {t1 - t0:.3g} s simulated"
     if speed != 1.0:
         title += f", played at {speed:g}x"
-    return ReplayScene(commands=tuple(commands), duration=duration, frames=frames, title=title)
+    return ReplayScene(
+        commands=tuple(scene.commands), duration=duration, frames=frames, title=title
+    )
 
 
 def _clip(path: str, fps: float, tracks: list[dict[str, Any]]) -> dict[str, Any]:
@@ -455,31 +274,3 @@ def _track(name: str, kind: str, frames: Sequence[float], values: Sequence[Any])
         "type": kind,
         "keys": [{"time": float(f), "value": v} for f, v in zip(frames, values, strict=True)],
     }
-
-
-def _child_link(robot: Robot, joint_index: int) -> str:
-    """Name of the URDF link that joint ``joint_index`` (0-based) moves."""
-    model = robot.model
-    jid = joint_index + 1
-    for frame in model.frames:
-        if frame.parentJoint == jid and frame.type.name == "BODY":
-            return str(frame.name)
-    raise RolloutError(f"joint {model.names[jid]!r} moves no link the viewer can draw")
-
-
-def _link_order(model: Any) -> Any:
-    index = {frame.name: fid for fid, frame in enumerate(model.frames)}
-    return lambda name: index.get(name, 0)
-
-
-def _rot_x(angle: float) -> np.ndarray:
-    c, s = math.cos(angle), math.sin(angle)
-    pose = np.eye(4)
-    pose[1:3, 1:3] = [[c, -s], [s, c]]
-    return pose
-
-
-def _translation(xyz: Sequence[float]) -> np.ndarray:
-    pose = np.eye(4)
-    pose[:3, 3] = xyz
-    return pose

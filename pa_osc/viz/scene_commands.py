@@ -1,0 +1,105 @@
+"""Meshcat viewer commands as plain mappings, and the poses they carry.
+
+:class:`SceneCommands` collects ``set_object`` / ``set_transform`` / ``set_property``
+commands under the pa_osc root path (:data:`ROOT`), lowered to the dictionaries the
+browser viewer executes (msgpack-encoded later). Needs meshcat (:func:`require_meshcat`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "INSTALL_HINT",
+    "ROOT",
+    "SceneCommands",
+    "require_meshcat",
+    "rgb_int",
+    "rot_x",
+    "translation",
+]
+
+INSTALL_HINT = "the Meshcat viewer needs meshcat: pip install 'pa_osc[viz]'"
+ROOT = "/meshcat/pa_osc"
+"""Scene path under which everything pa_osc draws lives."""
+
+
+def require_meshcat() -> Any:
+    """Import and return the ``meshcat`` package, or raise ImportError with the install hint."""
+    try:
+        import meshcat
+        import meshcat.geometry
+    except ImportError as exc:  # pragma: no cover - exercised only without the extra
+        raise ImportError(INSTALL_HINT) from exc
+    return meshcat
+
+
+def rgb_int(rgba: Sequence[float]) -> int:
+    """A colour with components in [0, 1] as the ``0xRRGGBB`` integer three.js takes."""
+    r, g, b = (round(255 * min(max(c, 0.0), 1.0)) for c in rgba[:3])
+    return (r << 16) | (g << 8) | b
+
+
+def rot_x(angle: float) -> np.ndarray:
+    """The 4×4 rotation by ``angle`` [rad] about x."""
+    c, s = math.cos(angle), math.sin(angle)
+    pose = np.eye(4)
+    pose[1:3, 1:3] = [[c, -s], [s, c]]
+    return pose
+
+
+def translation(xyz: Sequence[float]) -> np.ndarray:
+    """The 4×4 translation by ``xyz`` [m]."""
+    pose = np.eye(4)
+    pose[:3, 3] = xyz
+    return pose
+
+
+class SceneCommands:
+    """An ordered list of viewer commands under :data:`ROOT` (paths relative to it)."""
+
+    def __init__(self) -> None:
+        require_meshcat()
+        from meshcat.path import Path
+
+        self.commands: list[dict[str, Any]] = []
+        self._root = Path(tuple(p for p in ROOT.split("/") if p))
+
+    def set_object(self, path: str, geometry: Any, material: Any) -> None:
+        """Put a meshcat ``geometry`` with ``material`` at ``path``."""
+        from meshcat.commands import SetObject
+
+        self.commands.append(SetObject(geometry, material, self._root.append(path)).lower())
+
+    def set_line(self, path: str, points_xy: np.ndarray, color: int, width: float = 2) -> None:
+        """A polyline through ``points_xy`` (K, 2) [m], just above the grid."""
+        from meshcat import geometry as g
+        from meshcat.commands import SetObject
+
+        points = np.zeros((3, points_xy.shape[0]), dtype=np.float32)
+        points[:2] = points_xy.T
+        points[2] = 0.002  # just above the grid
+        line = g.Line(g.PointsGeometry(points), g.LineBasicMaterial(color=color, linewidth=width))
+        self.commands.append(SetObject(line, path=self._root.append(path)).lower())
+
+    def set_transform(self, path: str, matrix: np.ndarray) -> None:
+        """Place ``path`` at the 4×4 pose ``matrix``."""
+        from meshcat.commands import SetTransform
+
+        pose = np.asarray(matrix, dtype=float)
+        self.commands.append(SetTransform(pose, self._root.append(path)).lower())
+
+    def set_property(self, absolute_path: Sequence[str], name: str, value: Any) -> None:
+        """Set a property of a viewer object outside :data:`ROOT` (camera, background)."""
+        from meshcat.commands import SetProperty
+        from meshcat.path import Path
+
+        self.commands.append(SetProperty(name, value, Path(tuple(absolute_path))).lower())
+
+    def append(self, command: dict[str, Any]) -> None:
+        """Add an already-lowered command (e.g. ``set_animation``)."""
+        self.commands.append(command)
