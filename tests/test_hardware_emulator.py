@@ -14,6 +14,7 @@ import pytest
 from pa_osc.config.rig import RigConfig, load_rig
 from pa_osc.hardware import vesc
 from pa_osc.hardware.emulator import RigTwin
+from pa_osc.hardware.errors import RigError
 from pa_osc.simulation import Plant
 
 can = pytest.importorskip("can")
@@ -197,7 +198,7 @@ def test_silenced_node_stops_answering(config: RigConfig, buses) -> None:
     _send(host, vesc.encode_ping(24))
     twin.service_bus()
     assert not [f for f in _frames(host) if f.command == vesc.Command.PONG]
-    with pytest.raises(ValueError, match="no VESC node with CAN id 99"):
+    with pytest.raises(RigError, match="has VESC CAN ids 23, 24; give one of them"):
         twin.silence(99)
 
 

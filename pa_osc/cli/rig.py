@@ -5,20 +5,42 @@
   [--log out.npz] [--dry-run] [--emulate [--stepped]]`` — the fixed-rate loop.
 * ``pa-osc rig emulate RIG.yaml [--bus …] [--channel …]`` — the emulated rig alone,
   answering on a CAN bus as the VESCs do.
+* ``pa-osc rig recover LOG.npz.partial [--out LOG.npz]`` — the rows a crashed run had
+  flushed to its journal, as a log.
 
 Exit codes: 0 clean, 1 fault (motors stopped, log saved), 2 refused before anything was
-commanded (bad config, failed pre-flight check), 130 Ctrl-C.
+commanded (bad arguments or config, unwritable log, failed pre-flight check), 128 + the
+signal number when SIGINT (130, Ctrl-C), SIGTERM (143) or SIGHUP (129) stopped it — each
+takes the same path: zero current to every motor, the log saved with the signal in it.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from pa_osc.errors import ConfigError
+
+
+class _OneLineErrors(argparse.ArgumentParser):
+    """A parser whose usage errors are one line on stderr (exit 2), not the whole usage."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message}; see `{self.prog} --help`\n")
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a duration in seconds, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
+    return value
 
 
 def _pair(text: str) -> tuple[float, float]:
@@ -41,13 +63,19 @@ def _floats(text: str) -> tuple[float, ...]:
 
 
 def _silence(text: str) -> tuple[str | int, float]:
-    target, _, at = text.partition("@")
+    target, sep, at = text.partition("@")
+    if not sep or not (target.isdigit() or target in ("encoders", "all")):
+        raise argparse.ArgumentTypeError(
+            f"expected TARGET@T (TARGET a CAN id, 'encoders' or 'all'; T in s), got {text!r}"
+        )
     try:
         when = float(at)
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected TARGET@T (TARGET a CAN id, 'encoders' or 'all'; T in s), got {text!r}"
+            f"expected TARGET@T with T a time in seconds, got {text!r}"
         ) from None
+    if not (math.isfinite(when) and when >= 0):
+        raise argparse.ArgumentTypeError(f"the time T of {text!r} must be ≥ 0 s")
     return (int(target) if target.isdigit() else target), when
 
 
@@ -93,24 +121,32 @@ def register(subparsers: Any) -> None:
         description="Run the operational-space controller on a PA² rig: VESC motors on CAN, "
         "AS5047D encoders on SPI. See docs/hardware.md.",
     )
-    rig_sub = parser.add_subparsers(dest="rig_command", metavar="ACTION", required=True)
+    rig_sub = parser.add_subparsers(
+        dest="rig_command", metavar="ACTION", required=True, parser_class=_OneLineErrors
+    )
 
     run = rig_sub.add_parser(
         "run",
         help="stabilize the end effector at a target",
         description="Fixed-rate loop: sensors → PD law + QP (limits from the rig's envelope) → "
-        "currents. Any fault sends zero current first; the log is always saved. "
-        "Negative targets: --target=-0.1,0.2",
+        "currents. Any fault, Ctrl-C, SIGTERM or SIGHUP sends zero current first; the log is "
+        "always saved (and flushed to LOG.partial during the run). Negative targets: "
+        "--target=-0.1,0.2",
     )
     _add_bus(run)
     run.add_argument("--target", type=_pair, required=True, help="end-effector target X,Y [m]")
-    run.add_argument("--duration", type=float, default=10.0, help="run length [s] (default 10)")
+    run.add_argument("--duration", type=_seconds, default=10.0, help="run length [s] (default 10)")
     run.add_argument("--log", type=Path, help="log file (.npz; default rig-run-<time>.npz)")
     run.add_argument(
         "--dry-run", action="store_true", help="read the sensors, print what it would command"
     )
     run.add_argument(
         "--skip-check", action="store_true", help="skip the pre-flight check before running"
+    )
+    run.add_argument(
+        "--no-realtime",
+        action="store_true",
+        help="do not ask for real-time scheduling (SCHED_FIFO) and locked memory",
     )
     _add_emulation(run)
     run.add_argument(
@@ -137,10 +173,20 @@ def register(subparsers: Any) -> None:
         "Ctrl-C or --duration.",
     )
     _add_bus(emulate)
-    emulate.add_argument("--duration", type=float, help="stop after this many seconds")
+    emulate.add_argument("--duration", type=_seconds, help="stop after this many seconds")
     emulate.add_argument("--q0", type=_floats, help="initial joint angles [rad], a,b,c")
     emulate.add_argument("--no-friction", action="store_true", help="friction-free twin")
     emulate.set_defaults(func=emulate_command)
+
+    recover = rig_sub.add_parser(
+        "recover",
+        help="turn the journal of a crashed run (LOG.npz.partial) into a log",
+        description="A run flushes its rows to LOG.npz.partial while it records; after a "
+        "crash (kill -9, power loss) this writes them as a log that `pa-osc view` replays.",
+    )
+    recover.add_argument("journal", type=Path, help="the journal (LOG.npz.partial)")
+    recover.add_argument("--out", type=Path, help="the log to write (default: LOG.npz)")
+    recover.set_defaults(func=recover_command)
 
 
 def _load(args: argparse.Namespace) -> Any:
@@ -170,11 +216,28 @@ def _session(args: argparse.Namespace, config: Any) -> Any:
     )
 
 
+def _stopped(signum: int, when: str) -> int:
+    import signal
+
+    print(
+        f"pa-osc rig: stopped by {signal.Signals(signum).name} {when}; nothing was commanded",
+        file=sys.stderr,
+    )
+    return 128 + signum
+
+
 def check_command(args: argparse.Namespace) -> int:
     """``pa-osc rig check``: print one line per device; exit 0 if all answered, else 2."""
+    from pa_osc.hardware.safety import StopSignal
+    from pa_osc.hardware.signals import stop_on_signals
+
     config = _load(args)
-    with _session(args, config) as session:
-        report = session.runner.check()
+    with stop_on_signals():
+        try:
+            with _session(args, config) as session:
+                report = session.runner.check()
+        except StopSignal as stop:
+            return _stopped(stop.signum, "during the check")
     for line in report.lines:
         print(line)
     for problem in report.problems:
@@ -183,28 +246,68 @@ def check_command(args: argparse.Namespace) -> int:
     return 0 if report.ok else 2
 
 
+def _check_silence(args: argparse.Namespace, config: Any) -> None:
+    if args.emulate_silence is None:
+        return
+    if not args.emulate:
+        raise ConfigError("--emulate-silence needs --emulate (it silences the emulated rig)")
+    target, _ = args.emulate_silence
+    ids = [m.can_id for m in config.motors]
+    if isinstance(target, int) and target not in ids:
+        raise ConfigError(
+            f"--emulate-silence {target}@…: {config.source or 'the rig'} has VESC CAN ids "
+            f"{', '.join(map(str, ids))}; give one of them, 'encoders' or 'all'"
+        )
+
+
 def run_command(args: argparse.Namespace) -> int:
     """``pa-osc rig run``: check, run, report; the exit code says how it ended."""
+    from pa_osc.hardware.rig_log import check_log_path
     from pa_osc.hardware.runner import check_target
+    from pa_osc.hardware.safety import StopSignal
+    from pa_osc.hardware.signals import stop_on_signals
 
     config = _load(args)
-    if args.emulate_silence is not None and not args.emulate:
-        raise ConfigError("--emulate-silence needs --emulate")
-    if not args.duration > 0:
-        raise ConfigError(f"--duration must be > 0 [s], got {args.duration}")
+    _check_silence(args, config)
     check_target(config, args.target)  # before the bus is opened
-    log = args.log or Path(time.strftime("rig-run-%Y%m%d-%H%M%S.npz"))
+    log = check_log_path(args.log or Path(time.strftime("rig-run-%Y%m%d-%H%M%S.npz")))
+    with stop_on_signals():
+        try:
+            result = _run(args, config, log)
+        except StopSignal as stop:  # before the loop or after it: the runner has its own
+            return _stopped(stop.signum, "before the run")
+    if isinstance(result, int):
+        return result
+    print(result.timing.summary())
+    where = f"log saved to {result.log_path}" if result.log_path else "NO LOG SAVED"
+    print(f"final error {result.final_error():.4g} m (from the encoders); {where}")
+    if result.log_note:
+        print(f"WARNING: {result.log_note}", file=sys.stderr)
+    if result.zero_failures:
+        print(
+            "WARNING: zero current did not reach: " + "; ".join(result.zero_failures),
+            file=sys.stderr,
+        )
+    if result.fault is not None:
+        fault = result.fault
+        print(
+            f"pa-osc rig run: FAULT ({fault.kind}) at {fault.device}: {fault}; zero current was "
+            "sent to every motor",
+            file=sys.stderr,
+        )
+    return result.exit_code
+
+
+def _run(args: argparse.Namespace, config: Any, log: Path) -> Any:
+    """Open the session, check, run; an int is an early exit code."""
+    from pa_osc.hardware.safety import StopSignal
+
     with _session(args, config) as session:
         if not args.skip_check:
             try:
-                report = session.runner.check()
-            except KeyboardInterrupt:
-                print(
-                    "pa-osc rig run: interrupted during the pre-flight check; nothing was "
-                    "commanded",
-                    file=sys.stderr,
-                )
-                return 130
+                report = session.runner.check(realtime_priority=not args.no_realtime)
+            except StopSignal as stop:
+                return _stopped(stop.signum, "during the pre-flight check")
             if not report.ok:
                 for problem in report.problems:
                     print(f"PROBLEM: {problem}", file=sys.stderr)
@@ -224,30 +327,17 @@ def run_command(args: argparse.Namespace) -> int:
         )
         print(
             f"rig {mode} on the {where}: target ({args.target[0]:+.4f}, {args.target[1]:+.4f}) m "
-            f"for {args.duration:g} s at {config.loop_rate:g} Hz"
+            f"for {args.duration:g} s at {config.loop_rate:g} Hz",
+            flush=True,
         )
-        result = session.runner.run(
+        return session.runner.run(
             args.target,
             args.duration,
             dry_run=args.dry_run,
             log_path=log,
             meta={"emulated": bool(args.emulate)},
+            realtime_priority=not args.no_realtime,
         )
-    print(result.timing.summary())
-    print(f"final error {result.final_error():.4g} m (from the encoders); log saved to {log}")
-    if result.zero_failures:
-        print(
-            "WARNING: zero current did not reach: " + "; ".join(result.zero_failures),
-            file=sys.stderr,
-        )
-    if result.fault is not None:
-        fault = result.fault
-        print(
-            f"pa-osc rig run: FAULT ({fault.kind}) at {fault.device}: {fault}; zero current was "
-            "sent to every motor",
-            file=sys.stderr,
-        )
-    return result.exit_code
 
 
 def emulate_command(args: argparse.Namespace) -> int:
@@ -257,6 +347,8 @@ def emulate_command(args: argparse.Namespace) -> int:
     from pa_osc.hardware.clock import WallClock
     from pa_osc.hardware.emulator import RigTwin
     from pa_osc.hardware.runner import default_channel
+    from pa_osc.hardware.safety import StopSignal
+    from pa_osc.hardware.signals import stop_on_signals
     from pa_osc.hardware.transport import open_bus
 
     config = _load(args)
@@ -282,17 +374,40 @@ def emulate_command(args: argparse.Namespace) -> int:
         f"emulated rig on {interface}:{channel}: VESC ids {ids}, encoders as EMU_ENCODER "
         "frames (read them with `pa-osc rig run --remote-emulator`); Ctrl-C stops"
     )
-    twin.start(clock)
-    try:
-        end = None if args.duration is None else clock.now() + args.duration
-        while end is None or clock.now() < end:
-            clock.wait_until(min(clock.now() + 1.0, end) if end is not None else clock.now() + 1.0)
-            q = ", ".join(f"{v:+.3f}" for v in twin.q)
-            currents = ", ".join(f"{c:+.2f}" for c in twin.motor_currents())
-            print(f"t={clock.now():7.2f} s q=[{q}] rad currents=[{currents}] A")
-    except KeyboardInterrupt:
-        print("emulated rig stopped (Ctrl-C)")
-    finally:
-        twin.stop()
-        bus.shutdown()
+    with stop_on_signals():
+        twin.start(clock)
+        try:
+            end = None if args.duration is None else clock.now() + args.duration
+            while end is None or clock.now() < end:
+                clock.wait_until(
+                    min(clock.now() + 1.0, end) if end is not None else clock.now() + 1.0
+                )
+                q = ", ".join(f"{v:+.3f}" for v in twin.q)
+                currents = ", ".join(f"{c:+.2f}" for c in twin.motor_currents())
+                print(f"t={clock.now():7.2f} s q=[{q}] rad currents=[{currents}] A", flush=True)
+        except StopSignal as stop:
+            print(f"emulated rig stopped ({stop})")
+        finally:
+            twin.stop()
+            bus.shutdown()
+    return 0
+
+
+def recover_command(args: argparse.Namespace) -> int:
+    """``pa-osc rig recover``: write the rows of a journal as a log."""
+    from pa_osc.hardware.journal import read_journal
+    from pa_osc.hardware.rig_log import check_log_path
+
+    name = str(args.journal)
+    default = Path(name.removesuffix(".partial")) if name.endswith(".partial") else None
+    out = args.out or default
+    if out is None:
+        raise ConfigError(
+            f"{args.journal} does not end in .partial; say where to write: --out LOG.npz"
+        )
+    check_log_path(out, what="--out")
+    rollout = read_journal(args.journal)
+    rollout.save(out)
+    span = float(rollout.t[-1] - rollout.t[0]) if len(rollout) else 0.0
+    print(f"recovered {len(rollout)} steps ({span:.3g} s) from {args.journal} into {out}")
     return 0

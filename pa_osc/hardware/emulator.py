@@ -37,6 +37,7 @@ import numpy as np
 from pa_osc.config.rig import EmulatorSpec, MotorSpec, RigConfig
 from pa_osc.hardware import vesc
 from pa_osc.hardware.clock import Clock
+from pa_osc.hardware.errors import RigError
 from pa_osc.hardware.mapping import (
     counts_from_angle,
     erpm_from_joint_velocity,
@@ -108,7 +109,9 @@ class RigTwin:
         start = q0 if q0 is not None else (self.spec.q0 or np.zeros(config.n))
         self.q = np.array(start, dtype=float)
         if self.q.shape != (config.n,):
-            raise ValueError(f"q0 must have {config.n} joint angles, got shape {self.q.shape}")
+            raise RigError(
+                f"the twin's q0 needs {config.n} joint angles [rad], got shape {self.q.shape}"
+            )
         self.dq = np.zeros(config.n)
         self.t = float(t0)
         self.nodes = {
@@ -134,7 +137,15 @@ class RigTwin:
 
         Args:
             target: a VESC CAN id, ``"encoders"`` or ``"all"``.
+
+        Raises:
+            RigError: ``target`` is neither a CAN id of this rig nor a group name.
         """
+        if target not in ("all", "encoders") and target not in self.nodes:
+            raise RigError(
+                f"cannot silence {target!r}: the emulated rig has VESC CAN ids "
+                f"{', '.join(str(i) for i in self.nodes)}; give one of them, 'encoders' or 'all'"
+            )
         when = self.t if at is None else float(at)
         with self._lock:
             if target in ("all", "encoders"):
@@ -142,8 +153,6 @@ class RigTwin:
             for can_id, node in self.nodes.items():
                 if target == "all" or target == can_id:
                     node.silent_from = when
-            if target not in ("all", "encoders") and target not in self.nodes:
-                raise ValueError(f"no VESC node with CAN id {target}; ids are {list(self.nodes)}")
 
     # ---------------------------------------------------------------- sampling
     def _quantize(self, q: np.ndarray) -> np.ndarray:
@@ -269,6 +278,13 @@ class RigTwin:
 
         self._thread = threading.Thread(target=loop, name="pa-osc-rig-twin", daemon=True)
         self._thread.start()
+
+    def thread_ids(self) -> tuple[int, ...]:
+        """The native id of the sampling thread started by :meth:`start` (empty if none)."""
+        thread = self._thread
+        if thread is None or thread.native_id is None:
+            return ()
+        return (thread.native_id,)
 
     def stop(self) -> None:
         """Stop the thread started by :meth:`start` (bounded wait)."""

@@ -178,7 +178,10 @@ class EmulatedEncoders(EncoderSource):
     """
 
     source = "emulated"
-    hint = "the emulated rig stopped sampling its encoders"
+    hint = (
+        "the emulated rig stopped sampling its encoders, or its sampling thread was starved "
+        "(CPU load without real-time priority: run as root or with CAP_SYS_NICE)"
+    )
 
     def __init__(self, twin: Any) -> None:
         self._twin = twin

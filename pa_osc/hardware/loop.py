@@ -6,9 +6,13 @@ filtered velocities → check the envelope (the checks are
 :class:`~pa_osc.hardware.safety.SafetyMonitor`'s) → PD law (eq. 15) and torque QP with the
 envelope's torque box → currents (clipped at each motor's limit) → SET_CURRENT → log.
 
-Any exception, signal, stale sensor, envelope violation or QP failure sends zero current
-to every motor first, then records the fault (:func:`~pa_osc.hardware.safety.classify`)
-and saves the log (:mod:`pa_osc.hardware.rig_log`), on every exit path.
+Any exception, signal (SIGINT, SIGTERM, SIGHUP: :mod:`pa_osc.hardware.signals`), stale
+sensor, envelope violation or QP failure sends zero current to every motor first, then
+records the fault (:func:`~pa_osc.hardware.safety.classify`) and saves the log
+(:mod:`pa_osc.hardware.rig_log`), on every exit path. During the run the rows go to a
+journal in chunks (:mod:`pa_osc.hardware.journal`), so a crash keeps what was recorded.
+On the wall clock the loop runs under real-time scheduling where permitted
+(:mod:`pa_osc.hardware.realtime`).
 
 The loop is the same code for the real rig and the lock-step emulation: only the clock
 (:mod:`pa_osc.hardware.clock`) differs.
@@ -16,6 +20,8 @@ The loop is the same code for the real rig and the lock-step emulation: only the
 
 from __future__ import annotations
 
+import contextlib
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,11 +32,14 @@ import numpy as np
 from pa_osc.config.rig import RigConfig
 from pa_osc.hardware.clock import Clock
 from pa_osc.hardware.encoders import EncoderSource
-from pa_osc.hardware.errors import RigFault
+from pa_osc.hardware.errors import RigError, RigFault
+from pa_osc.hardware.journal import ChunkedBuffer, Journal, journal_path
 from pa_osc.hardware.mapping import CurrentCommand, TurnTracker, VelocityFilter
 from pa_osc.hardware.preflight import CheckReport, check_target, run_check
-from pa_osc.hardware.rig_log import extra_shapes, log_meta
+from pa_osc.hardware.realtime import realtime
+from pa_osc.hardware.rig_log import MAX_LOG_BYTES, bytes_per_step, extra_shapes, log_meta, save_log
 from pa_osc.hardware.safety import EXIT_OK, SafetyMonitor, classify
+from pa_osc.hardware.signals import stop_on_signals
 from pa_osc.hardware.timing import RateKeeper, TimingReport
 from pa_osc.hardware.transport import VescBus
 
@@ -48,6 +57,7 @@ class RunResult:
         timing: loop timing.
         exit_code: 0 clean, 1 fault, 128 + the signal number for a signal (130 Ctrl-C).
         zero_failures: motors the final zero-current command could not reach.
+        log_note: what went wrong saving the log (then ``log_path`` is the fallback), or "".
     """
 
     rollout: Any
@@ -56,6 +66,7 @@ class RunResult:
     timing: TimingReport
     exit_code: int
     zero_failures: tuple[str, ...] = ()
+    log_note: str = ""
 
     def final_error(self) -> float:
         """‖x_d − x‖ at the last logged step in [m] (from the encoders)."""
@@ -73,6 +84,8 @@ class RigRunner:
         truth: optional callable returning the true joint angles [rad] (emulation only),
             logged as ``extra/q_true``.
         out: where progress lines go (default ``print``).
+        helper_threads: returns the native ids of threads the loop depends on (the
+            emulated rig's sampling thread), raised with the loop to real-time priority.
     """
 
     def __init__(
@@ -84,8 +97,10 @@ class RigRunner:
         *,
         truth: Callable[[], np.ndarray] | None = None,
         out: Callable[[str], None] | None = None,
+        helper_threads: Callable[[], Sequence[int]] | None = None,
     ) -> None:
         self.config = config
+        self.helper_threads = helper_threads
         self.bus = bus
         self.encoders = encoders
         self.clock = clock
@@ -110,14 +125,19 @@ class RigRunner:
             torque_limits=self.config.torque_limits(),
         )
 
-    def check(self, timeout: float | None = None) -> CheckReport:
+    def check(self, timeout: float | None = None, *, realtime_priority: bool = True) -> CheckReport:
         """The pre-flight check (:func:`~pa_osc.hardware.preflight.run_check`).
 
         Args:
             timeout: how long to wait for the answers in [s] (default 1 s, or the
                 staleness timeout if longer).
+            realtime_priority: on the wall clock, check under the run's real-time
+                scheduling, so that a loaded machine does not make a sample look stale.
         """
-        return run_check(self.config, self.bus, self.encoders, self.clock, timeout)
+        helpers = tuple(self.helper_threads()) if self.helper_threads is not None else ()
+        wanted = realtime_priority and not self.clock.stepped
+        with realtime(helpers, enabled=wanted):
+            return run_check(self.config, self.bus, self.encoders, self.clock, timeout)
 
     def run(
         self,
@@ -129,39 +149,125 @@ class RigRunner:
         on_step: Callable[[int, float], None] | None = None,
         print_every: float = 0.2,
         meta: dict[str, Any] | None = None,
+        flush_every: float = 0.5,
+        realtime_priority: bool = True,
+        fallback_dir: str | None = None,
     ) -> RunResult:
         """Stabilize the end effector at ``target`` (x, y) [m] for ``duration`` [s].
 
         Args:
             dry_run: read the sensors and print the currents it would command; send none
                 (except the zero current at the end).
-            log_path: where to save the log (always saved when given).
+            log_path: where to save the log (always saved when given); its journal
+                (``<log_path>.partial``) holds the rows during the run.
             on_step: called as ``on_step(k, t)`` after each step (tests, monitoring).
             print_every: dry-run print interval in [s].
             meta: extra metadata for the log.
+            flush_every: run time between two journal chunks in [s].
+            realtime_priority: on the wall clock, try SCHED_FIFO and locked memory.
+            fallback_dir: folder of the fallback log if ``log_path`` cannot be written at
+                the end (default the system's temporary directory).
 
         Returns:
             A :class:`RunResult`; a fault is reported there, after zero current was sent.
-        """
-        from pa_osc.simulation import RolloutBuffer
 
+        Raises:
+            RigError: the duration is not positive and finite, the log would not fit in
+                memory, or the journal cannot be created (nothing was commanded).
+        """
         config = self.config
         n = config.n
+        if not (math.isfinite(duration) and duration > 0):
+            raise RigError(
+                f"the run's duration must be a positive number of seconds, got {duration}"
+            )
         steps = max(1, round(duration / config.period))
+        per_step = bytes_per_step(n, truth=self.truth is not None)
+        if steps * per_step > MAX_LOG_BYTES:
+            longest = MAX_LOG_BYTES // per_step * config.period
+            raise RigError(
+                f"a {duration:g} s run at {config.loop_rate:g} Hz would need "
+                f"{steps * per_step / 2**30:.1f} GiB of log in memory; run at most "
+                f"{longest:.0f} s at a time"
+            )
         controller = self.make_controller(target)
         controller.reset()
-        buffer = RolloutBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))
-        tracker = TurnTracker([j.encoder for j in config.joints])
-        velocity = VelocityFilter(n, config.velocity_filter)
-        monitor = SafetyMonitor(config, self.bus, self.encoders)
+        buffer = ChunkedBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))
+        path = Path(log_path) if log_path is not None else None
+        journal = self._open_journal(path, target, dry_run, meta, flush_every)
         keeper = RateKeeper(self.clock, config.period, steps)
+        helpers = tuple(self.helper_threads()) if self.helper_threads is not None else ()
+        wanted = realtime_priority and not self.clock.stepped
+        writer = [journal.thread_id] if journal is not None and journal.thread_id else []
+        with (
+            stop_on_signals() as scope,
+            realtime(helpers, writer, enabled=wanted) as status,
+        ):
+            try:
+                fault, exit_code, zero_failures = self._loop(
+                    controller, buffer, keeper, journal, scope, target, duration, dry_run,
+                    on_step, print_every,
+                )  # fmt: skip
+            except BaseException as exc:  # not an Exception: the motors are stopped, save
+                self._finish(buffer, target, dry_run, None, path, meta, (), None, journal)
+                raise exc
+            scheduling = "" if self.clock.stepped else status.describe()
+            timing = keeper.report(buffer.size, scheduling)
+            rollout, saved, note = self._finish(
+                buffer, target, dry_run, fault, path, meta, zero_failures, timing, journal,
+                fallback_dir,
+            )  # fmt: skip
+        return RunResult(rollout, saved, fault, timing, exit_code, zero_failures, note)
+
+    def _open_journal(
+        self,
+        path: Path | None,
+        target: Sequence[float],
+        dry_run: bool,
+        meta: dict[str, Any] | None,
+        flush_every: float,
+    ) -> Journal | None:
+        """The run's journal next to ``path`` (None without a log path)."""
+        if path is None:
+            return None
+        where = journal_path(path)
+        start = log_meta(self.config, target, dry_run=dry_run, fault=None, meta=meta)
+        rows = max(1, round(flush_every / self.config.period))
+        try:
+            return Journal(where, start, rows)
+        except OSError as exc:
+            raise RigError(
+                f"cannot write the log's journal {where} ({exc.strerror or exc}); choose a "
+                "writable folder for --log"
+            ) from exc
+
+    def _loop(
+        self,
+        controller: Any,
+        buffer: ChunkedBuffer,
+        keeper: RateKeeper,
+        journal: Journal | None,
+        scope: Any,
+        target: Sequence[float],
+        duration: float,
+        dry_run: bool,
+        on_step: Callable[[int, float], None] | None,
+        print_every: float,
+    ) -> tuple[RigFault | None, int, tuple[str, ...]]:
+        """The periods until the end or a fault; the motors are stopped when it returns.
+
+        Returns:
+            The fault (or None), the exit code and the motors zero current missed.
+        """
+        config = self.config
+        tracker = TurnTracker([j.encoder for j in config.joints])
+        velocity = VelocityFilter(config.n, config.velocity_filter)
+        monitor = SafetyMonitor(config, self.bus, self.encoders)
         stage, t, next_print = "start", 0.0, 0.0
-        fault: RigFault | None = None
-        exit_code = EXIT_OK
         self.bus.poll()
         t0 = keeper.start()
         try:
-            for k in range(steps):
+            for k in range(keeper.lateness.shape[0]):
                 stage = "waiting for the period"
                 now = keeper.wait(k)
                 t = now - t0
@@ -188,6 +294,8 @@ class RigRunner:
                     self.bus.send_currents(currents)
                 stage = "logging"
                 buffer.append(**self._row(t, q, dq, step, reading, ages, currents, dry_run, keeper))
+                if journal is not None:
+                    journal.offer(buffer)
                 if dry_run and t >= next_print - 1e-12:
                     next_print += print_every
                     self.out(self._dry_run_line(t, q, step, currents))
@@ -196,18 +304,22 @@ class RigRunner:
                     on_step(k, t)
                 keeper.done(k)
         except BaseException as exc:  # every exit path stops the motors
-            zero_failures = tuple(self.bus.zero_all())  # first: stop the motors
+            scope.deferring += 1  # first (no call before it): later signals wait
+            zero_failures = self._stop_motors()
             fault, exit_code = classify(exc, stage, t)
             if not isinstance(exc, (Exception, KeyboardInterrupt)):
-                self._finish(buffer, target, dry_run, fault, log_path, meta, zero_failures)
                 raise
-        else:
-            zero_failures = tuple(self.bus.zero_all())
-        timing = keeper.report(buffer.size)
-        rollout, path = self._finish(
-            buffer, target, dry_run, fault, log_path, meta, zero_failures, timing
-        )
-        return RunResult(rollout, path, fault, timing, exit_code, zero_failures)
+            return fault, exit_code, zero_failures
+        scope.deferring += 1
+        return None, EXIT_OK, self._stop_motors()
+
+    def _stop_motors(self) -> tuple[str, ...]:
+        """Zero current to every motor; return the ones it could not reach."""
+        while True:
+            try:
+                return tuple(self.bus.zero_all())
+            except KeyboardInterrupt:  # a signal outside any scope: stop the motors anyway
+                continue
 
     def _row(
         self,
@@ -262,16 +374,21 @@ class RigRunner:
 
     def _finish(
         self,
-        buffer: Any,
+        buffer: ChunkedBuffer,
         target: Sequence[float],
         dry_run: bool,
         fault: RigFault | None,
-        log_path: str | Path | None,
+        path: Path | None,
         meta: dict[str, Any] | None,
         zero_failures: tuple[str, ...],
-        timing: TimingReport | None = None,
-    ) -> tuple[Any, Path | None]:
-        """Freeze the log with its metadata and save it when a path is given."""
+        timing: TimingReport | None,
+        journal: Journal | None,
+        fallback_dir: str | None = None,
+    ) -> tuple[Any, Path | None, str]:
+        """Freeze the log with its metadata and save it (or a fallback) when a path is given.
+
+        The journal is removed once the log is saved, and kept when no save succeeded.
+        """
         info = log_meta(
             self.config,
             target,
@@ -282,7 +399,12 @@ class RigRunner:
             meta=meta,
         )
         rollout = buffer.freeze(info)
-        path = Path(log_path) if log_path is not None else None
+        saved, note = (None, "")
         if path is not None:
-            rollout.save(path)
-        return rollout, path
+            saved, note = save_log(rollout, path, fallback_dir=fallback_dir)
+        if journal is not None:
+            with contextlib.suppress(OSError):
+                journal.close(remove=saved is not None)
+            if saved is None:
+                note += f"; the rows flushed during the run are in {journal.path}"
+        return rollout, saved, note

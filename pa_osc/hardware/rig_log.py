@@ -6,18 +6,37 @@ Channels as a simulation's, plus ``extra/counts`` (raw encoder counts),
 (:func:`log_meta`) holds what a replay needs (``source: "rig"``, the URDF text,
 ``ee_frame``) and what the run was: target, gains, the fault that stopped it with its
 evidence, the motors the final zero current could not reach, and the loop's timing.
+
+:func:`check_log_path` refuses a log path that cannot be written before anything is
+opened; :func:`save_log` saves at the end and, if that still fails (disk full, the
+directory gone), saves to a fallback file in the temporary directory instead.
 """
 
 from __future__ import annotations
 
+import math
+import os
+import tempfile
+import time
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 from pa_osc.config.rig import RigConfig
-from pa_osc.hardware.errors import RigFault
+from pa_osc.hardware.errors import RigError, RigFault
 from pa_osc.hardware.timing import TimingReport
 
-__all__ = ["extra_shapes", "log_meta"]
+__all__ = [
+    "MAX_LOG_BYTES",
+    "bytes_per_step",
+    "check_log_path",
+    "extra_shapes",
+    "log_meta",
+    "save_log",
+]
+
+MAX_LOG_BYTES = 2**30
+"""The most memory a run's log may take (1 GiB: over 2 h of a PA² rig at 500 Hz)."""
 
 
 def extra_shapes(n: int, *, truth: bool) -> dict[str, tuple[int, ...]]:
@@ -37,6 +56,86 @@ def extra_shapes(n: int, *, truth: bool) -> dict[str, tuple[int, ...]]:
     if truth:
         shapes["q_true"] = (n,)
     return shapes
+
+
+def bytes_per_step(n: int, *, truth: bool) -> int:
+    """Memory one logged step takes for an N-joint arm, in bytes."""
+    floats = 1 + n + n + (n - 1) + n + 2 + 2 + 1 + 1 + 1 + 1  # the channels; ints below
+    floats += sum(math.prod(shape) for shape in extra_shapes(n, truth=truth).values())
+    return 8 * floats + 2 * 4 + (n - 1)
+
+
+def _probe(directory: Path) -> str | None:
+    """Why no file can be created in ``directory`` (tried for real), or None."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".pa-osc-probe-", dir=directory)
+    except OSError as exc:
+        return exc.strerror or str(exc)
+    os.close(fd)
+    os.unlink(name)
+    return None
+
+
+def check_log_path(path: str | os.PathLike[str], *, what: str = "--log") -> Path:
+    """Refuse a log path that cannot be written, before anything is opened.
+
+    The path must not be a directory, and the nearest existing folder above it must be a
+    directory in which a file can be created (tried, so a read-only file system or a
+    missing permission shows here and not after the run).
+
+    Args:
+        path: the log file (``.npz``).
+        what: how the caller names the path in the message.
+
+    Raises:
+        RigError: naming the path, the cause and the fix.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise RigError(
+            f"{what} {path} is a directory; give a file name, e.g. {path / 'rig-run.npz'}"
+        )
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise RigError(f"{what} {path}: {parent} is a file, not a folder; choose another path")
+    why = _probe(parent)
+    if why is not None:
+        raise RigError(
+            f"{what} {path}: cannot create files in {parent} ({why}); choose a writable folder"
+        )
+    return path
+
+
+def save_log(
+    rollout: Any, path: Path, *, fallback_dir: str | None = None
+) -> tuple[Path | None, str]:
+    """Save the log to ``path``, or, if that fails, to a fallback file.
+
+    Args:
+        rollout: the log.
+        path: where it should go.
+        fallback_dir: the fallback's folder (default the system's temporary directory).
+
+    Returns:
+        ``(where it was saved or None, a note saying what went wrong, or "")``.
+    """
+    try:
+        return rollout.save(path), ""
+    except OSError as exc:
+        first = exc.strerror or str(exc)
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    folder = Path(fallback_dir or tempfile.gettempdir())
+    fallback = folder / f"pa-osc-rig-{stamp}-{os.getpid()}.npz"
+    try:
+        saved = rollout.save(fallback)
+    except OSError as exc:
+        return None, (
+            f"the log could not be saved to {path} ({first}) nor to {fallback} "
+            f"({exc.strerror or exc})"
+        )
+    return saved, f"the log could not be saved to {path} ({first}); saved it to {saved} instead"
 
 
 def log_meta(

@@ -148,7 +148,15 @@ def _open_emulated(
         twin.start(wall)
     bus = VescBus(host_raw, config.motors, clock)
     encoders = EmulatedEncoders(twin)
-    runner = RigRunner(config, bus, encoders, clock, truth=lambda: twin.q.copy(), out=out)
+    runner = RigRunner(
+        config,
+        bus,
+        encoders,
+        clock,
+        truth=lambda: twin.q.copy(),
+        out=out,
+        helper_threads=twin.thread_ids,
+    )
     return RigSession(config, runner, clock, bus, encoders, twin, twin_raw, channel)
 
 
