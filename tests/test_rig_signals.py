@@ -134,3 +134,35 @@ def test_a_signal_stops_the_motors_saves_the_log_and_exits_128_plus_n(
     assert saved.meta["fault"]["evidence"]["signum"] == signum
     assert not Path(f"{log}.partial").exists()  # the journal goes once the log is saved
     assert f"log saved to {log}" in out
+
+
+def test_the_first_signal_raises_later_ones_wait_and_the_handlers_come_back() -> None:
+    from pa_osc.hardware.safety import StopSignal, classify
+    from pa_osc.hardware.signals import stop_on_signals
+
+    before = signal.getsignal(signal.SIGTERM)
+    with stop_on_signals() as scope:
+        assert scope.installed
+        with pytest.raises(StopSignal) as caught:
+            signal.raise_signal(signal.SIGTERM)
+        assert caught.value.signum == signal.SIGTERM
+        signal.raise_signal(signal.SIGHUP)  # the run is already stopping: recorded only
+        assert scope.received == [signal.SIGTERM, signal.SIGHUP]
+        assert scope.raised == signal.SIGTERM
+    assert signal.getsignal(signal.SIGTERM) is before
+    fault, code = classify(caught.value, "waiting for the period", 1.5)
+    assert code == 143 and fault.kind == "signal" and fault.t == 1.5
+    assert fault.evidence == {
+        "signal": "SIGTERM",
+        "signum": 15,
+        "stage": "waiting for the period",
+    }
+
+
+def test_a_signal_while_stopping_is_recorded_not_raised() -> None:
+    from pa_osc.hardware.signals import stop_on_signals
+
+    with stop_on_signals() as scope:
+        scope.deferring += 1  # what the loop does first when it stops
+        signal.raise_signal(signal.SIGINT)
+        assert scope.received == [signal.SIGINT] and scope.raised is None

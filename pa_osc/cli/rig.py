@@ -262,14 +262,15 @@ def _check_silence(args: argparse.Namespace, config: Any) -> None:
 
 def run_command(args: argparse.Namespace) -> int:
     """``pa-osc rig run``: check, run, report; the exit code says how it ended."""
+    from pa_osc.hardware.preflight import check_duration, check_target
     from pa_osc.hardware.rig_log import check_log_path
-    from pa_osc.hardware.runner import check_target
     from pa_osc.hardware.safety import StopSignal
     from pa_osc.hardware.signals import stop_on_signals
 
     config = _load(args)
     _check_silence(args, config)
     check_target(config, args.target)  # before the bus is opened
+    check_duration(config, args.duration)
     log = check_log_path(args.log or Path(time.strftime("rig-run-%Y%m%d-%H%M%S.npz")))
     with stop_on_signals():
         try:

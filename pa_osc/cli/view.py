@@ -19,7 +19,12 @@ def register(subparsers: Any) -> None:
         "self-contained HTML replay (--html PATH). The server binds 127.0.0.1 unless "
         "--host says otherwise.",
     )
-    parser.add_argument("run", type=Path, metavar="RUN.npz", help="the rollout file")
+    parser.add_argument(
+        "run",
+        type=Path,
+        metavar="RUN.npz",
+        help="the rollout file (or the journal LOG.npz.partial of a rig run that crashed)",
+    )
     add_viz_arguments(parser)
     parser.set_defaults(func=run)
 
@@ -29,7 +34,12 @@ def run(args: argparse.Namespace) -> int:
     from pa_osc.cli.viz_args import run_viz_from_args
     from pa_osc.simulation.rollout import Rollout
 
-    rollout = Rollout.load(args.run)
+    if args.run.suffix == ".partial":  # the journal of a rig run that did not end
+        from pa_osc.hardware.journal import read_journal
+
+        rollout = read_journal(args.run)
+    else:
+        rollout = Rollout.load(args.run)
     if not args.html and not args.viz:
         args.viz = True
     source = rollout.meta.get("source", "run")

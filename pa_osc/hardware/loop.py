@@ -21,7 +21,6 @@ The loop is the same code for the real rig and the lock-step emulation: only the
 from __future__ import annotations
 
 import contextlib
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -35,9 +34,9 @@ from pa_osc.hardware.encoders import EncoderSource
 from pa_osc.hardware.errors import RigError, RigFault
 from pa_osc.hardware.journal import ChunkedBuffer, Journal, journal_path
 from pa_osc.hardware.mapping import CurrentCommand, TurnTracker, VelocityFilter
-from pa_osc.hardware.preflight import CheckReport, check_target, run_check
+from pa_osc.hardware.preflight import CheckReport, check_duration, check_target, run_check
 from pa_osc.hardware.realtime import realtime
-from pa_osc.hardware.rig_log import MAX_LOG_BYTES, bytes_per_step, extra_shapes, log_meta, save_log
+from pa_osc.hardware.rig_log import extra_shapes, log_meta, save_log
 from pa_osc.hardware.safety import EXIT_OK, SafetyMonitor, classify
 from pa_osc.hardware.signals import stop_on_signals
 from pa_osc.hardware.timing import RateKeeper, TimingReport
@@ -177,19 +176,7 @@ class RigRunner:
         """
         config = self.config
         n = config.n
-        if not (math.isfinite(duration) and duration > 0):
-            raise RigError(
-                f"the run's duration must be a positive number of seconds, got {duration}"
-            )
-        steps = max(1, round(duration / config.period))
-        per_step = bytes_per_step(n, truth=self.truth is not None)
-        if steps * per_step > MAX_LOG_BYTES:
-            longest = MAX_LOG_BYTES // per_step * config.period
-            raise RigError(
-                f"a {duration:g} s run at {config.loop_rate:g} Hz would need "
-                f"{steps * per_step / 2**30:.1f} GiB of log in memory; run at most "
-                f"{longest:.0f} s at a time"
-            )
+        steps = check_duration(config, duration, truth=self.truth is not None)
         controller = self.make_controller(target)
         controller.reset()
         buffer = ChunkedBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))

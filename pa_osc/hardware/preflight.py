@@ -1,7 +1,8 @@
 """The pre-flight check: is the target reachable, does every device answer?
 
-* :func:`check_target` refuses a target outside the arm's workspace annulus before
-  anything is opened.
+* :func:`check_target` refuses a target outside the arm's workspace annulus, and
+  :func:`check_duration` a run length that is not a positive number or whose log would
+  not fit in memory, before anything is opened.
 * :func:`run_check` reads every encoder and pings every motor (PING → PONG, plus a STATUS
   frame, so a VESC with status broadcasting disabled is caught before the run), and checks
   that every joint starts inside the envelope. Nothing is commanded.
@@ -9,6 +10,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -18,10 +20,11 @@ from pa_osc.config.rig import RigConfig
 from pa_osc.errors import PaOscError
 from pa_osc.hardware.clock import Clock
 from pa_osc.hardware.encoders import EncoderSource
+from pa_osc.hardware.errors import RigError
 from pa_osc.hardware.mapping import TurnTracker
 from pa_osc.hardware.transport import VescBus
 
-__all__ = ["CheckReport", "check_target", "run_check"]
+__all__ = ["CheckReport", "check_duration", "check_target", "run_check"]
 
 
 @dataclass(frozen=True)
@@ -51,6 +54,35 @@ def check_target(config: RigConfig, target: Sequence[float]) -> None:
     from pa_osc.core.tasks import SetPoint, check_reachable
 
     check_reachable(SetPoint(np.asarray(target, dtype=float)), config.robot.reach(), 0.0)
+
+
+def check_duration(config: RigConfig, duration: float, *, truth: bool = True) -> int:
+    """Refuse a run length that is not positive and finite, or whose log would not fit.
+
+    Args:
+        duration: the run length in [s].
+        truth: the emulated rig's true angles are logged too.
+
+    Returns:
+        The number of control steps.
+
+    Raises:
+        RigError: naming the duration and the longest run that fits.
+    """
+    from pa_osc.hardware.rig_log import MAX_LOG_BYTES, bytes_per_step
+
+    if not (math.isfinite(duration) and duration > 0):
+        raise RigError(f"the run's duration must be a positive number of seconds, got {duration}")
+    steps = max(1, round(duration / config.period))
+    per_step = bytes_per_step(config.n, truth=truth)
+    if steps * per_step > MAX_LOG_BYTES:
+        longest = MAX_LOG_BYTES // per_step * config.period
+        raise RigError(
+            f"a {duration:g} s run at {config.loop_rate:g} Hz would need "
+            f"{steps * per_step / 2**30:.1f} GiB of log in memory; run at most "
+            f"{longest:.0f} s at a time"
+        )
+    return steps
 
 
 def _wait_for_answers(

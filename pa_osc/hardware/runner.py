@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from pa_osc.hardware.errors import FaultKind, RigFault
 from pa_osc.hardware.loop import RigRunner, RunResult
-from pa_osc.hardware.preflight import CheckReport, check_target, run_check
+from pa_osc.hardware.preflight import CheckReport, check_duration, check_target, run_check
 from pa_osc.hardware.safety import (
     EXIT_FAULT,
     EXIT_INTERRUPT,
@@ -47,6 +47,7 @@ __all__ = [
     "SafetyMonitor",
     "StopSignal",
     "TimingReport",
+    "check_duration",
     "check_target",
     "classify",
     "default_channel",

@@ -1,0 +1,53 @@
+"""Real-time scheduling for the loop: obtained where permitted, reported, and undone."""
+
+from __future__ import annotations
+
+import gc
+import os
+import sys
+import threading
+
+import pytest
+
+from pa_osc.hardware.realtime import SWITCH_INTERVAL, realtime
+
+pytestmark = pytest.mark.skipif(not hasattr(os, "sched_getscheduler"), reason="Linux only")
+
+
+def test_realtime_reports_what_it_got_and_undoes_it() -> None:
+    policy = os.sched_getscheduler(0)
+    interval = sys.getswitchinterval()
+    done = threading.Event()
+    helper = threading.Thread(target=done.wait, daemon=True)
+    helper.start()
+    try:
+        assert helper.native_id is not None
+        with realtime([helper.native_id]) as status:
+            inside = os.sched_getscheduler(0)
+            helper_inside = os.sched_getscheduler(helper.native_id)
+            assert sys.getswitchinterval() == pytest.approx(SWITCH_INTERVAL)
+            assert not gc.isenabled()
+        # the status says what the kernel actually did
+        assert (status.policy == "SCHED_FIFO") == (inside == os.SCHED_FIFO)
+        if status.policy == "SCHED_FIFO":
+            assert helper_inside == os.SCHED_FIFO and status.threads == 1
+            assert status.describe().startswith(f"SCHED_FIFO {status.priority}")
+        else:
+            assert status.notes and "SCHED_FIFO" in status.notes[0]
+            assert status.describe().startswith("normal scheduling")
+        assert ("memory locked" in status.describe()) == status.memory_locked
+    finally:
+        done.set()
+        helper.join(timeout=5)
+    assert os.sched_getscheduler(0) == policy
+    assert sys.getswitchinterval() == pytest.approx(interval)
+    assert gc.isenabled()
+
+
+def test_realtime_off_changes_nothing() -> None:
+    policy = os.sched_getscheduler(0)
+    with realtime(enabled=False) as status:
+        assert os.sched_getscheduler(0) == policy
+        assert gc.isenabled()
+    assert status.policy == "normal" and not status.memory_locked
+    assert "not asked" in status.describe()
