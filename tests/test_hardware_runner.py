@@ -325,3 +325,33 @@ def test_an_overrun_skips_to_the_next_period_instead_of_bursting(session) -> Non
     gaps = np.diff(t)
     assert np.allclose(np.delete(gaps, 10), period)
     assert result.timing.jitter_max == pytest.approx(0.0, abs=1e-12)
+
+
+class _StarvedClock(_ScriptedClock):
+    """At one deadline the process "was not scheduled": time jumps, the twin stays behind."""
+
+    def __init__(self, twin: Any, at: float, gap: float) -> None:
+        super().__init__(twin)
+        self.at, self.gap = at, gap
+
+    def wait_until(self, t: float) -> None:
+        if self.at is not None and t >= self.at:
+            self.at = None
+            self.t = t + self.gap  # woke late; the twin's thread did not run meanwhile
+            return
+        super().wait_until(t)
+
+
+def test_a_stale_sample_after_a_late_wake_up_names_the_missed_deadline(session) -> None:
+    rig, recorder = session
+    clock = _StarvedClock(rig.twin, at=0.04, gap=0.03)
+    runner = RigRunner(
+        rig.config, VescBus(rig.bus.bus, rig.config.motors, clock), rig.encoders, clock
+    )
+    result = runner.run(TARGET, 0.2)
+    assert result.fault is not None and result.fault.kind == "stale"
+    text = str(result.fault)
+    assert "the loop itself was late: step 20 (due at t = 0.040 s) started 30.0 ms late" in text
+    assert result.fault.evidence["step"] == 20
+    assert result.fault.evidence["late_by"] == pytest.approx(0.03)
+    _assert_zero_is_last(recorder.set_currents(), (23, 24))

@@ -195,9 +195,9 @@ class RigRunner:
                     controller, buffer, keeper, journal, scope, target, duration, dry_run,
                     on_step, print_every,
                 )  # fmt: skip
-            except BaseException as exc:  # not an Exception: the motors are stopped, save
+            except BaseException:  # SystemExit and the like: the motors are stopped, save
                 self._finish(buffer, target, dry_run, None, path, meta, (), None, journal)
-                raise exc
+                raise
             scheduling = "" if self.clock.stepped else status.describe()
             timing = keeper.report(buffer.size, scheduling)
             rollout, saved, note = self._finish(
