@@ -17,100 +17,21 @@ takes the same path: zero current to every motor, the log saved with the signal 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import time
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
+from pa_osc.cli.rig_args import (
+    OneLineErrors,
+    add_bus,
+    add_emulation,
+    floats,
+    pair,
+    seconds,
+    silence,
+)
 from pa_osc.errors import ConfigError
-
-
-class _OneLineErrors(argparse.ArgumentParser):
-    """A parser whose usage errors are one line on stderr (exit 2), not the whole usage."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message}; see `{self.prog} --help`\n")
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a duration in seconds, got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be a positive number of seconds, got {text!r}")
-    return value
-
-
-def _pair(text: str) -> tuple[float, float]:
-    try:
-        values = [float(v) for v in text.split(",")]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y in metres, got {text!r}") from None
-    if len(values) != 2:
-        raise argparse.ArgumentTypeError(f"expected two numbers X,Y, got {text!r}")
-    return values[0], values[1]
-
-
-def _floats(text: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected comma-separated numbers, got {text!r}"
-        ) from None
-
-
-def _silence(text: str) -> tuple[str | int, float]:
-    target, sep, at = text.partition("@")
-    if not sep or not (target.isdigit() or target in ("encoders", "all")):
-        raise argparse.ArgumentTypeError(
-            f"expected TARGET@T (TARGET a CAN id, 'encoders' or 'all'; T in s), got {text!r}"
-        )
-    try:
-        when = float(at)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"expected TARGET@T with T a time in seconds, got {text!r}"
-        ) from None
-    if not (math.isfinite(when) and when >= 0):
-        raise argparse.ArgumentTypeError(f"the time T of {text!r} must be ≥ 0 s")
-    return (int(target) if target.isdigit() else target), when
-
-
-def _add_bus(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("config", type=Path, help="rig config YAML (configs/rigs/*.yaml)")
-    parser.add_argument(
-        "--bus",
-        choices=["socketcan", "virtual", "udp_multicast"],
-        help="python-can interface (default: the config's; 'virtual' with --emulate)",
-    )
-    parser.add_argument("--channel", help="bus channel (default: the config's, e.g. can0)")
-
-
-def _add_emulation(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "--emulate", action="store_true", help="run against the emulated rig in this process"
-    )
-    parser.add_argument(
-        "--stepped",
-        action="store_true",
-        help="with --emulate: lock-step the twin with the loop (deterministic, faster than "
-        "real time)",
-    )
-    parser.add_argument(
-        "--q0", type=_floats, help="with --emulate: the twin's initial joint angles [rad], a,b,c"
-    )
-    parser.add_argument(
-        "--no-friction", action="store_true", help="with --emulate: friction-free twin"
-    )
-    parser.add_argument(
-        "--remote-emulator",
-        action="store_true",
-        help="the emulated rig runs in another process (`pa-osc rig emulate`) on this bus: "
-        "read its encoders from the bus instead of SPI",
-    )
 
 
 def register(subparsers: Any) -> None:
@@ -122,7 +43,7 @@ def register(subparsers: Any) -> None:
         "AS5047D encoders on SPI. See docs/hardware.md.",
     )
     rig_sub = parser.add_subparsers(
-        dest="rig_command", metavar="ACTION", required=True, parser_class=_OneLineErrors
+        dest="rig_command", metavar="ACTION", required=True, parser_class=OneLineErrors
     )
 
     run = rig_sub.add_parser(
@@ -133,9 +54,9 @@ def register(subparsers: Any) -> None:
         "always saved (and flushed to LOG.partial during the run). Negative targets: "
         "--target=-0.1,0.2",
     )
-    _add_bus(run)
-    run.add_argument("--target", type=_pair, required=True, help="end-effector target X,Y [m]")
-    run.add_argument("--duration", type=_seconds, default=10.0, help="run length [s] (default 10)")
+    add_bus(run)
+    run.add_argument("--target", type=pair, required=True, help="end-effector target X,Y [m]")
+    run.add_argument("--duration", type=seconds, default=10.0, help="run length [s] (default 10)")
     run.add_argument("--log", type=Path, help="log file (.npz; default rig-run-<time>.npz)")
     run.add_argument(
         "--dry-run", action="store_true", help="read the sensors, print what it would command"
@@ -148,10 +69,10 @@ def register(subparsers: Any) -> None:
         action="store_true",
         help="do not ask for real-time scheduling (SCHED_FIFO) and locked memory",
     )
-    _add_emulation(run)
+    add_emulation(run)
     run.add_argument(
         "--emulate-silence",
-        type=_silence,
+        type=silence,
         metavar="TARGET@T",
         help="fault injection: the twin's TARGET (CAN id, 'encoders' or 'all') stops answering "
         "at T seconds",
@@ -161,8 +82,8 @@ def register(subparsers: Any) -> None:
     check = rig_sub.add_parser(
         "check", help="pre-flight: read every encoder, ping every motor", description=None
     )
-    _add_bus(check)
-    _add_emulation(check)
+    add_bus(check)
+    add_emulation(check)
     check.set_defaults(func=check_command)
 
     emulate = rig_sub.add_parser(
@@ -172,9 +93,9 @@ def register(subparsers: Any) -> None:
         "on a CAN bus, e.g. --bus socketcan --channel vcan0 or --bus udp_multicast, until "
         "Ctrl-C or --duration.",
     )
-    _add_bus(emulate)
-    emulate.add_argument("--duration", type=_seconds, help="stop after this many seconds")
-    emulate.add_argument("--q0", type=_floats, help="initial joint angles [rad], a,b,c")
+    add_bus(emulate)
+    emulate.add_argument("--duration", type=seconds, help="stop after this many seconds")
+    emulate.add_argument("--q0", type=floats, help="initial joint angles [rad], a,b,c")
     emulate.add_argument("--no-friction", action="store_true", help="friction-free twin")
     emulate.set_defaults(func=emulate_command)
 
@@ -272,10 +193,10 @@ def run_command(args: argparse.Namespace) -> int:
     check_target(config, args.target)  # before the bus is opened
     check_duration(config, args.duration)
     log = check_log_path(args.log or Path(time.strftime("rig-run-%Y%m%d-%H%M%S.npz")))
-    with stop_on_signals():
+    with stop_on_signals() as scope:
         try:
-            result = _run(args, config, log)
-        except StopSignal as stop:  # before the loop or after it: the runner has its own
+            result = _run(args, config, log, scope)
+        except StopSignal as stop:  # before the loop: the runner handles its own
             return _stopped(stop.signum, "before the run")
     if isinstance(result, int):
         return result
@@ -299,8 +220,12 @@ def run_command(args: argparse.Namespace) -> int:
     return result.exit_code
 
 
-def _run(args: argparse.Namespace, config: Any, log: Path) -> Any:
-    """Open the session, check, run; an int is an early exit code."""
+def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
+    """Open the session, check, run; an int is an early exit code.
+
+    Once the run has returned, later signals are only recorded (``scope``): the motors are
+    stopped and the log saved, what is left is closing the bus and the report.
+    """
     from pa_osc.hardware.safety import StopSignal
 
     with _session(args, config) as session:
@@ -331,7 +256,7 @@ def _run(args: argparse.Namespace, config: Any, log: Path) -> Any:
             f"for {args.duration:g} s at {config.loop_rate:g} Hz",
             flush=True,
         )
-        return session.runner.run(
+        result = session.runner.run(
             args.target,
             args.duration,
             dry_run=args.dry_run,
@@ -339,6 +264,8 @@ def _run(args: argparse.Namespace, config: Any, log: Path) -> Any:
             meta={"emulated": bool(args.emulate)},
             realtime_priority=not args.no_realtime,
         )
+        scope.deferring += 1
+    return result
 
 
 def emulate_command(args: argparse.Namespace) -> int:

@@ -36,7 +36,7 @@ from pa_osc.hardware.journal import ChunkedBuffer, Journal, journal_path
 from pa_osc.hardware.mapping import CurrentCommand, TurnTracker, VelocityFilter
 from pa_osc.hardware.preflight import CheckReport, check_duration, check_target, run_check
 from pa_osc.hardware.realtime import realtime
-from pa_osc.hardware.rig_log import extra_shapes, log_meta, save_log
+from pa_osc.hardware.rig_log import extra_shapes, log_meta, log_row, save_log
 from pa_osc.hardware.safety import EXIT_OK, SafetyMonitor, classify
 from pa_osc.hardware.signals import stop_on_signals
 from pa_osc.hardware.timing import RateKeeper, TimingReport
@@ -280,7 +280,12 @@ class RigRunner:
                     stage = "sending SET_CURRENT"
                     self.bus.send_currents(currents)
                 stage = "logging"
-                buffer.append(**self._row(t, q, dq, step, reading, ages, currents, dry_run, keeper))
+                states = [self.bus.state[m.can_id] for m in config.motors]
+                row = log_row(t, q, dq, step, reading.counts, ages, currents, states, dry_run)
+                row["step_time"] = keeper.elapsed()
+                if self.truth is not None:
+                    row["q_true"] = self.truth()
+                buffer.append(**row)
                 if journal is not None:
                     journal.offer(buffer)
                 if dry_run and t >= next_print - 1e-12:
@@ -307,45 +312,6 @@ class RigRunner:
                 return tuple(self.bus.zero_all())
             except KeyboardInterrupt:  # a signal outside any scope: stop the motors anyway
                 continue
-
-    def _row(
-        self,
-        t: float,
-        q: np.ndarray,
-        dq: np.ndarray,
-        step: Any,
-        reading: Any,
-        ages: np.ndarray,
-        currents: np.ndarray,
-        dry_run: bool,
-        keeper: RateKeeper,
-    ) -> dict[str, Any]:
-        """One log row: the controller's step, the raw readings and the bus state."""
-        states = [self.bus.state[m.can_id] for m in self.config.motors]
-        row: dict[str, Any] = {
-            "t": t,
-            "q": q,
-            "dq": dq,
-            "u": step.u,
-            "tau_osc": step.tau_osc,
-            "x": step.x,
-            "x_des": step.x_des,
-            "err": step.err,
-            "p1": step.p1,
-            "sigma_min": step.sigma_min,
-            "qp_iters": step.qp.iterations,
-            "qp_status": step.qp.status_code,
-            "saturated": step.qp.saturated,
-            "step_time": keeper.elapsed(),
-            "counts": reading.counts,
-            "current_cmd": currents if not dry_run else np.zeros(self.config.n - 1),
-            "current_meas": [s.status.current if s.status else np.nan for s in states],
-            "erpm": [s.status.erpm if s.status else np.nan for s in states],
-            "encoder_age": float(np.max(ages)),
-        }
-        if self.truth is not None:
-            row["q_true"] = self.truth()
-        return row
 
     def _dry_run_line(self, t: float, q: np.ndarray, step: Any, currents: np.ndarray) -> str:
         """What a dry run prints: the state and the currents it would command."""

@@ -22,6 +22,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from pa_osc.config.rig import RigConfig
 from pa_osc.hardware.errors import RigError, RigFault
 from pa_osc.hardware.timing import TimingReport
@@ -32,6 +34,7 @@ __all__ = [
     "check_log_path",
     "extra_shapes",
     "log_meta",
+    "log_row",
     "save_log",
 ]
 
@@ -56,6 +59,49 @@ def extra_shapes(n: int, *, truth: bool) -> dict[str, tuple[int, ...]]:
     if truth:
         shapes["q_true"] = (n,)
     return shapes
+
+
+def log_row(
+    t: float,
+    q: Any,
+    dq: Any,
+    step: Any,
+    counts: Any,
+    ages: Any,
+    currents: Any,
+    states: Sequence[Any],
+    dry_run: bool,
+) -> dict[str, Any]:
+    """One log row (``step_time`` and ``q_true`` are the caller's to add).
+
+    Args:
+        t: run time [s]; ``q`` [rad], ``dq`` [rad/s] the joint state the loop used.
+        step: the controller's :class:`~pa_osc.core.controller.ControlStep`.
+        counts: raw encoder counts; ``ages`` the sample ages [s].
+        currents: the motor currents [A] computed (not sent in a dry run).
+        states: each motor's :class:`~pa_osc.hardware.transport.MotorState`.
+        dry_run: nothing was sent, so the commanded currents are logged as zero.
+    """
+    return {
+        "t": t,
+        "q": q,
+        "dq": dq,
+        "u": step.u,
+        "tau_osc": step.tau_osc,
+        "x": step.x,
+        "x_des": step.x_des,
+        "err": step.err,
+        "p1": step.p1,
+        "sigma_min": step.sigma_min,
+        "qp_iters": step.qp.iterations,
+        "qp_status": step.qp.status_code,
+        "saturated": step.qp.saturated,
+        "counts": counts,
+        "current_cmd": np.zeros(len(currents)) if dry_run else currents,
+        "current_meas": [s.status.current if s.status else np.nan for s in states],
+        "erpm": [s.status.erpm if s.status else np.nan for s in states],
+        "encoder_age": float(np.max(ages)),
+    }
 
 
 def bytes_per_step(n: int, *, truth: bool) -> int:
