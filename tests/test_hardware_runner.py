@@ -344,7 +344,8 @@ class _StarvedClock(_ScriptedClock):
 
 def test_a_stale_sample_after_a_late_wake_up_names_the_missed_deadline(session) -> None:
     rig, recorder = session
-    clock = _StarvedClock(rig.twin, at=0.04, gap=0.03)
+    # a wall-clock run starts one period after the clock's zero (the twin catches up)
+    clock = _StarvedClock(rig.twin, at=0.04 + rig.config.period, gap=0.03)
     runner = RigRunner(
         rig.config, VescBus(rig.bus.bus, rig.config.motors, clock), rig.encoders, clock
     )

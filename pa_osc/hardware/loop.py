@@ -251,6 +251,8 @@ class RigRunner:
         velocity = VelocityFilter(config.n, config.velocity_filter)
         monitor = SafetyMonitor(config, self.bus, self.encoders)
         stage, t, next_print = "start", 0.0, 0.0
+        if not self.clock.stepped:  # entering real time paused the GC for a collection:
+            self.clock.wait_until(self.clock.now() + config.period)  # let the twin catch up
         self.bus.poll()
         t0 = keeper.start()
         try:
