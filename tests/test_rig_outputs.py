@@ -212,3 +212,10 @@ def test_a_killed_run_keeps_its_flushed_rows(tmp_path: Path, capsys) -> None:
     assert main(["rig", "recover", str(journal_path(log))]) == 0
     assert len(Rollout.load(log)) == len(recovered)
     assert "recovered" in capsys.readouterr().out
+
+
+def test_a_journal_without_rows_says_so(tmp_path: Path) -> None:
+    partial = tmp_path / "early.npz.partial"
+    Journal(partial, {"source": "rig"}, flush_rows=10).close(remove=False)
+    with pytest.raises(RolloutError, match="holds no rows yet"):
+        read_journal(partial)
