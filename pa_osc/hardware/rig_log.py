@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from pa_osc.config.rig import RigConfig
+from pa_osc.errors import OutputError
 from pa_osc.hardware.errors import RigError, RigFault
 from pa_osc.hardware.timing import TimingReport
 
@@ -169,19 +170,26 @@ def save_log(
     """
     try:
         return rollout.save(path), ""
-    except OSError as exc:
-        first = exc.strerror or str(exc)
+    except (OSError, OutputError) as exc:
+        first = _reason(exc)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     folder = Path(fallback_dir or tempfile.gettempdir())
     fallback = folder / f"pa-osc-rig-{stamp}-{os.getpid()}.npz"
     try:
         saved = rollout.save(fallback)
-    except OSError as exc:
+    except (OSError, OutputError) as exc:
         return None, (
-            f"the log could not be saved to {path} ({first}) nor to {fallback} "
-            f"({exc.strerror or exc})"
+            f"the log could not be saved to {path} ({first}) nor to {fallback} ({_reason(exc)})"
         )
     return saved, f"the log could not be saved to {path} ({first}); saved it to {saved} instead"
+
+
+def _reason(exc: BaseException) -> str:
+    """The operating system's word for a failed write (``Rollout.save`` wraps it)."""
+    cause = exc.__cause__ if isinstance(exc, OutputError) else exc
+    if isinstance(cause, OSError) and cause.strerror:
+        return cause.strerror
+    return str(exc)
 
 
 def log_meta(
