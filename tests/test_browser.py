@@ -157,3 +157,46 @@ def test_live_viewer_from_loopback_draws_the_robot(
         assert chromium.errors == []
         chromium.navigate("about:blank")  # drop the websocket before the server stops
     assert not server.running
+
+
+def target_green_mask(image: np.ndarray) -> np.ndarray:
+    """Pixels of the target colour (0x1FA33A, unlit): strongly green, little red or blue."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    return (g > 120) & (g - r > 70) & (g - b > 50)
+
+
+PROJECT_TARGET = """(function () {
+  var object = viewer.scene_tree.find(['meshcat', 'pa_osc', 'target']).object;
+  object.updateMatrixWorld(true);
+  var v = object.position.clone().setFromMatrixPosition(object.matrixWorld);
+  v.project(viewer.camera);
+  var canvas = viewer.renderer.domElement;
+  return [(v.x + 1) / 2 * canvas.clientWidth, (1 - v.y) / 2 * canvas.clientHeight];
+})()"""
+
+
+def test_the_target_is_drawn_on_top_of_the_trace_and_the_arm(
+    chromium: Browser, repo_root: Path, tmp_path: Path
+) -> None:
+    """At the end of a run that converged the tip, the trace and the target coincide:
+    the green target must still show, around its projected position."""
+    scenario = Scenario.from_yaml(repo_root / "configs/scenarios/pa2_stabilization.yaml")
+    converged = simulate(scenario.with_overrides(duration=8.0))
+    assert converged.final_error() < 0.01  # the tip sits on the target
+    page = write_replay_html(converged, tmp_path / "replay.html")
+    chromium.errors.clear()
+    chromium.navigate(page.resolve().as_uri())
+    assert chromium.poll(lambda: chromium.evaluate("viewer.animator.actions.length") > 0)
+    end = float(converged.t[-1])
+    chromium.evaluate(f"viewer.animator.pause(); viewer.animator.seek({end}); 0")
+    wait_until_drawn(chromium)
+    image = pixels(chromium.screenshot())
+    keep(chromium.screenshot(), "replay_target.png", tmp_path)
+    x, y = chromium.evaluate(PROJECT_TARGET)
+    assert 0 <= x < image.shape[1] and 0 <= y < image.shape[0], (x, y)
+    rows, cols = np.ogrid[: image.shape[0], : image.shape[1]]
+    near = (rows - y) ** 2 + (cols - x) ** 2 <= 15**2
+    green = target_green_mask(image)
+    assert int((green & near).sum()) > 60, "the target is hidden around its position"
+    assert int((green & ~near).sum()) < int((green & near).sum()), "green is elsewhere"
+    assert chromium.errors == []

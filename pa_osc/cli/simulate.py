@@ -20,7 +20,9 @@ def register(subparsers: Any) -> None:
         help="scenario YAML, or the name of a shipped one (e.g. pa2_stabilization)",
     )
     parser.add_argument("--out", type=Path, help="save the rollout here (.npz)")
-    parser.add_argument("--plot", type=Path, help="write the paper-style figure here (.png)")
+    parser.add_argument(
+        "--plot", type=Path, help="write the paper-style figure here (.png, .svg or .pdf)"
+    )
     parser.add_argument("--duration", type=float, help="override the duration [s]")
     parser.add_argument("--mode", choices=["paper", "exact"], help="override the QP mode")
     parser.add_argument(
@@ -36,9 +38,66 @@ def _add_viz_arguments(parser: argparse.ArgumentParser) -> None:
     add_viz_arguments(parser)
 
 
+MEMORY_LIMIT = 4 * 2**30
+"""Largest rollout [bytes] simulate allocates without asking (also capped by free memory)."""
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
+
+
+def rollout_bytes(steps: int, n: int) -> int:
+    """Memory of a rollout of ``steps`` rows for N = ``n`` joints [bytes].
+
+    Every channel of :data:`pa_osc.simulation.rollout.CHANNELS` counted at 8 bytes a
+    column: t, q, q̇, u, τ_osc, x, x_d, ‖e‖, p1, σ_min, QP iterations and status,
+    saturation, step time.
+    """
+    columns = 1 + n + n + (n - 1) + n + 2 + 2 + 1 + 1 + 1 + 1 + 1 + (n - 1) + 1
+    return int(steps) * columns * 8
+
+
+def _memory_limit() -> int:
+    import os
+
+    try:
+        free = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, OSError, ValueError):
+        return MEMORY_LIMIT
+    return min(MEMORY_LIMIT, int(free) // 2) if free > 0 else MEMORY_LIMIT
+
+
+def _size(count: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if count < 1024 or unit == "PiB":
+            return f"{count:.3g} {unit}"
+        count /= 1024
+    return f"{count:.3g} PiB"  # pragma: no cover
+
+
+def check_memory(scenario: Any) -> None:
+    """Refuse a scenario whose rollout would not fit in memory, before allocating it.
+
+    Raises:
+        ConfigError: with the estimate, the limit and the longest duration that fits.
+    """
+    from pa_osc.errors import ConfigError
+
+    need = rollout_bytes(scenario.steps + 1, scenario.robot.n)
+    limit = _memory_limit()
+    if need > limit:
+        per_second = rollout_bytes(1, scenario.robot.n) / scenario.dt
+        longest = limit / per_second
+        raise ConfigError(
+            f"duration {scenario.duration:g} s at dt = {scenario.dt:g} s is "
+            f"{scenario.steps + 1:.3g} steps, a {_size(need)} rollout (over the "
+            f"{_size(limit)} this machine allows); give --duration {longest:.3g} or less, "
+            "or a larger dt"
+        )
+
+
 def summary_lines(rollout: Any) -> list[str]:
     """The printed summary of a rollout."""
     import numpy as np
+
+    from pa_osc.simulation.diagnosis import reported_error
 
     limits = rollout.meta.get("torque_limits") or [[], []]
     u_max = rollout.max_abs_u()
@@ -47,12 +106,14 @@ def summary_lines(rollout: Any) -> list[str]:
     )
     saturated = 100.0 * float(np.mean(np.any(rollout.saturated, axis=1)))
     steady = rollout.max_error_over_last(min(5.0, float(rollout.t[-1]) / 4))
+    at = reported_error(rollout, 10.0)
+    when = f"at the end ({at.time:.3g} s)" if at.at_end else f"at {at.time:g} s"
     return [
         f"scenario {rollout.meta.get('scenario')}: {len(rollout) - 1} steps of "
         f"{rollout.meta.get('dt')} s, law {rollout.meta.get('law')}, "
         f"QP {rollout.meta.get('qp_mode')} "
         f"(r = {rollout.meta.get('r')})",
-        f"  error: start {rollout.err[0]:.3e} m, at 10 s {rollout.error_at(10.0):.3e} m, "
+        f"  error: start {rollout.err[0]:.3e} m, {when} {at.error:.3e} m, "
         f"final {rollout.final_error():.3e} m, steady (max over last quarter ≤ 5 s) {steady:.3e} m",
         f"  max |u| / limit [N·m]: {torques}; saturated {saturated:.1f}% of steps",
         f"  max |p1| drift: {rollout.max_abs_p1():.2e} kg·m²/s;  "
@@ -63,15 +124,67 @@ def summary_lines(rollout: Any) -> list[str]:
     ]
 
 
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse --out, --plot and --html paths that cannot be written, before any work."""
+    from pa_osc.config.outputs import check_output
+
+    if args.out is not None:
+        check_output(args.out, what="--out rollout", suffixes=(".npz",))
+    if args.plot is not None:
+        check_output(args.plot, what="--plot figure", suffixes=FIGURE_SUFFIXES)
+    if getattr(args, "html", None):
+        check_output(args.html, what="--html replay", suffixes=(".html",))
+
+
+def _counting_plant(robot: Any) -> Any:
+    """The default plant, counting its steps: the time of a failed control step is known."""
+    import numpy as np
+
+    from pa_osc.simulation.plant import Plant
+
+    class CountingPlant(Plant):
+        steps = 0
+
+        def step(
+            self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, dt: float, substeps: int = 1
+        ) -> tuple[np.ndarray, np.ndarray]:
+            self.steps += 1
+            return super().step(q, dq, u, dt, substeps)
+
+    return CountingPlant(robot)
+
+
+def _failed(exc: BaseException, when: float | None) -> int:
+    """The one line of a simulation that raised; exit status 1."""
+    import sys
+
+    when = getattr(exc, "t", when)
+    at = f" at t = {float(when):.4g} s" if isinstance(when, (int, float)) else ""
+    print(
+        f"pa-osc simulate: error: the run failed{at}: {type(exc).__name__}: {exc}",
+        file=sys.stderr,
+    )
+    return 1
+
+
 def run_simulate(args: argparse.Namespace) -> int:
-    """Load, simulate, summarize, save, plot, replay."""
+    """Check the outputs, load, simulate, summarize, save, plot, replay.
+
+    Exit status 0, 1 when the run failed (the partial rollout is still saved with
+    ``--out``), 2 for bad input (raised as a PaOscError, printed by :func:`pa_osc.cli.main`).
+    """
     import sys
     import warnings
 
+    import numpy as np
+
     from pa_osc.config.reference import resolve
     from pa_osc.config.scenario import Scenario
+    from pa_osc.errors import PaOscError
+    from pa_osc.simulation.diagnosis import divergence, failure
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
+    check_outputs(args)
     scenario = Scenario.from_yaml(resolve(args.scenario, "scenarios"))
     overrides: dict[str, Any] = {}
     if args.duration is not None:
@@ -80,28 +193,62 @@ def run_simulate(args: argparse.Namespace) -> int:
         overrides["mode"] = args.mode
     if overrides:
         scenario = scenario.with_overrides(**overrides)
+    check_memory(scenario)
+    if getattr(args, "html", None) or getattr(args, "viz", False):
+        from pa_osc.cli.viz_args import check_frames
+
+        check_frames(scenario.duration, scenario.robot.n, args)
     progress = not args.no_progress and sys.stderr.isatty()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SingularityWarning)
-        rollout = simulate(scenario, progress=progress)
-    for line in summary_lines(rollout):
-        print(line)
+        plant = _counting_plant(scenario.robot)
+        try:
+            rollout = simulate(scenario, plant=plant, progress=progress)
+        except (PaOscError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            return _failed(exc, plant.steps * scenario.dt)
+    failed = failure(rollout)
+    good = rollout.first_nonfinite()
+    shown = rollout.head(good) if good else rollout
+    if len(shown):
+        for line in summary_lines(shown):
+            print(line)
     for warning in caught:
         if issubclass(warning.category, SingularityWarning):
             print(f"  warning: {warning.message}")
+    diverged = divergence(rollout)
+    if diverged:
+        print(f"  warning: {diverged}")
     if args.out is not None:
-        rollout.save(args.out)
-        print(f"wrote {args.out}")
+        _save(rollout, args.out)
+    if failed:
+        print(f"pa-osc simulate: error: {failed}", file=sys.stderr)
+        return 1
     if args.plot is not None:
-        from pa_osc.viz.plots import plot_rollout
-
-        plot_rollout(rollout, args.plot)
-        print(f"wrote {args.plot}")
+        _plot(rollout, args.plot)
     if hasattr(args, "viz"):
         from pa_osc.cli.viz_args import run_viz_from_args
 
-        run_viz_from_args(rollout, args)
+        return run_viz_from_args(rollout, args)
     return 0
+
+
+def _save(rollout: Any, path: Path) -> None:
+    written = rollout.save_with_fallback(path)
+    if written.fell_back:
+        print(f"could not write {path} ({written.error}); the rollout is in {written.path}")
+    else:
+        print(f"wrote {written.path}")
+
+
+def _plot(rollout: Any, path: Path) -> None:
+    from pa_osc.config.outputs import write_with_fallback
+    from pa_osc.viz.plots import figure_bytes, plot_rollout
+
+    written = write_with_fallback(path, figure_bytes(plot_rollout(rollout), path.suffix))
+    if written.fell_back:
+        print(f"could not write {path} ({written.error}); the figure is in {written.path}")
+    else:
+        print(f"wrote {written.path}")
 
 
 def __getattr__(name: str) -> object:

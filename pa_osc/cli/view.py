@@ -30,16 +30,45 @@ def register(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Load the rollout, then write the HTML and/or serve it (serving when neither is asked)."""
+    """Load the rollout, then write the HTML and/or serve it (serving when neither is asked).
+
+    A rollout whose states turn NaN or infinite is replayed up to its last finite row,
+    with a warning naming the first bad time.
+
+    Raises:
+        RolloutError: the file is not a rollout, or has no finite sample to replay.
+        OutputError: ``--html`` cannot be written (checked before loading).
+    """
+    import sys
+
     from pa_osc.cli.viz_args import run_viz_from_args
+    from pa_osc.errors import RolloutError
     from pa_osc.simulation.rollout import Rollout
 
+    if args.html:
+        from pa_osc.config.outputs import check_output
+
+        check_output(args.html, what="--html replay", suffixes=(".html",))
     if args.run.suffix == ".partial":  # the journal of a rig run that did not end
         from pa_osc.hardware.journal import read_journal
 
         rollout = read_journal(args.run)
     else:
         rollout = Rollout.load(args.run)
+    bad = rollout.first_nonfinite()
+    if bad == 0 or len(rollout) == 0:
+        raise RolloutError(
+            f"{args.run}: no finite sample to replay (the state is NaN or infinite from "
+            "the first row); run the case again, with a smaller dt or lower gains"
+        )
+    if bad is not None:
+        print(
+            f"pa-osc view: warning: the state is NaN or infinite from t = "
+            f"{float(rollout.t[bad]):.4g} s (row {bad} of {len(rollout)}); replaying "
+            f"up to t = {float(rollout.t[bad - 1]):.4g} s",
+            file=sys.stderr,
+        )
+        rollout = rollout.head(bad)
     if not args.html and not args.viz:
         args.viz = True
     source = rollout.meta.get("source", "run")

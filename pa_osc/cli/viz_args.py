@@ -11,7 +11,7 @@ import argparse
 import sys
 from typing import Any
 
-__all__ = ["add_viz_arguments", "run_viz_from_args"]
+__all__ = ["add_viz_arguments", "check_frames", "run_viz_from_args"]
 
 _LOOPBACK = ("127.0.0.1", "::1", "localhost")
 
@@ -23,6 +23,18 @@ def _positive(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from exc
     if not value > 0:
         raise argparse.ArgumentTypeError(f"must be > 0, got {value:g}")
+    return value
+
+
+def _fps(text: str) -> float:
+    from pa_osc.viz.budget import MAX_FPS
+
+    value = _positive(text)
+    if value > MAX_FPS:
+        raise argparse.ArgumentTypeError(
+            f"at most {MAX_FPS:g} keyframes per second, got {value:g}; give --fps {MAX_FPS:g} "
+            "or less (30 is smooth)"
+        )
     return value
 
 
@@ -67,7 +79,11 @@ def add_viz_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParse
         help="playback speed relative to simulated time (default 1)",
     )
     group.add_argument(
-        "--fps", type=_positive, default=30.0, help="replay keyframes per second (default 30)"
+        "--fps",
+        type=_fps,
+        default=30.0,
+        help="replay keyframes per second (default 30, at most 240; lowered, with a note, "
+        "so a replay has at most 20000 frames and 64 MB)",
     )
     group.add_argument(
         "--viz-seconds",
@@ -82,6 +98,24 @@ def add_viz_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParse
     return parser
 
 
+def check_frames(seconds: float, n: int, args: argparse.Namespace) -> float:
+    """The replay rate for ``seconds`` of run [s] of an N = ``n`` arm, known up front.
+
+    ``--fps`` lowered so the replay stays within :data:`pa_osc.viz.budget.MAX_FRAMES`
+    frames and :data:`pa_osc.viz.budget.MAX_HTML_BYTES`, with a note on stderr saying
+    so (once: the lowered rate is stored back in ``args.fps``). Returns the rate [1/s].
+    """
+    from pa_osc.viz.budget import fit_fps
+
+    fps = float(getattr(args, "fps", 30.0) or 30.0)
+    speed = float(getattr(args, "speed", 1.0) or 1.0)
+    budget = fit_fps(seconds, fps, n, speed)
+    if budget.note:
+        print(f"note: {budget.note}", file=sys.stderr)
+        args.fps = budget.fps
+    return budget.fps
+
+
 def run_viz_from_args(rollout: Any, args: argparse.Namespace) -> int:
     """Act on the flags of :func:`add_viz_arguments` for ``rollout``; return an exit code.
 
@@ -93,8 +127,6 @@ def run_viz_from_args(rollout: Any, args: argparse.Namespace) -> int:
         rollout: the :class:`pa_osc.simulation.Rollout` to replay.
         args: the parsed flags.
     """
-    speed = float(getattr(args, "speed", 1.0) or 1.0)
-    fps = float(getattr(args, "fps", 30.0) or 30.0)
     html_path = getattr(args, "html", None)
     seconds = getattr(args, "viz_seconds", None)
     want_server = bool(getattr(args, "viz", False)) or seconds is not None
@@ -102,12 +134,19 @@ def run_viz_from_args(rollout: Any, args: argparse.Namespace) -> int:
         return 0
     from pa_osc.viz import build_replay_scene
 
+    speed = float(getattr(args, "speed", 1.0) or 1.0)
+    span = float(rollout.t[-1] - rollout.t[0]) if len(rollout) else 0.0
+    fps = check_frames(span, rollout.n, args)
     scene = build_replay_scene(rollout, fps=fps, speed=speed)
     if html_path:
-        from pa_osc.viz import write_replay_html
+        from pa_osc.config.outputs import write_with_fallback
+        from pa_osc.viz.html_export import replay_html
 
-        written = write_replay_html(scene, html_path)
-        print(f"wrote {written} (open it in any browser; works offline)")
+        written = write_with_fallback(html_path, replay_html(scene).encode("utf-8"))
+        if written.fell_back:
+            print(f"could not write {html_path} ({written.error}); the replay is in {written.path}")
+        else:
+            print(f"wrote {written.path} (open it in any browser; works offline)")
     if want_server:
         from pa_osc.viz import serve_replay
 

@@ -281,15 +281,27 @@ class Robot(RobotModel):
                 ``<limit effort>`` is 0.
             ee_frame: end-effector frame; by default ``ee`` if present, else the
                 last frame of the chain.
+
+        Raises:
+            ModelError: the path or text is empty, a folder, unreadable, or not a
+                valid PA arm URDF; the message names the cause and the fix.
         """
         text = str(path_or_xml)
+        if not text.strip():
+            raise ModelError("empty path or text: give a URDF file or its XML")
         if text.lstrip().startswith("<"):
             return cls(text, passive_joint=passive_joint, ee_frame=ee_frame)
         path = Path(text)
+        if path.is_dir():
+            raise ModelError(f"{path}: is a folder; give a URDF file or its XML")
         try:
             urdf = path.read_text()
         except OSError as exc:
             raise ModelError(
                 f"{path}: cannot read the URDF ({exc.strerror}); check the path"
+            ) from exc
+        except UnicodeDecodeError as exc:
+            raise ModelError(
+                f"{path}: not a text file ({exc.reason}); give a URDF file or its XML"
             ) from exc
         return cls(urdf, passive_joint=passive_joint, ee_frame=ee_frame, source=str(path))

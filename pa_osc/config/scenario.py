@@ -5,7 +5,7 @@ expressions, or given in degrees under ``q0_deg``)::
 
     name: pa2_stabilization
     description: free text
-    robot: ../robots/pa2_y_cw.yaml     # relative to this file
+    robot: ../robots/pa2_y_cw.yaml     # relative to this file; a .urdf works too
     q0: [1.6, 0.9, 0.5]                # [rad]  (or q0_deg: [...])
     law: pd                            # pd (eq. 15) | id (eq. 20)
     gains: {kp: 50, kd: 50}            # number, pair (diagonal) or 2×2
@@ -183,6 +183,15 @@ class Scenario:
             raise FieldError(
                 "dt", f"dt = {self.dt} s exceeds duration = {self.duration} s; shorten dt"
             )
+        periods = self.duration / self.dt
+        if abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
+            whole = max(1, round(periods))
+            raise FieldError(
+                "dt",
+                f"dt = {self.dt} s does not divide duration = {self.duration} s "
+                f"({periods:.6g} periods); give dt = {self.duration / whole:.6g} s "
+                f"({whole} periods) or duration = {whole * self.dt:.6g} s",
+            )
         object.__setattr__(self, "substeps", integer(self.substeps, "substeps", 1, 10**6))
         limits = self.robot.torque_limits if self.torque_limits is None else self.torque_limits
         if not isinstance(limits, (tuple, list)) or len(limits) != 2:
@@ -277,7 +286,10 @@ class Scenario:
         robot_path = Path(str(data["robot"]))
         if not robot_path.is_absolute() and base_dir is not None:
             robot_path = base_dir / robot_path
-        robot = Robot.from_config(robot_path)  # its errors name the robot file
+        if robot_path.suffix.lower() == ".urdf":  # a URDF: its passive joint has effort 0
+            robot = Robot.from_urdf(robot_path)
+        else:
+            robot = Robot.from_config(robot_path)  # its errors name the robot file
         with located(source):
             if ("q0" in data) == ("q0_deg" in data):
                 raise ConfigError("give exactly one of 'q0' [rad] or 'q0_deg' [deg]")

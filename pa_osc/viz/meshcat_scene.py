@@ -10,7 +10,8 @@ What is drawn, under ``/meshcat/pa_osc``:
 * ``robot/…``: the arm from its URDF visuals and the passive ring
   (:mod:`pa_osc.viz.arm_drawing`);
 * ``target``: a green sphere at ``x_des``, animated when the reference moves, and
-  ``target_path``, the desired path as a green line, for tracking runs;
+  ``target_path``, the desired path as a green line, for tracking runs; both are drawn
+  on top of everything (depth test off, a later render order);
 * ``trace/chunk_<k>``: the end-effector path as an orange line that grows as the
   replay plays (each chunk turns visible at its start time).
 
@@ -31,6 +32,7 @@ import numpy as np
 
 from pa_osc.errors import ConfigError, RolloutError
 from pa_osc.viz.arm_drawing import ArmDrawing, draw_arm
+from pa_osc.viz.budget import MAX_FRAMES, fit_fps, replay_frames
 from pa_osc.viz.scene_commands import (
     INSTALL_HINT,
     ROOT,
@@ -56,6 +58,8 @@ __all__ = [
 
 TARGET_RGB = 0x1FA33A
 TRACE_RGB = 0xF08C1E
+TARGET_SIZE = 1.6
+"""Radius of the target sphere in link widths."""
 MAX_TRACE_CHUNKS = 60
 FIELD_OF_VIEW_DEG = 75.0  # the Meshcat viewer's default perspective camera
 
@@ -222,7 +226,13 @@ def build_replay_scene(
     # sampling in time: one keyframe per replay frame
     t0, t1 = float(rollout.t[0]), float(rollout.t[-1])
     duration = (t1 - t0) / speed
-    frames = max(2, math.ceil(duration * fps) + 1) if t1 > t0 else 1
+    frames = replay_frames(t1 - t0, fps, speed)
+    if frames > MAX_FRAMES:
+        best = fit_fps(t1 - t0, fps, robot.n, speed)
+        raise ConfigError(
+            f"replay fps {fps:g} over {t1 - t0:g} s at speed {speed:g} makes {frames} "
+            f"frames, more than {MAX_FRAMES}; give fps = {best.fps:.3g} or less"
+        )
     times = np.linspace(t0, t1, frames)
     q = _sample(rollout, times, np.asarray(rollout.q))
     poses = arm.link_poses(q)
@@ -231,12 +241,19 @@ def build_replay_scene(
 
     # target and trace
     x_des = np.asarray(rollout.x_des, dtype=float)
-    scene.set_object("target", g.Sphere(1.1 * arm.width), g.MeshPhongMaterial(color=TARGET_RGB))
+    chunk_starts = _draw_trace(scene, rollout, frames)
+    # drawn after the trace and over everything (the grid, the trace, the arm): the target
+    # sits where the end-effector converges, so it would otherwise vanish under them
+    scene.set_object(
+        "target",
+        g.Sphere(TARGET_SIZE * arm.width),
+        g.MeshBasicMaterial(color=TARGET_RGB),
+        on_top=True,
+    )
     scene.set_transform("target", translation([*x_des[0], 0.0]))
     moving_target = float(np.ptp(x_des, axis=0).max()) > 1e-9
     if moving_target:
-        scene.set_line("target_path", x_des, TARGET_RGB)
-    chunk_starts = _draw_trace(scene, rollout, frames)
+        scene.set_line("target_path", x_des, TARGET_RGB, width=3, on_top=True)
 
     every = max(1, frames // 50)
     shown = [k for k in range(frames) if k % every == 0 or k == frames - 1]

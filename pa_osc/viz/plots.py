@@ -9,7 +9,7 @@ import numpy as np
 
 from pa_osc.simulation.rollout import Rollout
 
-__all__ = ["LEGEND_MAX", "plot_rollout"]
+__all__ = ["LEGEND_MAX", "figure_bytes", "plot_rollout"]
 
 LEGEND_MAX = 8
 """Up to this many joints the angle and torque panels name every curve in a legend; beyond,
@@ -120,13 +120,18 @@ def _joint_colours(n: int) -> list[Any]:
     return [cmap(j / max(n - 1, 1)) for j in range(n)]
 
 
-def _save_figure(fig: Any, path: str | os.PathLike[str]) -> None:
+def figure_bytes(fig: Any, suffix: str = "png") -> bytes:
+    """The figure ``fig`` rendered as a PNG, SVG or PDF file's bytes (by ``suffix``)."""
     import io
+
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=suffix.lstrip(".").lower() or "png", dpi=110)
+    return buffer.getvalue()
+
+
+def _save_figure(fig: Any, path: str | os.PathLike[str]) -> None:
     from pathlib import Path
 
     from pa_osc.config.io import atomic_write_bytes
 
-    suffix = Path(path).suffix.lstrip(".").lower() or "png"
-    buffer = io.BytesIO()
-    fig.savefig(buffer, format=suffix, dpi=110)
-    atomic_write_bytes(path, buffer.getvalue())
+    atomic_write_bytes(path, figure_bytes(fig, Path(path).suffix))

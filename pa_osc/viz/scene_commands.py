@@ -15,8 +15,10 @@ import numpy as np
 
 __all__ = [
     "INSTALL_HINT",
+    "ON_TOP_ORDER",
     "ROOT",
     "SceneCommands",
+    "draw_on_top",
     "require_meshcat",
     "rgb_int",
     "rot_x",
@@ -69,22 +71,38 @@ class SceneCommands:
         self.commands: list[dict[str, Any]] = []
         self._root = Path(tuple(p for p in ROOT.split("/") if p))
 
-    def set_object(self, path: str, geometry: Any, material: Any) -> None:
-        """Put a meshcat ``geometry`` with ``material`` at ``path``."""
+    def set_object(self, path: str, geometry: Any, material: Any, *, on_top: bool = False) -> None:
+        """Put a meshcat ``geometry`` with ``material`` at ``path``.
+
+        ``on_top`` draws it over everything else (see :func:`draw_on_top`).
+        """
         from meshcat.commands import SetObject
 
-        self.commands.append(SetObject(geometry, material, self._root.append(path)).lower())
+        command = SetObject(geometry, material, self._root.append(path)).lower()
+        self.commands.append(draw_on_top(command) if on_top else command)
 
-    def set_line(self, path: str, points_xy: np.ndarray, color: int, width: float = 2) -> None:
-        """A polyline through ``points_xy`` (K, 2) [m], just above the grid."""
+    def set_line(
+        self,
+        path: str,
+        points_xy: np.ndarray,
+        color: int,
+        width: float = 2,
+        *,
+        on_top: bool = False,
+    ) -> None:
+        """A polyline through ``points_xy`` (K, 2) [m], just above the grid.
+
+        ``on_top`` draws it over everything else (see :func:`draw_on_top`).
+        """
         from meshcat import geometry as g
         from meshcat.commands import SetObject
 
         points = np.zeros((3, points_xy.shape[0]), dtype=np.float32)
         points[:2] = points_xy.T
-        points[2] = 0.002  # just above the grid
+        points[2] = 0.004 if on_top else 0.002  # just above the grid
         line = g.Line(g.PointsGeometry(points), g.LineBasicMaterial(color=color, linewidth=width))
-        self.commands.append(SetObject(line, path=self._root.append(path)).lower())
+        command = SetObject(line, path=self._root.append(path)).lower()
+        self.commands.append(draw_on_top(command) if on_top else command)
 
     def set_transform(self, path: str, matrix: np.ndarray) -> None:
         """Place ``path`` at the 4×4 pose ``matrix``."""
@@ -103,3 +121,21 @@ class SceneCommands:
     def append(self, command: dict[str, Any]) -> None:
         """Add an already-lowered command (e.g. ``set_animation``)."""
         self.commands.append(command)
+
+
+ON_TOP_ORDER = 10
+"""three.js ``renderOrder`` of objects drawn on top (the default is 0)."""
+
+
+def draw_on_top(command: dict[str, Any]) -> dict[str, Any]:
+    """A lowered ``set_object`` command changed to draw over everything else.
+
+    Its materials ignore the depth buffer (``depthTest`` and ``depthWrite`` off) and the
+    object renders after the others (``renderOrder`` :data:`ON_TOP_ORDER`), so neither
+    the grid, the trace nor the arm hides it. Returns the same (changed) mapping.
+    """
+    for material in command["object"]["materials"]:
+        material["depthTest"] = False
+        material["depthWrite"] = False
+    command["object"]["object"]["renderOrder"] = ON_TOP_ORDER
+    return command
