@@ -52,6 +52,11 @@ def run(args: argparse.Namespace) -> int:
     if args.run.suffix == ".partial":  # the journal of a rig run that did not end
         from pa_osc.hardware.journal import read_journal
 
+        if not args.run.is_file():
+            raise RolloutError(
+                f"{args.run}: no such journal file; check the path (a rig run writes "
+                "LOG.npz.partial next to its --log while it runs)"
+            )
         rollout = read_journal(args.run)
     else:
         rollout = Rollout.load(args.run)
