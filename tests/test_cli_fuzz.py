@@ -13,15 +13,20 @@ Rows run in-process through :func:`pa_osc.cli.main` (fast); rows marked
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
 
 from pa_osc.cli import build_parser, main
+from pa_osc.config.scenario import Scenario
+from pa_osc.simulation.simulate import simulate
 
 
 @dataclass(frozen=True)
@@ -32,15 +37,20 @@ class Bad:
     cause: str
     fix: str
     subprocess: bool = False
+    code: int = 2  # 1: the input was fine but the run failed (and says when and why)
 
 
-def bad(*argv: str, cause: str, fix: str, subprocess: bool = False) -> Bad:
-    return Bad(tuple(argv), cause, fix, subprocess)
+def bad(*argv: str, cause: str, fix: str, subprocess: bool = False, code: int = 2) -> Bad:
+    return Bad(tuple(argv), cause, fix, subprocess, code)
 
 
 SEE_SWEEP = "see `pa-osc sweep --help`"
 SEE_PAPER = "see `pa-osc paper --help`"
 SEE_URDF = "see `pa-osc urdf --help`"
+SEE_SIM = "see `pa-osc simulate --help`"
+SEE_VIEW = "see `pa-osc view --help`"
+SEE_BENCH = "see `pa-osc bench --help`"
+SHIPPED = "give a path to a YAML file or one of: pa2_stabilization"
 
 # fmt: off
 BAD: dict[str, list[Bad]] = {
@@ -176,6 +186,96 @@ BAD: dict[str, list[Bad]] = {
             fix="choose another path"),
         bad("urdf", "--n", "3", "--quiet=1", cause="ignored explicit argument", fix=SEE_URDF),
     ],
+    "simulate": [
+        bad("simulate", cause="required: scenario", fix=SEE_SIM),
+        bad("simulate", "nope", cause="no shipped scenario of that name", fix=SHIPPED),
+        bad("simulate", "{scenario}", "--plot", "{out}.xyz",
+            cause="the extension '.xyz' is not one of .png, .svg, .pdf", fix="name the file"),
+        bad("simulate", "{scenario}", "--plot", "{out}.xyz", cause="'.xyz' is not one of",
+            fix="name the file with one of them", subprocess=True),
+        bad("simulate", "{scenario}", "--out", "{out}.csv", cause="--out rollout",
+            fix="not one of .npz"),
+        bad("simulate", "{scenario}", "--html", "{out}.htm", cause="--html replay",
+            fix="not one of .html"),
+        bad("simulate", "{scenario}", "--out", "{folder_npz}", cause="is a folder",
+            fix="give a file name inside it"),
+        bad("simulate", "{scenario}", "--plot", "{afile}/f.png", cause="cannot create a file in",
+            fix="choose a writable folder"),
+        bad("simulate", "{scenario}", "--duration", "1e9", cause="≤ 1e+06 [s], got 1000000000",
+            fix="give a time > 0"),
+        bad("simulate", "pa2_stabilization", "--duration", "1e6", "--out", "{out}.npz",
+            cause="1e+09 steps, a 179 GiB rollout", fix="give --duration"),
+        bad("simulate", "pa3_tracking", "--duration", "5e5", cause="GiB rollout",
+            fix="or a larger dt", subprocess=True),
+        bad("simulate", "{scenario}", "--duration", "-1", cause="must be a finite number > 0",
+            fix="give a time > 0 in [s]"),
+        bad("simulate", "{scenario}", "--duration", "0.105", cause="does not divide duration",
+            fix="give dt = 0.0105 s (10 periods) or duration = 0.1 s"),
+        bad("simulate", "{scenario}", "--duration", "soon", cause="invalid float value: 'soon'",
+            fix=SEE_SIM),
+        bad("simulate", "{scenario}", "--mode", "fast", cause="invalid choice: 'fast'",
+            fix="choose from 'paper', 'exact'"),
+        bad("simulate", "{scenario}", "--fps", "1000000", "--html", "{out}.html",
+            cause="at most 240 keyframes per second", fix="give --fps 240 or less"),
+        bad("simulate", "{scenario}", "--fps", "0", cause="must be > 0, got 0", fix=SEE_SIM),
+        bad("simulate", "{scenario}", "--speed", "-2", cause="must be > 0, got -2", fix=SEE_SIM),
+        bad("simulate", "{scenario}", "--port", "70000", cause="a port is 0..65535",
+            fix=SEE_SIM),
+        bad("simulate", "{dt_bad}", cause="dt = 0.3 s does not divide duration = 1.0 s",
+            fix="give dt = 0.333333 s (3 periods) or duration = 0.9 s"),
+        bad("simulate", "{dt_bad}", cause="does not divide", fix="give dt = 0.333333 s",
+            subprocess=True),
+        bad("simulate", "{broken_urdf}", cause="the URDF has no <link> elements",
+            fix="describe the arm's links"),
+        bad("simulate", "{robot}", cause="unknown key", fix="allowed keys are"),
+        bad("simulate", "{binary}", cause="not valid YAML", fix="fix the syntax"),
+        bad("simulate", "{failing}", "--no-progress", cause="the run failed at t = ",
+            fix="raise qp.max_iter", code=1),
+        bad("simulate", "{scenario}", "--bogus", cause="unrecognized arguments: --bogus",
+            fix=SEE_SIM),
+    ],
+    "view": [
+        bad("view", cause="required: RUN.npz", fix=SEE_VIEW),
+        bad("view", "{tmp}/nope.npz", cause="no such rollout file", fix="check the path"),
+        bad("view", "{tmp}/nope.npz.partial", cause="no such journal file", fix="check the path"),
+        bad("view", "{empty}", cause="is a folder, not a rollout file",
+            fix="give the .npz written by `pa-osc simulate --out`"),
+        bad("view", "{random}", cause="not a pa_osc rollout", fix="check the file"),
+        bad("view", "{random}", cause="not a pa_osc rollout", fix="check the file",
+            subprocess=True),
+        bad("view", "{truncated}", cause="cannot read the rollout", fix="save the run again"),
+        bad("view", "{foreign}", cause="no 'meta' entry", fix="not a pa_osc rollout file"),
+        bad("view", "{pickled}", cause="cannot read the rollout (ValueError)",
+            fix="save the run again"),
+        bad("view", "{nan_run}", "--html", "{out}.html", cause="no finite sample to replay",
+            fix="smaller dt or lower gains"),
+        bad("view", "{rollout}", "--html", "{out}.htm", cause="not one of .html",
+            fix="name the file with one of them"),
+        bad("view", "{rollout}", "--html", "{afile}/r.html", cause="cannot create a file in",
+            fix="choose a writable folder"),
+        bad("view", "{rollout}", "--fps", "1000000", cause="at most 240 keyframes per second",
+            fix="give --fps 240 or less"),
+        bad("view", "{rollout}", "--fps", "1e6", cause="--fps: at most 240", fix=SEE_VIEW,
+            subprocess=True),
+        bad("view", "{rollout}", "--speed", "0", cause="must be > 0, got 0", fix=SEE_VIEW),
+        bad("view", "{rollout}", "--viz-seconds", "nan", cause="must be > 0, got nan",
+            fix=SEE_VIEW),
+        bad("view", "{rollout}", "--port", "-1", cause="a port is 0..65535", fix=SEE_VIEW),
+        bad("view", "{rollout}", "{rollout}", cause="unrecognized arguments", fix=SEE_VIEW),
+    ],
+    "bench": [
+        bad("bench", "--scenario", "nope", cause="no shipped scenario of that name", fix=SHIPPED),
+        bad("bench", "--scenario", "nope", cause="no shipped scenario", fix="give a path",
+            subprocess=True),
+        bad("bench", "--scenario", "{binary}", cause="not valid YAML", fix="fix the syntax"),
+        bad("bench", "--scenario", "{dt_bad}", cause="does not divide duration",
+            fix="give dt = 0.333333 s"),
+        bad("bench", "--sizes", "2", cause="joint counts N ≥ 3", fix="--sizes needs"),
+        bad("bench", "--sizes", "a,b", cause="comma-separated integers", fix="--sizes must be"),
+        bad("bench", "--iterations", "0", cause="--iterations must be ≥ 1, got 0",
+            fix="--iterations must be ≥ 1"),
+        bad("bench", "--iterations", "many", cause="invalid int value: 'many'", fix=SEE_BENCH),
+    ],
 }
 # fmt: on
 
@@ -200,6 +300,22 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
     (tmp / "afile").write_text("a file")
     (tmp / "empty").mkdir()
     (tmp / "folder.png").mkdir()
+    (tmp / "folder.npz").mkdir()
+    scenario = _scenario(
+        tmp / "scenario.yaml", repo_root, "pa2_stabilization", duration=0.1, dt=0.01
+    )
+    _scenario(tmp / "dt_bad.yaml", repo_root, "pa2_stabilization", duration=1.0, dt=0.3)
+    _scenario(tmp / "failing.yaml", repo_root, "pa2_tracking", duration=1.0, torque_limit=0.5)
+    (tmp / "broken.urdf").write_text("<robot name='broken'/>")
+    _scenario(tmp / "broken_urdf.yaml", repo_root, "pa2_stabilization", robot="broken.urdf")
+    rollout = simulate(Scenario.from_yaml(scenario))
+    rollout.save(tmp / "rollout.npz")
+    nan = np.full_like(rollout.q, np.nan)
+    dataclasses.replace(rollout, q=nan).save(tmp / "nan_run.npz")
+    (tmp / "random.npz").write_bytes(bytes(range(256)) * 8)
+    (tmp / "truncated.npz").write_bytes((tmp / "rollout.npz").read_bytes()[:3000])
+    np.savez(tmp / "foreign.npz", a=np.arange(3))
+    np.savez(tmp / "pickled.npz", meta=np.array([{"format": "pa_osc.rollout"}], dtype=object))
     return {
         "tmp": str(tmp),
         "spec": str(spec),
@@ -211,7 +327,32 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
         "afile": str(tmp / "afile"),
         "empty": str(tmp / "empty"),
         "folder_png": str(tmp / "folder.png"),
+        "folder_npz": str(tmp / "folder.npz"),
+        **{
+            name: str(tmp / f"{name}.{suffix}")
+            for name, suffix in (
+                ("scenario", "yaml"),
+                ("dt_bad", "yaml"),
+                ("failing", "yaml"),
+                ("broken_urdf", "yaml"),
+                ("rollout", "npz"),
+                ("nan_run", "npz"),
+                ("random", "npz"),
+                ("truncated", "npz"),
+                ("foreign", "npz"),
+                ("pickled", "npz"),
+            )
+        },
     }
+
+
+def _scenario(path: Path, repo_root: Path, base: str, **changes: object) -> Path:
+    """A copy of the shipped scenario ``base`` with ``changes``, its robot path absolute."""
+    data = yaml.safe_load((repo_root / "configs" / "scenarios" / f"{base}.yaml").read_text())
+    data["robot"] = str((repo_root / "configs" / "scenarios" / data["robot"]).resolve())
+    data.update(changes)
+    path.write_text(yaml.safe_dump(data))
+    return path
 
 
 ROWS = [(group, row) for group, rows in BAD.items() for row in rows]
@@ -224,7 +365,7 @@ def _row_id(item: tuple[str, Bad]) -> str:
 
 def check(code: int, err: str, row: Bad) -> None:
     lines = err.strip().splitlines()
-    assert code == 2, err
+    assert code == row.code, err
     assert "Traceback" not in err
     assert 1 <= len(lines) <= 2, err
     assert lines[0].startswith("pa-osc") and ": error: " in lines[0], err
@@ -254,25 +395,29 @@ def test_bad_command_line_exits_2_with_cause_and_fix(
             cwd=tmp_path,
         )
         check(done.returncode, done.stderr, row)
-        assert done.stdout == ""
+        assert done.stdout == "" or row.code != 2
     else:
         code = main(argv)
         captured = capsys.readouterr()
         check(code, captured.err, row)
-        assert captured.out == ""
+        assert captured.out == "" or row.code != 2  # a failed run may print its summary
     # refused before any work: the output it names was not created
     assert not [p for p in tmp_path.iterdir() if p.name.startswith("out")]
 
 
 def test_the_table_covers_every_group_with_enough_rows() -> None:
-    assert {"pa-osc", "sweep", "sweep report", "paper", "urdf"} <= set(BAD)
+    assert {"pa-osc", "sweep", "sweep report", "paper", "urdf", "simulate", "view", "bench"} <= set(
+        BAD
+    )
     assert all(len(rows) >= 5 for rows in BAD.values())
     assert sum(row.subprocess for _, row in ROWS) >= 5
     keys = [(row.argv, row.subprocess) for _, row in ROWS]
     assert len(set(keys)) == len(keys)  # no row is there twice
 
 
-@pytest.mark.parametrize("command", [[], *([name] for name in ("sweep", "paper", "urdf"))])
+@pytest.mark.parametrize(
+    "command", [[], *([name] for name in ("sweep", "paper", "urdf", "simulate", "view", "bench"))]
+)
 def test_help_is_not_an_error(command: list[str], capsys: pytest.CaptureFixture[str]) -> None:
     assert main([*command, "--help"]) == 0
     captured = capsys.readouterr()
@@ -282,4 +427,4 @@ def test_help_is_not_an_error(command: list[str], capsys: pytest.CaptureFixture[
 def test_every_registered_subcommand_has_help() -> None:
     parser = build_parser()
     (commands,) = [a for a in parser._actions if a.dest == "command"]
-    assert {"sweep", "paper", "urdf"} <= set(commands.choices)  # type: ignore[arg-type]
+    assert {"sweep", "paper", "urdf", "simulate", "view", "bench"} <= set(commands.choices)  # type: ignore[arg-type]
