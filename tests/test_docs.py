@@ -14,17 +14,8 @@ import pytest
 # Citations of documents that are not in the repository.
 OUTSIDE = re.compile(r"DESIGN(\.md| §)|\.\./shared")
 TEXT_SUFFIXES = {".py", ".md", ".yaml", ".yml", ".toml", ".ipynb", ".xacro", ".txt", ".cfg"}
-# Files other branches were still editing when this test was written; each still cites
-# a DESIGN section and is to be fixed there (then its entry goes).
-PENDING = {
-    "pa_osc/config/robot.py",
-    "pa_osc/core/projection.py",
-    "pa_osc/data/urdf/pa_arm.urdf.xacro",
-    "tests/closed_form.py",
-    "tests/test_description.py",
-    "tests/test_model.py",
-    "tests/test_singularity.py",
-}
+# Files allowed to cite a DESIGN section while another branch fixes them: none left.
+PENDING: set[str] = set()
 # [text](target) in Markdown
 LINK = re.compile(r"\[[^\]]*\]\(([^)\s]+)\)")
 DOCS = Path(__file__).resolve().parents[1] / "docs"
