@@ -3,18 +3,23 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
+from pa_osc.config.scenario import Scenario
 from pa_osc.simulation.diagnosis import (
     DIVERGE_ERROR,
     DIVERGE_SATURATION,
+    P1_DRIFT,
     divergence,
     failure,
+    momentum_drift,
     reported_error,
 )
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
+from pa_osc.simulation.simulate import simulate
 
 
 def synthetic(err: np.ndarray, saturated: np.ndarray, dt: float = 0.1) -> Rollout:
@@ -97,3 +102,23 @@ def test_failure_reads_the_meta_error_then_the_first_non_finite_state() -> None:
     message = failure(dataclasses.replace(rollout, dq=dq))
     assert "non-finite at t = 0.7 s (row 7 of 50)" in message
     assert "shorten dt" in message
+
+
+def test_a_p1_drift_above_the_bound_warns_with_the_period() -> None:
+    rollout = synthetic(GROWING, np.zeros(50, dtype=bool))
+    p1 = 0.5 + np.linspace(0.0, 3.0 * P1_DRIFT, 50)  # p1 starts at 0.5: only the change counts
+    drifting = dataclasses.replace(rollout, p1=p1, meta={"dt": 0.1, "substeps": 1})
+    message = momentum_drift(drifting)
+    assert f"drifted by {3.0 * P1_DRIFT:.3g} kg·m²/s by t = 4.9 s" in message
+    assert "(dt = 0.1 s, 1 RK4 step per period); shorten dt or raise substeps" in message
+    steady = dataclasses.replace(rollout, p1=0.5 + np.linspace(0.0, 0.5 * P1_DRIFT, 50))
+    assert momentum_drift(steady) == ""
+
+
+def test_the_shipped_case_at_1_ms_does_not_drift(
+    reference_scenario: Callable[[str], Scenario],
+) -> None:
+    rollout = simulate(reference_scenario("pa2_stabilization").with_overrides(duration=1.0))
+    assert momentum_drift(rollout) == ""
+    coarse = reference_scenario("pa2_stabilization").with_overrides(duration=1.0, dt=0.05)
+    assert "shorten dt" in momentum_drift(simulate(coarse))

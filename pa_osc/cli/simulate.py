@@ -181,7 +181,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     from pa_osc.config.reference import resolve
     from pa_osc.config.scenario import Scenario
     from pa_osc.errors import PaOscError
-    from pa_osc.simulation.diagnosis import divergence, failure
+    from pa_osc.simulation.diagnosis import divergence, failure, momentum_drift
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
     check_outputs(args)
@@ -215,9 +215,9 @@ def run_simulate(args: argparse.Namespace) -> int:
     for warning in caught:
         if issubclass(warning.category, SingularityWarning):
             print(f"  warning: {warning.message}")
-    diverged = divergence(rollout)
-    if diverged:
-        print(f"  warning: {diverged}")
+    for message in (divergence(rollout), momentum_drift(rollout)):
+        if message:
+            print(f"  warning: {message}")
     if args.out is not None:
         _save(rollout, args.out)
     if failed:

@@ -16,9 +16,11 @@ __all__ = [
     "DIVERGE_ERROR",
     "DIVERGE_GROWTH",
     "DIVERGE_SATURATION",
+    "P1_DRIFT",
     "ReportedError",
     "divergence",
     "failure",
+    "momentum_drift",
     "reported_error",
 ]
 
@@ -28,6 +30,42 @@ DIVERGE_ERROR = 1e-3
 """... and exceed this [m] (a run that starts on its reference is not 'growing' from 0)."""
 DIVERGE_SATURATION = 0.5
 """... while at least this fraction of the steps has a motor at its torque limit."""
+
+
+P1_DRIFT = 1e-6
+"""Largest change of p1 [kg·m²/s] a simulation may show before it is called inaccurate.
+
+The true plant conserves p1 (joint 1 is passive and the arm is horizontal); the paper's
+cases at dt = 1 ms keep it within 3.1e-9 kg·m²/s."""
+
+
+def momentum_drift(rollout: Rollout) -> str:
+    """A message if p1 changed by more than :data:`P1_DRIFT` over a simulation, else ''.
+
+    p1 is conserved by the frictionless plant, so its change is integration error: a
+    control period too long for RK4 (``dt: 0.3`` once drifted by 36.7 kg·m²/s).
+    Only for simulations: friction on a rig or a plant with friction changes p1 for real.
+    """
+    rows = rollout.first_nonfinite()
+    if rows is not None:
+        rollout = rollout.head(rows)
+    if len(rollout) < 2:
+        return ""
+    change = np.abs(np.asarray(rollout.p1) - float(rollout.p1[0]))
+    worst = int(np.argmax(change))
+    if not change[worst] > P1_DRIFT:
+        return ""
+    dt = rollout.meta.get("dt")
+    period = f" (dt = {dt:g} s" if isinstance(dt, (int, float)) else " ("
+    substeps = rollout.meta.get("substeps")
+    if isinstance(substeps, int):
+        period += f", {substeps} RK4 step{'s' if substeps > 1 else ''} per period"
+    period += ")"
+    return (
+        f"p1, the momentum the true plant conserves, drifted by {change[worst]:.3g} kg·m²/s "
+        f"by t = {float(rollout.t[worst]):.4g} s: the integration is too coarse{period}; "
+        "shorten dt or raise substeps"
+    )
 
 
 def divergence(rollout: Rollout) -> str:
