@@ -238,6 +238,8 @@ BAD: dict[str, list[Bad]] = {
         bad("view", cause="required: RUN.npz", fix=SEE_VIEW),
         bad("view", "{tmp}/nope.npz", cause="no such rollout file", fix="check the path"),
         bad("view", "{tmp}/nope.npz.partial", cause="no such journal file", fix="check the path"),
+        bad("view", "{tmp}/folder.partial", cause="is a folder, not a journal file",
+            fix="give the LOG.npz.partial a rig run left"),
         bad("view", "{empty}", cause="is a folder, not a rollout file",
             fix="give the .npz written by `pa-osc simulate --out`"),
         bad("view", "{random}", cause="not a pa_osc rollout", fix="check the file"),
@@ -301,6 +303,7 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
     (tmp / "empty").mkdir()
     (tmp / "folder.png").mkdir()
     (tmp / "folder.npz").mkdir()
+    (tmp / "folder.partial").mkdir()
     scenario = _scenario(
         tmp / "scenario.yaml", repo_root, "pa2_stabilization", duration=0.1, dt=0.01
     )

@@ -52,6 +52,11 @@ def run(args: argparse.Namespace) -> int:
     if args.run.suffix == ".partial":  # the journal of a rig run that did not end
         from pa_osc.hardware.journal import read_journal
 
+        if args.run.is_dir():
+            raise RolloutError(
+                f"{args.run}: is a folder, not a journal file; give the LOG.npz.partial "
+                "a rig run left next to its --log"
+            )
         if not args.run.is_file():
             raise RolloutError(
                 f"{args.run}: no such journal file; check the path (a rig run writes "
