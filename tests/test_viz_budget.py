@@ -85,7 +85,7 @@ def test_the_library_refuses_a_replay_of_too_many_frames(rollout: Rollout) -> No
 def test_the_target_and_its_path_are_drawn_on_top_after_the_trace(rollout: Rollout) -> None:
     commands = [c for c in build_replay_scene(rollout).commands if c["type"] == "set_object"]
     paths = [c["path"] for c in commands]
-    for name in ("target", "target_path"):
+    for name in ("target", "target_path", "target_path_dots"):
         command = commands[paths.index(f"{ROOT}/{name}")]
         assert command["object"]["object"]["renderOrder"] == ON_TOP_ORDER
         for material in command["object"]["materials"]:
@@ -121,3 +121,11 @@ def test_view_of_a_rollout_with_no_finite_row_is_refused(
     err = capsys.readouterr().err.strip()
     assert "no finite sample to replay" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "x.html").exists()
+
+
+def test_the_desired_path_is_marked_by_dots_that_keep_their_size(rollout: Rollout) -> None:
+    commands = [c for c in build_replay_scene(rollout).commands if c["type"] == "set_object"]
+    (dots,) = [c for c in commands if c["path"] == f"{ROOT}/target_path_dots"]
+    assert dots["object"]["object"]["type"] == "Points"
+    (material,) = dots["object"]["materials"]
+    assert material["type"] == "PointsMaterial" and material["size"] > 0.01  # [m]

@@ -60,6 +60,8 @@ TARGET_RGB = 0x1FA33A
 TRACE_RGB = 0xF08C1E
 TARGET_SIZE = 1.6
 """Radius of the target sphere in link widths."""
+PATH_DOTS = 150
+"""About this many green dots mark the desired path of a tracking run."""
 MAX_TRACE_CHUNKS = 60
 FIELD_OF_VIEW_DEG = 75.0  # the Meshcat viewer's default perspective camera
 
@@ -254,6 +256,9 @@ def build_replay_scene(
     moving_target = float(np.ptp(x_des, axis=0).max()) > 1e-9
     if moving_target:
         scene.set_line("target_path", x_des, TARGET_RGB, width=3, on_top=True)
+        every = max(1, len(x_des) // PATH_DOTS)
+        dots = x_des[::every]
+        scene.set_dots("target_path_dots", dots, TARGET_RGB, 0.6 * arm.width, on_top=True)
 
     every = max(1, frames // 50)
     shown = [k for k in range(frames) if k % every == 0 or k == frames - 1]

@@ -104,6 +104,26 @@ class SceneCommands:
         command = SetObject(line, path=self._root.append(path)).lower()
         self.commands.append(draw_on_top(command) if on_top else command)
 
+    def set_dots(
+        self, path: str, points_xy: np.ndarray, color: int, size: float, *, on_top: bool = False
+    ) -> None:
+        """Round dots of diameter ``size`` [m] at ``points_xy`` (K, 2) [m], above the grid.
+
+        Unlike a line (WebGL draws lines one pixel wide whatever their ``linewidth``),
+        dots keep their size on screen. ``on_top`` as for :meth:`set_line`.
+        """
+        from meshcat import geometry as g
+        from meshcat.commands import SetObject
+
+        points = np.zeros((3, points_xy.shape[0]), dtype=np.float32)
+        points[:2] = points_xy.T
+        points[2] = 0.004 if on_top else 0.002
+        rgb = np.array([(color >> 16) & 255, (color >> 8) & 255, color & 255], dtype=np.float32)
+        colours = np.repeat((rgb / 255.0)[:, None], points.shape[1], axis=1)
+        dots = g.Points(g.PointsGeometry(points, colours), g.PointsMaterial(size=size))
+        command = SetObject(dots, path=self._root.append(path)).lower()
+        self.commands.append(draw_on_top(command) if on_top else command)
+
     def set_transform(self, path: str, matrix: np.ndarray) -> None:
         """Place ``path`` at the 4×4 pose ``matrix``."""
         from meshcat.commands import SetTransform
