@@ -74,7 +74,7 @@ def eq_20(state, ref: Reference, kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("n", N_VALUES)
 def test_inverse_dynamics_law_is_eq_20(n: int) -> None:
     arm = robot(n)
-    law = InverseDynamicsLaw(KP, KD)
+    law = InverseDynamicsLaw(KP, KD, null_space_damping=0.0)
     for q, dq, ref in states(n, seed=2):
         state = project(arm.terms(q, dq))
         expected = eq_20(state, ref, KP, KD)
@@ -107,9 +107,9 @@ def objective(n: int) -> JointRangeObjective:
 @pytest.mark.parametrize("kv", [0.0, 2.0])
 def test_null_space_term_leaves_the_task_acceleration_alone(n: int, kv: float) -> None:
     arm = robot(n)
-    plain = InverseDynamicsLaw(KP, KD)
+    plain = InverseDynamicsLaw(KP, KD, null_space_damping=0.0)
     secondary = objective(n)
-    law = InverseDynamicsLaw(KP, KD, secondary=secondary, kv=kv)
+    law = InverseDynamicsLaw(KP, KD, secondary=secondary, null_space_damping=kv)
     for q, dq, ref in states(n, seed=4):
         state = project(arm.terms(q, dq))
         Mbar = np.array(state.Mbar)
@@ -300,3 +300,69 @@ def test_controller_refuses_a_state_of_the_wrong_shape() -> None:
     controller = _controller(3, "pd")
     with pytest.raises(ModelError, match=r"shape \(3,\)"):
         controller.torques(0.0, np.zeros(4), np.zeros(4))
+
+
+@pytest.mark.parametrize("n", [3, 4, 5])
+def test_the_null_space_term_has_no_effect_at_n_3(n: int) -> None:
+    """P (I − Jᵀ J^T#) = 0 at N = 3 (rank P = 2 = rank J), not above: at N = 3 the
+    damping cannot change the realized torque P τ_osc."""
+    from pa_osc.core.reference_laws import inverse_dynamics_reference
+
+    arm = robot(n)
+    for q, dq, ref in states(n, seed=30):
+        state = project(arm.terms(q, dq))
+        P, J = np.array(state.P), np.array(state.J)
+        Mbar_inv = np.linalg.inv(np.array(state.Mbar))
+        Lambda = np.linalg.inv(J @ Mbar_inv @ J.T)
+        null = P @ (np.eye(n) - J.T @ Lambda @ J @ Mbar_inv @ P)
+        damped = inverse_dynamics_reference(state, ref, KP, KD, None, 3.0)
+        plain = inverse_dynamics_reference(state, ref, KP, KD, None, 0.0)
+        if n == 3:
+            assert np.max(np.abs(null)) <= 1e-12
+            np.testing.assert_allclose(P @ damped, P @ plain, atol=1e-11)
+        else:
+            assert np.max(np.abs(null)) > 1e-3
+            assert np.max(np.abs(P @ (damped - plain))) > 1e-3
+
+
+def test_null_space_damping_defaults_kv_alias_and_errors() -> None:
+    from pa_osc.core.laws import DEFAULT_NULL_SPACE_DAMPING, DEFAULT_SIGMA0
+
+    assert InverseDynamicsLaw(KP, KD).damping == DEFAULT_NULL_SPACE_DAMPING > 0
+    assert InverseDynamicsLaw(KP, KD).sigma0 == DEFAULT_SIGMA0 > 0
+    assert InverseDynamicsLaw(KP, KD, null_space_damping=0.0).damping == 0.0
+    assert InverseDynamicsLaw(KP, KD, kv=3.5).damping == 3.5  # the old name
+    assert InverseDynamicsLaw(KP, KD, kv=3.5, null_space_damping=3.5).damping == 3.5
+    with pytest.raises(ConfigError, match="same gain"):
+        InverseDynamicsLaw(KP, KD, kv=1.0, null_space_damping=2.0)
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(ConfigError, match="null_space_damping must be"):
+            InverseDynamicsLaw(KP, KD, null_space_damping=bad)
+        with pytest.raises(ConfigError, match="sigma0 must be"):
+            InverseDynamicsLaw(KP, KD, sigma0=bad)
+
+
+@pytest.mark.parametrize("n", [4, 5])
+def test_the_damping_decelerates_the_self_motion(n: int) -> None:
+    """With P τ realized, the null-space acceleration is the damping's: for a state at
+    the target moving only in the self-motion (A q̇ = 0, Jx q̇ = 0), the law commands
+    q̈ with q̇ᵀ M̄ q̈ = −k_n q̇ᵀ M̄ q̇ + (bias terms that vanish as q̇ → 0), so the
+    self-motion's kinetic energy falls at rate 2 k_n to first order."""
+    arm = robot(n)
+    rng = np.random.default_rng(31)
+    k_n = 4.0
+    for _ in range(3):
+        q = rng.uniform(-np.pi, np.pi, n)
+        terms = arm.terms(q, np.zeros(n))
+        stack = np.vstack([np.array(terms.M)[0:1], np.array(terms.Jx)])
+        v = np.linalg.svd(stack)[2][-1]  # a self-motion direction
+        dq = 1e-4 * v  # slow: the quadratic bias terms are 1e-4 of the damping
+        state = project(arm.terms(q, dq))
+        ref = Reference(np.array(state.x), np.zeros(2), np.zeros(2))
+        for k, law in ((k_n, InverseDynamicsLaw(KP, KD, null_space_damping=k_n)),
+                       (0.0, InverseDynamicsLaw(KP, KD, null_space_damping=0.0))):  # fmt: skip
+            tau = law.tau_osc(state, ref)
+            ddq = np.linalg.solve(state.Mbar, state.P @ tau - state.cbar)
+            power = float(dq @ state.Mbar @ ddq)
+            energy = float(dq @ state.Mbar @ dq)
+            assert power == pytest.approx(-k * energy, abs=1e-3 * k_n * energy)

@@ -97,7 +97,7 @@ def test_inverse_dynamics_kernel_is_eq_20_and_22(n: int, secondary: bool) -> Non
     robot = arm(n)
     h = objective(n) if secondary else None
     kv = 1.5 if secondary else 0.0
-    law = InverseDynamicsLaw(KP, KD, secondary=h, kv=kv)
+    law = InverseDynamicsLaw(KP, KD, secondary=h, kv=kv, null_space_damping=kv)
     worst = 0.0
     for q, dq, ref in states(n, seed=2):
         state = project(robot.terms(q, dq))
@@ -110,3 +110,125 @@ def test_inverse_dynamics_kernel_is_eq_20_and_22(n: int, secondary: bool) -> Non
     # a reference that differs from the kernel must fail: the test can catch a wrong formula
     wrong = inverse_dynamics_reference(state, ref, KP, KD.T * 1.01, h, kv)
     assert np.max(np.abs(wrong - kernels[0])) > 1e3 * TOL * scale_
+
+
+def near_singular_states(n: int, seed: int, count: int = 4):
+    """Seeded states close to the stretched arm (q2..qN ≈ 0: σ_min(J) ≈ 1e-5 m/rad)."""
+    rng = np.random.default_rng([seed, n, 5])
+    for _ in range(count):
+        q = np.concatenate(([rng.uniform(-np.pi, np.pi)], rng.normal(0.0, 1e-5, n - 1)))
+        dq = rng.uniform(-2.0, 2.0, n)
+        yield (
+            q,
+            dq,
+            Reference(rng.uniform(-1.5, 1.5, 2), rng.normal(0, 0.5, 2), rng.normal(0, 2, 2)),
+        )
+
+
+def half_way_sigma0(n: int, seed: int) -> float:
+    """The σ₀ [m/rad] below which about half of ``states(n, seed)`` are truncated.
+
+    A state is truncated when μ₂(J M̄⁻¹ Jᵀ) < σ₀²/tr(PMP): its own threshold is
+    √(μ₂ tr(PMP)); the median of those splits the states.
+    """
+    thresholds = []
+    for q, dq, _ in states(n, seed):
+        state = project(arm(n).terms(q, dq))
+        G = state.J @ np.linalg.inv(state.Mbar) @ state.J.T
+        trace = float(np.trace(state.P @ state.terms.M @ state.P))
+        thresholds.append(np.sqrt(np.linalg.eigvalsh(G)[0] * trace))
+    return float(np.median(thresholds))
+
+
+def truncated(state, law: InverseDynamicsLaw) -> bool:
+    """μ₂(J M̄⁻¹ Jᵀ) < μ₀: the state where the law's Λ is the truncated inverse."""
+    G = state.J @ np.linalg.inv(state.Mbar) @ state.J.T
+    return bool(np.linalg.eigvalsh(G)[0] < law.mu0(np.array(state.terms.M)))
+
+
+def worst_difference(robot: Robot, law: InverseDynamicsLaw, cases, reference) -> float:
+    """max over cases of max |τ_kernel − τ_reference| / scale, for both kernel paths."""
+    worst = 0.0
+    for q, dq, ref in cases:
+        state = project(robot.terms(q, dq))
+        expected = reference(state, ref)
+        kernels = (law.tau_osc(state, ref), law.tau_osc_arrays(step_arrays(robot, law, q, dq), ref))
+        for tau in kernels:
+            worst = max(worst, float(np.max(np.abs(tau - expected))) / scale(expected))
+    return worst
+
+
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("secondary", [False, True])
+@pytest.mark.parametrize("sigma0", [0.0, 1e-3, "half"])
+def test_damped_robust_kernel_is_the_reference(n: int, secondary: bool, sigma0) -> None:
+    """Null-space damping (with and without a secondary objective) and the truncated Λ:
+    σ₀ = "half" truncates Λ at about half of these states, 1e-3 at none of them."""
+    robot = arm(n)
+    if sigma0 == "half":
+        sigma0 = half_way_sigma0(n, seed=12)
+    h = objective(n) if secondary else None
+    k_n = 2.5
+    law = InverseDynamicsLaw(KP, KD, secondary=h, null_space_damping=k_n, sigma0=sigma0)
+
+    def reference(state, ref):
+        tau = inverse_dynamics_reference(state, ref, KP, KD, h, k_n, sigma0)
+        if n == 3 and h is None and not truncated(state, law):
+            # the kernel skips the damping alone at N = 3 where Λ is exact: it only adds
+            # a vector along Aᵀ there; P τ is the same
+            undamped = inverse_dynamics_reference(state, ref, KP, KD, None, 0.0, sigma0)
+            np.testing.assert_allclose(state.P @ undamped, state.P @ tau, atol=1e-9 * scale(tau))
+            return undamped
+        return tau
+
+    worst = worst_difference(robot, law, states(n, seed=12), reference)
+    assert worst <= TOL, f"N = {n}: {worst:.2e}"
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_the_truncation_acts_where_it_should(n: int) -> None:
+    """The truncation changes τ_osc at states below μ₀ and leaves it bit-for-bit above."""
+    robot = arm(n)
+    exact = InverseDynamicsLaw(KP, KD, null_space_damping=0.0, sigma0=0.0)
+    robust = InverseDynamicsLaw(KP, KD, null_space_damping=0.0, sigma0=half_way_sigma0(n, seed=13))
+    below = above = 0
+    for q, dq, ref in states(n, seed=13):
+        state = project(robot.terms(q, dq))
+        lam = np.linalg.eigvalsh(state.J @ np.linalg.inv(state.Mbar) @ state.J.T)
+        mu0 = robust.mu0(np.array(state.terms.M))
+        difference = np.max(np.abs(robust.tau_osc(state, ref) - exact.tau_osc(state, ref)))
+        if lam[0] >= mu0:
+            above += 1
+            assert difference == 0.0
+        else:
+            below += 1
+            assert difference > 1e-6
+    assert below >= 1, "no state below σ₀: the test would not see the truncation"
+    assert below + above == STATES
+
+
+@pytest.mark.parametrize("n", SIZES)
+def test_robust_kernel_is_the_reference_near_a_singularity(n: int) -> None:
+    """States with σ_min(J) ≈ 1e-5 < σ₀ = 1e-3: the truncated Λ, with damping.
+
+    The kernel forms G = Jx N_c Jxᵀ, the reference J M̄⁻¹ Jᵀ; their round-off δG ≈
+    1e-16 ‖G‖ reaches Λ through f′ = 1/μ₀², so the agreement is 1e-12 relative to
+    ‖G‖/μ₀ (the conditioning of the truncated inverse), not to 1.
+    """
+    robot = arm(n)
+    sigma0, k_n = 1e-3, 2.0
+    law = InverseDynamicsLaw(KP, KD, null_space_damping=k_n, sigma0=sigma0)
+    for q, dq, ref in near_singular_states(n, seed=14):
+        state = project(robot.terms(q, dq))
+        assert state.sigma_min() < sigma0
+        G = state.J @ np.linalg.inv(state.Mbar) @ state.J.T
+        conditioning = float(np.linalg.norm(G, 2)) / law.mu0(np.array(state.terms.M))
+        expected = inverse_dynamics_reference(state, ref, KP, KD, None, k_n, sigma0)
+        for tau in (
+            law.tau_osc(state, ref),
+            law.tau_osc_arrays(step_arrays(robot, law, q, dq), ref),
+        ):
+            difference = float(np.max(np.abs(tau - expected))) / scale(expected)
+            assert difference <= TOL * conditioning, f"N = {n}: {difference:.2e}"
+        # and the bound holds there
+        assert np.linalg.norm(law.tau_osc(state, ref)) <= law.tau_bound(state, ref)

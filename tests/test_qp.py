@@ -201,19 +201,79 @@ def test_non_finite_tau_raises_qp_error_carrying_the_problem(bad: float) -> None
     assert info.value.status == "INVALID_DATA"
 
 
-def test_a_qp_stopped_before_convergence_raises_with_the_status() -> None:
+def test_a_qp_stopped_before_convergence_falls_back_to_the_exact_box_solver() -> None:
     # limits that bind hard need several ProxQP iterations; one is not enough
     P, tau, _ = next(random_cases("pa3", seed=7, count=1))
     settings = QPSettings(mode="paper", r=1.0, max_iter=1, eps_abs=1e-14)
     qp = TorqueQP(3, *box(3, 0.5), settings)
-    with pytest.raises(QPError, match="PROXQP_MAX_ITER_REACHED") as info:
-        qp(P, 100.0 * tau)
-    assert info.value.status == "PROXQP_MAX_ITER_REACHED"
-    assert isinstance(info.value.problem, TorqueQPProblem)
-    assert "raise qp.max_iter" in str(info.value)
-    # the same problem solves with the default iteration cap
+    result = qp(P, 100.0 * tau)
+    assert result.proxqp_status == "PROXQP_MAX_ITER_REACHED"
+    assert result.status == "BOX_QP_SOLVED"
+    assert result.status_code == 0
+    assert result.refinement == "fallback"
+    expected, _ = solve_box_qp_by_enumeration(
+        result.problem.H, result.problem.g, result.problem.lower, result.problem.upper
+    )
+    np.testing.assert_allclose(result.u, expected, atol=1e-12)
+    # the same problem solves with the default iteration cap, to the same u
     fine = TorqueQP(3, *box(3, 0.5), QPSettings(mode="paper", r=1.0, eps_abs=1e-14))
-    assert fine(P, 100.0 * tau).status == "PROXQP_SOLVED"
+    solved = fine(P, 100.0 * tau)
+    assert solved.status == "PROXQP_SOLVED"
+    np.testing.assert_allclose(solved.u, result.u, atol=1e-12)
+
+
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # gᵀg at 1e300
+@pytest.mark.parametrize("mode", ["paper", "exact"])
+@pytest.mark.parametrize("magnitude", [1e8, 1e16, 1e300])
+def test_huge_tau_gives_the_feasible_corner_without_raising(mode: str, magnitude: float) -> None:
+    """τ_osc of 1e16 N·m once exhausted ProxQP's iterations; scaled, it solves at once."""
+    for P, tau, _ in random_cases("pa3", seed=21, count=3):
+        direction = tau / np.max(np.abs(tau))
+        qp = TorqueQP(3, *box(3, 10.0), QPSettings(mode=mode, r=1.5))
+        for lean in (False, True):
+            if lean:
+                u = qp.solve_u(P, magnitude * direction)
+                result = qp.last_result(u)
+            else:
+                result = qp(P, magnitude * direction)
+            assert result.status_code == 0
+            assert result.scale > 1.0
+            assert np.all(np.abs(result.u) <= 10.0)
+            # the scaled problem has the same minimizer; far out, most of it on the box
+            expected, active = solve_box_qp_by_enumeration(
+                result.problem.H / result.scale,
+                result.problem.g / result.scale,
+                result.problem.lower,
+                result.problem.upper,
+            )
+            assert active.any()
+            np.testing.assert_allclose(result.u, expected, atol=1e-12)
+            np.testing.assert_array_equal(result.u[active], expected[active])
+
+
+def test_an_unscaled_problem_keeps_its_data() -> None:
+    for P, tau, _ in random_cases("pa3", seed=22, count=3):
+        result = TorqueQP(3, *box(3, HUGE), QPSettings(mode="exact"))(P, tau)
+        assert result.scale == 1.0
+        assert result.refinement == ""
+        assert result.polish_shift == 0.0
+
+
+@pytest.mark.parametrize("mode", ["paper", "exact"])
+def test_a_solution_near_a_bound_is_polished_onto_it(mode: str) -> None:
+    """Boxes that bind: every entry the optimum puts on a bound equals it exactly."""
+    for P, tau, _ in random_cases("pa3", seed=23, count=6):
+        qp = TorqueQP(3, *box(3, 1.0), QPSettings(mode=mode, r=1.5))
+        result = qp(P, 5.0 * tau)
+        problem = result.problem
+        expected, active = solve_box_qp_by_enumeration(
+            problem.H, problem.g, problem.lower, problem.upper
+        )
+        assert active.any()
+        assert result.refinement == "polished"
+        np.testing.assert_allclose(result.u, expected, atol=1e-12)
+        np.testing.assert_array_equal(np.abs(result.u[active]), 1.0)
+        assert np.array_equal(result.saturated, active)
 
 
 def test_build_returns_the_inspectable_problem_without_solving() -> None:
@@ -248,7 +308,11 @@ def test_equilibrium_gives_zero_tau_and_zero_torque(name: str, law: str, mode: s
             secondary = None
             if law == "id+h":
                 secondary = JointRangeObjective((0, 2, 3), (-np.pi,) * 3, (np.pi,) * 3, k0=10.0)
-            control_law = InverseDynamicsLaw(100.0, 100.0, secondary=secondary)
+            # the paper's form: with damping k_n the secondary task's q̈0 = k_n q̇0 ≠ 0
+            # at rest (it drives the self-motion down ∇H), so the arm is not at rest
+            control_law = InverseDynamicsLaw(
+                100.0, 100.0, secondary=secondary, null_space_damping=0.0
+            )
         controller = OperationalSpaceController(
             arm, control_law, SetPoint(target), qp=QPSettings(mode=mode, r=1.5)
         )

@@ -349,3 +349,45 @@ def test_programmatic_secondary_naming_a_missing_joint_is_refused(pa2: Robot) ->
             dt=1e-3,
             secondary=secondary,
         )
+
+
+def test_the_paper_scenarios_state_the_papers_null_space_form() -> None:
+    """The README's paper table runs τ0 = 0 (no damping) except the `_kv` variant."""
+    paper = [p for p in SCENARIOS if p.name.startswith(("pa2_", "pa3_"))]
+    assert len(paper) >= 10
+    for path in paper:
+        scenario = Scenario.from_yaml(path)
+        law = scenario.make_law()
+        if scenario.law == "pd":
+            continue
+        assert isinstance(law, InverseDynamicsLaw)
+        expected = 1.0 if path.stem.endswith("_kv") else 0.0
+        assert law.damping == expected, path.name
+
+
+def test_null_space_and_sigma0_keys(tmp_path: Path) -> None:
+    from pa_osc.core.laws import DEFAULT_NULL_SPACE_DAMPING, DEFAULT_SIGMA0
+
+    data = load_raw(PA3_STAB)
+    del data["null_space"]
+    default = Scenario.from_yaml(write(tmp_path, data)).make_law()
+    assert isinstance(default, InverseDynamicsLaw)
+    assert default.damping == DEFAULT_NULL_SPACE_DAMPING
+    assert default.sigma0 == DEFAULT_SIGMA0
+    data.update(null_space_damping=3.5, sigma0="1/100")
+    law = Scenario.from_yaml(write(tmp_path, data)).make_law()
+    assert isinstance(law, InverseDynamicsLaw)
+    assert (law.damping, law.sigma0) == (3.5, 0.01)
+    data["secondary"]["kv"] = 1.0  # the old name with another value
+    refused(tmp_path, data, "null_space_damping", "same gain")
+    del data["secondary"]["kv"]
+    data["null_space_damping"] = -1
+    refused(tmp_path, data, "null_space_damping: ", "≥ 0")
+    data["null_space"] = "none"
+    refused(tmp_path, data, "null_space: ", "not both")
+    del data["null_space_damping"]
+    data["null_space"] = "off"
+    refused(tmp_path, data, "null_space: ", "none")
+    data["null_space"] = "none"
+    data["sigma0"] = -0.1
+    refused(tmp_path, data, "sigma0: ", "≥ 0")

@@ -12,7 +12,9 @@ expressions, or given in degrees under ``q0_deg``)::
     task: {type: setpoint, target: [1.7, -1.2]}
     #     {type: sinusoid, center: [-1, -1.5], amplitude: [0, 0.2], omega: pi, phase: 0}
     #     {type: waypoints, times: [0, 2], points: [[1, 1], [1.5, 0.5]]}
-    secondary: {type: joint_range, joints: [1, 3, 4], lower: -pi, upper: pi, k0: 10, kv: 0}
+    secondary: {type: joint_range, joints: [1, 3, 4], lower: -pi, upper: pi, k0: 10}
+    null_space_damping: 2.0            # k_n [1/s] (ID law); or null_space: none (the paper's)
+    sigma0: 1.0e-3                     # σ₀ [m/rad] of the robust Λ (ID law); 0: plain inverse
     qp: {r: 1.0, mode: paper, eps_abs: 1.0e-10, eps_rel: 0, max_iter: 1000}
     torque_limit: 10.0                 # optional override of the robot's [N·m]
     duration: 20.0                     # [s]
@@ -64,7 +66,7 @@ from pa_osc.config.rules import (
 )
 from pa_osc.config.scenario_sections import parse_qp, parse_secondary, parse_task, torque_box
 from pa_osc.core.controller import OperationalSpaceController
-from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw
+from pa_osc.core.laws import DEFAULT_SIGMA0, InverseDynamicsLaw, Law, PDLaw
 from pa_osc.core.model import RobotModel
 from pa_osc.core.qp import QP_MODES, QPSettings
 from pa_osc.core.tasks import JointRangeObjective, SetPoint, Task, check_reachable
@@ -92,7 +94,13 @@ _SCENARIO_OPTIONAL = (
     "torque_limit",
     "substeps",
     "paper",
+    "null_space_damping",
+    "null_space",
+    "sigma0",
 )
+
+_NULL_SPACE_FORMS = ("none",)
+_SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
 
 
 @dataclass(frozen=True)
@@ -110,7 +118,13 @@ class Scenario:
         kd: 2×2 velocity gain in [N·s/m] (as ``kp``).
         task: the end-effector reference.
         secondary: joint-range objective (ID law only), or None.
-        kv: velocity feedback of the secondary task [1/s] (0: the paper's form).
+        kv: velocity feedback of the secondary task [1/s]: the old name of
+            ``null_space_damping``, used when that is None.
+        null_space_damping: k_n of the ID law's null-space damping [1/s]; None: ``kv``
+            if > 0, else :data:`~pa_osc.core.laws.DEFAULT_NULL_SPACE_DAMPING`; 0: the
+            paper's form (file: ``null_space: none``).
+        sigma0: σ₀ of the ID law's robust Λ [m/rad]; None:
+            :data:`~pa_osc.core.laws.DEFAULT_SIGMA0`; 0: the plain inverse.
         qp: QP settings.
         torque_limits: (u_min, u_max) in [N·m].
         duration: simulated time in [s].
@@ -133,6 +147,8 @@ class Scenario:
     dq0: np.ndarray | None = None
     secondary: JointRangeObjective | None = None
     kv: float = 0.0
+    null_space_damping: float | None = None
+    sigma0: float | None = None
     qp: QPSettings = field(default_factory=QPSettings)
     torque_limits: tuple[np.ndarray, np.ndarray] | None = None
     substeps: int = 1
@@ -175,6 +191,17 @@ class Scenario:
                     f"(0-based), but the arm has joints 0..{n - 1}",
                 )
         object.__setattr__(self, "kv", number(self.kv, "secondary.kv", GAIN))
+        if self.null_space_damping is not None:
+            damping = number(self.null_space_damping, "null_space_damping", GAIN)
+            if self.kv > 0 and damping != self.kv:
+                raise FieldError(
+                    "null_space_damping",
+                    f"{damping} and secondary.kv = {self.kv} name the same gain k_n "
+                    "[1/s]; give only null_space_damping",
+                )
+            object.__setattr__(self, "null_space_damping", damping)
+        if self.sigma0 is not None:
+            object.__setattr__(self, "sigma0", number(self.sigma0, "sigma0", _SIGMA0))
         if not isinstance(self.qp, QPSettings):
             raise FieldError("qp", f"expected QPSettings, got {type(self.qp).__name__}")
         for key in ("duration", "dt"):
@@ -213,7 +240,14 @@ class Scenario:
         """The scenario's law, freshly built."""
         if self.law == "pd":
             return PDLaw(self.kp, self.kd)
-        return InverseDynamicsLaw(self.kp, self.kd, secondary=self.secondary, kv=self.kv)
+        return InverseDynamicsLaw(
+            self.kp,
+            self.kd,
+            secondary=self.secondary,
+            kv=self.kv,
+            null_space_damping=self.null_space_damping,
+            sigma0=DEFAULT_SIGMA0 if self.sigma0 is None else self.sigma0,
+        )
 
     def make_controller(self, robot: Robot | None = None) -> OperationalSpaceController:
         """A controller with ``reset()`` and ``torques(t, q, dq) -> u`` for any plant.
@@ -301,6 +335,8 @@ class Scenario:
                 task=parse_task(data["task"]),
                 secondary=secondary,
                 kv=kv,
+                null_space_damping=_null_space_damping(data),
+                sigma0=None if "sigma0" not in data else expression(data["sigma0"], where="sigma0"),
                 qp=parse_qp(data.get("qp") or {}),
                 torque_limits=(
                     torque_box(data["torque_limit"], robot.n - 1, "torque_limit")
@@ -314,3 +350,17 @@ class Scenario:
                 paper=dict(mapping(data.get("paper") or {}, "paper", check=False)),
                 source=source,
             )
+
+
+def _null_space_damping(data: Mapping[str, Any]) -> float | None:
+    """k_n from ``null_space_damping: <number>`` or ``null_space: none`` (= 0), or None."""
+    if "null_space" in data:
+        if "null_space_damping" in data:
+            raise FieldError(
+                "null_space", "give null_space: none or null_space_damping: <number>, not both"
+            )
+        one_of(data["null_space"], _NULL_SPACE_FORMS, "null_space")
+        return 0.0
+    if "null_space_damping" not in data:
+        return None
+    return expression(data["null_space_damping"], where="null_space_damping")

@@ -99,6 +99,8 @@ class StepDiagnostics(NamedTuple):
         qp_status: QP status code (0 solved).
         saturated: which torques sit at a limit, (N−1,) bool.
         compute_time: wall time of the step in [s].
+        qp_refinement: ``""`` (ProxQP's u), ``"polished"`` (made exact on its active
+            set) or ``"fallback"`` (ProxQP failed; the exact box solver answered).
     """
 
     t: float
@@ -113,6 +115,7 @@ class StepDiagnostics(NamedTuple):
     qp_status: int
     saturated: np.ndarray
     compute_time: float
+    qp_refinement: str = ""
 
 
 class OperationalSpaceController:
@@ -194,6 +197,7 @@ class OperationalSpaceController:
                 qp.status_code,
                 qp.saturated,
                 last.compute_time,
+                qp.refinement,
             )
         if self._record is None:
             raise RuntimeError("no control step yet: call torques() or step() first")
@@ -214,6 +218,7 @@ class OperationalSpaceController:
             status_code,
             saturated,
             elapsed,
+            self._qp.last_refinement,
         )
 
     def torques(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
@@ -223,7 +228,7 @@ class OperationalSpaceController:
 
         Raises:
             ModelError: q or q̇ has the wrong shape.
-            QPError: the torque QP did not solve.
+            QPError: τ_osc is not finite (the QP answers for every finite τ_osc).
         """
         start = time.perf_counter()
         arrays, ref, tau, u = self._compute(t, q, dq)

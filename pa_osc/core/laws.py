@@ -8,6 +8,7 @@ hold the kernels to them (docs/mathematics.md, "Laws").
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -15,11 +16,35 @@ from typing import ClassVar
 import numpy as np
 
 from pa_osc.core.projection import ProjectedState
+from pa_osc.core.reference_laws import inverse_dynamics_bound
 from pa_osc.core.step_work import StepArrays
+from pa_osc.core.task_inverse import eigenvalue_threshold, robust_inverse
 from pa_osc.core.tasks import JointRangeObjective, Reference
 from pa_osc.errors import ConfigError
 
-__all__ = ["InverseDynamicsLaw", "Law", "PDLaw", "gain_matrix"]
+__all__ = [
+    "DEFAULT_NULL_SPACE_DAMPING",
+    "DEFAULT_SIGMA0",
+    "InverseDynamicsLaw",
+    "Law",
+    "PDLaw",
+    "gain_matrix",
+]
+
+DEFAULT_NULL_SPACE_DAMPING = 2.0
+"""Default gain k_n of the null-space damping q̈0 = … + k_n (q̇0 − q̇), in [1/s].
+
+Chosen on the random campaign (docs/mathematics.md, "Null-space damping"): with the
+paper's τ0 = 0 the self-motion of redundant arms is undamped; k_n = 2 /s damps it
+without slowing the task (the task dynamics do not see it). 0 gives the paper's form.
+"""
+
+DEFAULT_SIGMA0 = 1e-3
+"""Default threshold σ₀ on σ_min(J) in [m/rad] below which Λ is truncated.
+
+Below every σ_min(J) the paper's cases reach (their smallest is 0.05 m/rad), and the
+threshold the singular-stall diagnosis uses (docs/mathematics.md, "Singular passages").
+"""
 
 
 def gain_matrix(value: float | list[float] | np.ndarray, name: str = "gain") -> np.ndarray:
@@ -103,56 +128,130 @@ class PDLaw(Law):
 class InverseDynamicsLaw(Law):
     """Inverse-dynamics tracker, eq. 20, with the null-space term of eq. 22.
 
-    Λ = (J M̄⁻¹ Jᵀ)⁻¹, F = Λ(ẍ_d + Kd ė + Kp e) + Λ(J M̄⁻¹ c̄ − J̇ q̇),
-    J^T# = Λ J M̄⁻¹ P, τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0,
-    τ0 = M̄ q̈0 + c̄ with q̈0 = −k0 ∇²H q̇ (+ kv (q̇0 − q̇) if ``kv`` > 0).
+    Λ = f(J M̄⁻¹ Jᵀ) (the inverse, truncated below μ₀ = σ₀²/tr(PMP):
+    :func:`~pa_osc.core.task_inverse.robust_inverse`), F = Λ(ẍ_d + Kd ė + Kp e) +
+    Λ(J M̄⁻¹ c̄ − J̇ q̇), J^T# = Λ J M̄⁻¹ P, τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0,
+    τ0 = M̄ q̈0 + c̄ with q̈0 = d/dt q̇0 + k_n (q̇0 − q̇), q̇0 = −k0 ∇H (the secondary
+    objective's) or 0 without one. With k_n = 0 and no secondary objective τ0 = 0,
+    and with σ₀ = 0 Λ = (J M̄⁻¹ Jᵀ)⁻¹: the paper's form (docs/mathematics.md,
+    "Null-space damping" and "Singular passages").
+
+    At N = 3 the damping alone (no secondary objective) is skipped where Λ is not
+    truncated: there P(I − Jᵀ J^T#) = 0, so it would only add a vector along Aᵀ that
+    the QP ignores.
 
     Attributes:
         kp: position gain Kp, 2×2 in [1/s²].
         kd: velocity gain Kd, 2×2 in [1/s].
-        secondary: joint-range objective H for τ0, or None for τ0 = 0.
-        kv: optional velocity feedback [1/s] pulling q̇ toward q̇0 = −k0 ∇H (0 in the
-            paper's form, which feeds only d/dt q̇0 forward).
+        secondary: joint-range objective H for τ0, or None (q̇0 = 0).
+        kv: the old name of ``null_space_damping`` (its value is used when
+            ``null_space_damping`` is None and kv > 0), in [1/s].
+        null_space_damping: k_n in [1/s]; None: ``kv`` if > 0, else
+            :data:`DEFAULT_NULL_SPACE_DAMPING`; 0: the paper's form.
+        sigma0: σ₀ in [m/rad], the σ_min(J) below which Λ is truncated (0: never).
     """
 
     kp: np.ndarray
     kd: np.ndarray
     secondary: JointRangeObjective | None = None
     kv: float = 0.0
+    null_space_damping: float | None = None
+    sigma0: float = DEFAULT_SIGMA0
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    _damping: float = field(init=False, repr=False, compare=False)
     uses_inverse_inertia: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
         object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
-        if self.kv < 0:
-            raise ConfigError(f"secondary-task kv must be ≥ 0 [1/s], got {self.kv}")
+        object.__setattr__(self, "_damping", self._resolve_damping())
+        sigma0 = float(self.sigma0)
+        if not (math.isfinite(sigma0) and sigma0 >= 0.0):
+            raise ConfigError(
+                f"sigma0 must be a finite number ≥ 0 [m/rad], got {self.sigma0!r}; give 0 "
+                f"for the plain inverse of eq. 20 or e.g. {DEFAULT_SIGMA0}"
+            )
+        object.__setattr__(self, "sigma0", sigma0)
         # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for the kernel
         object.__setattr__(
             self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
         )
+
+    def _resolve_damping(self) -> float:
+        """k_n from ``null_space_damping`` and its old name ``kv``."""
+        for name in ("kv", "null_space_damping"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(
+                    f"{name} must be a finite number ≥ 0 [1/s], got {value!r}; give 0 for "
+                    f"the paper's form or e.g. {DEFAULT_NULL_SPACE_DAMPING}"
+                )
+        if self.null_space_damping is None:
+            return float(self.kv) if self.kv > 0 else DEFAULT_NULL_SPACE_DAMPING
+        if self.kv > 0 and self.kv != self.null_space_damping:
+            raise ConfigError(
+                f"kv = {self.kv} and null_space_damping = {self.null_space_damping} name "
+                "the same gain k_n [1/s] with two values; give only null_space_damping"
+            )
+        return float(self.null_space_damping)
+
+    @property
+    def damping(self) -> float:
+        """The null-space damping gain k_n in use, in [1/s]."""
+        return self._damping
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """Eq. 20 with τ0 from eq. 22: :meth:`tau_osc_arrays` on the state's arrays.
 
         M⁻¹ is the terms' (:attr:`Terms.Minv <pa_osc.core.model.Terms.Minv>`).
         """
-        tau, JM, Lambda = self._task_force(_arrays_of(state, minverse=True), ref)
-        if self.secondary is None:
+        tau, JM, Lambda, truncated = self._task_force(_arrays_of(state, minverse=True), ref)
+        if self._skips_null_space(state.terms.q.shape[0], truncated):
             return tau
-        return self._null_space(self.secondary, tau, state, JM, Lambda)
+        return self._null_space(tau, state, JM, Lambda)
 
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 20 (+ eq. 22) on the step's arrays, with the M⁻¹ of the step's pass."""
-        tau, JM, Lambda = self._task_force(arrays, ref)
-        if self.secondary is None:
+        tau, JM, Lambda, truncated = self._task_force(arrays, ref)
+        if self._skips_null_space(arrays.q.shape[0], truncated):
             return tau
-        return self._null_space(self.secondary, tau, arrays.state(), JM, Lambda)
+        return self._null_space(tau, arrays.state(), JM, Lambda)
+
+    def _skips_null_space(self, n: int, truncated: bool) -> bool:
+        """τ0 = 0 (no secondary objective, no damping), or damping alone at N = 3 where
+        the exact Λ makes P(I − Jᵀ J^T#) = 0."""
+        if self.secondary is not None:
+            return False
+        return self._damping == 0.0 or (n == 3 and not truncated)
+
+    def mu0(self, M: np.ndarray) -> float:
+        """The eigenvalue threshold μ₀ = σ₀²/tr(PMP) at inertia ``M`` [kg·m²] (0 if σ₀ = 0)."""
+        return eigenvalue_threshold(self.sigma0, M)
+
+    def tau_bound(self, state: ProjectedState, ref: Reference) -> float:
+        """An upper bound on ‖τ_osc‖ [N·m] at ``state``, finite for every finite state if σ₀ > 0.
+
+        ‖τ_osc‖ ≤ ‖J‖ (2/μ₀) (‖f‖ + ‖J M̄⁻¹ P τ0‖) + ‖τ0‖, with f = ẍ_d + Kd ė + Kp e +
+        J M̄⁻¹ c̄ − J̇ q̇ and ‖Λ‖ ≤ 2/μ₀ = 2 tr(PMP)/σ₀² (docs/mathematics.md, "Singular
+        passages"). Computed through M̄⁻¹ (slow: for diagnostics and tests).
+        """
+        return inverse_dynamics_bound(
+            state, ref, self.kp, self.kd, self.secondary, self._applied_damping(state), self.sigma0
+        )
+
+    def _applied_damping(self, state: ProjectedState) -> float:
+        """k_n as the kernel applies it at ``state`` (0 where :meth:`_skips_null_space`)."""
+        if self.secondary is None and state.terms.q.shape[0] == 3:
+            # the kernel's N = 3 rule: damping alone only where Λ is truncated
+            _, _, _, truncated = self._task_force(_arrays_of(state, minverse=True), _ZERO_REF)
+            return self._damping if truncated else 0.0
+        return self._damping
 
     def _task_force(
         self, arrays: StepArrays, ref: Reference
-    ) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float, float]]:
-        """Jᵀ F of eq. 20 (τ0 = 0), and Jx M⁻¹ and Λ for the null-space term.
+    ) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float, float], bool]:
+        """Jᵀ F of eq. 20 (τ0 = 0), Jx M⁻¹ and Λ for the null-space term, and whether
+        the robust inverse truncated Λ.
 
         M̄⁻¹ is never formed. Because A = e₁ᵀM, the constrained inverse inertia
         N_c = M⁻¹ − e₁e₁ᵀ/M₁₁ satisfies A N_c = 0, N_c = P N_c P and M̄ N_c b = b for
@@ -177,13 +276,22 @@ class InverseDynamicsLaw(Law):
         (r00, r01), (r10, r11) = JM.dot(Jx.T).tolist()  # Jx M⁻¹ Jxᵀ
         jx, jy = Jx.item(0, 0), Jx.item(1, 0)  # Jx e₁
         inv_m11 = 1.0 / arrays.M.item(0, 0)
-        # Λ = (Jx N_c Jxᵀ)⁻¹
-        Lambda = _inverse_2x2(
-            r00 - jx * jx * inv_m11,
-            r01 - jx * jy * inv_m11,
-            r10 - jy * jx * inv_m11,
-            r11 - jy * jy * inv_m11,
-        )
+        # G = Jx N_c Jxᵀ; Λ = G⁻¹ where μ₂(G) ≥ μ₀, else the truncated inverse
+        g00 = r00 - jx * jx * inv_m11
+        g01 = r01 - jx * jy * inv_m11
+        g10 = r10 - jy * jx * inv_m11
+        g11 = r11 - jy * jy * inv_m11
+        truncated, mu0 = False, 0.0
+        if self.sigma0 > 0.0:
+            # μ₂ ≥ μ₀ ⟺ det ≥ μ₀ μ₁ (μ₂ = det/μ₁)
+            mu1 = 0.5 * (g00 + g11) + math.hypot(0.5 * (g00 - g11), 0.5 * (g01 + g10))
+            mu0 = eigenvalue_threshold(self.sigma0, arrays.M)
+            truncated = not g00 * g11 - g01 * g10 >= mu0 * mu1
+        if truncated:
+            l00, l01, l11, _ = robust_inverse(g00, 0.5 * (g01 + g10), g11, mu0)
+            Lambda = (l00, l01, l01, l11)
+        else:
+            Lambda = _inverse_2x2(g00, g01, g10, g11)
         l00, l01, l10, l11 = Lambda
         k = (C.dot(w).item(0) + w.dot(C).item(0) - h.item(0)) * inv_m11  # (Ȧ w − h₁)/M₁₁
         bx, by = JM.dot(h).tolist()  # Jx M⁻¹ h
@@ -199,27 +307,36 @@ class InverseDynamicsLaw(Law):
         fx = ax + kd00 * dex + kd01 * dey + kp00 * ex + kp01 * ey + bx - djx + jx * k
         fy = ay + kd10 * dex + kd11 * dey + kp10 * ex + kp11 * ey + by - djy + jy * k
         tau = arrays.J.T.dot((l00 * fx + l01 * fy, l10 * fx + l11 * fy))  # Jᵀ Λ (…)
-        return tau, JM, Lambda
+        return tau, JM, Lambda, truncated
 
     def _null_space(
         self,
-        secondary: JointRangeObjective,
         tau: np.ndarray,
         state: ProjectedState,
         JM: np.ndarray,
         Lambda: tuple[float, float, float, float],
     ) -> np.ndarray:
-        """τ + (I − Jᵀ J^T#) τ0 with τ0 of eq. 22 and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c."""
+        """τ + (I − Jᵀ J^T#) τ0 with τ0 = M̄ q̈0 + c̄ and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c.
+
+        q̈0 = d/dt q̇0 + k_n (q̇0 − q̇): the secondary objective's q̇0 (eq. 22), or 0.
+        """
         terms = state.terms
         dq, Jx = terms.dq, terms.Jx
-        dq0, ddq0 = secondary.desired_motion(terms.q, dq)
-        if self.kv > 0:
-            ddq0 = ddq0 + self.kv * (dq0 - dq)
+        k_n = self._damping
+        if self.secondary is not None:
+            dq0, ddq0 = self.secondary.desired_motion(terms.q, dq)
+            if k_n > 0:
+                ddq0 = ddq0 + k_n * (dq0 - dq)
+        else:
+            ddq0 = dq * -k_n  # q̇0 = 0: damp the self-motion
         tau0 = state.Mbar.dot(ddq0) + state.cbar
         JN = JM.copy()
         JN[:, 0] -= Jx[:, 0] * (1.0 / terms.M.item(0, 0))  # Jx N_c
         L = np.array(Lambda).reshape(2, 2)
         return tau + tau0 - state.J.T.dot(L.dot(JN.dot(tau0)))
+
+
+_ZERO_REF = Reference(np.zeros(2), np.zeros(2), np.zeros(2))
 
 
 def _arrays_of(state: ProjectedState, *, minverse: bool) -> StepArrays:

@@ -19,7 +19,20 @@ Two modes:
   rescaled). Without active limits it gives P B u = P τ exactly. Right for
   reproducing the closed-loop properties of the laws (ë + Kd ė + Kp e = 0).
 
-The QP is built once per controller and updated in place with a warm start.
+Every solve answers for finite data (docs/mathematics.md, "Torque QP polish"):
+
+* data far outside the box (‖g‖ ≫ ‖H‖·|u|max, e.g. τ_osc = 1e16 N·m) is scaled,
+  H/s and g/s, before ProxQP sees it: the minimizer is the same, ProxQP's absolute
+  tolerance is met;
+* where ProxQP's u has an entry within :data:`POLISH_BAND` of a bound, the answer is
+  polished by :func:`~pa_osc.core.box_qp.solve_box_qp` (the active set from ProxQP's
+  solution, the reduced system solved exactly, KKT verified), so u equals the bound
+  exactly when the optimum lies on it;
+* where ProxQP does not report success (MAX_ITER, …), the exact box solver answers
+  alone (``status = "BOX_QP_SOLVED"``).
+
+Only non-finite data raises :class:`QPError`. The QP is built once per controller and
+updated in place with a warm start.
 :meth:`TorqueQP.build` returns the inspectable :class:`TorqueQPProblem`;
 :meth:`TorqueQP.solve` solves it; :meth:`TorqueQP.solve_u` is the control step's lean
 path (the same arithmetic, u only, no result objects). See docs/mathematics.md,
@@ -36,14 +49,36 @@ from typing import Any
 import numpy as np
 import proxsuite
 
+from pa_osc.core.box_qp import solve_box_qp
 from pa_osc.errors import ConfigError, QPError
 
-__all__ = ["QP_MODES", "QPResult", "QPSettings", "TorqueQP", "TorqueQPProblem", "proxqp_solver"]
+__all__ = [
+    "POLISH_BAND",
+    "QP_MODES",
+    "SCALE_RATIO",
+    "QPResult",
+    "QPSettings",
+    "TorqueQP",
+    "TorqueQPProblem",
+    "proxqp_solver",
+]
 
 QP_MODES = ("paper", "exact")
 
+POLISH_BAND = 1e-3
+"""ProxQP's u is polished when an entry lies within this share of (u_max − u_min) of a
+bound (ProxQP's stopping test leaves u up to ~1e-5 of the box inside a bound)."""
+
+SCALE_RATIO = 1e3
+"""The data is scaled when ‖g‖ exceeds this many times max|H|·max|u_limit|."""
+
+REFINEMENTS = ("", "polished", "fallback")
+"""How the returned u was obtained: ProxQP's alone, polished, or the box solver alone."""
+
 _STATUS_CODES = {
     "PROXQP_SOLVED": 0,
+    "BOX_QP_SOLVED": 0,
+    "BOX_QP_UNVERIFIED": 6,
     "PROXQP_MAX_ITER_REACHED": 1,
     "PROXQP_PRIMAL_INFEASIBLE": 2,
     "PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE": 3,
@@ -61,7 +96,8 @@ class QPSettings:
         mode: ``"paper"`` or ``"exact"`` (see the module docstring).
         eps_abs: ProxQP absolute tolerance on the residuals.
         eps_rel: ProxQP relative tolerance.
-        max_iter: ProxQP iteration cap; reaching it raises :class:`QPError`.
+        max_iter: ProxQP iteration cap; when it is reached the exact box solver
+            answers instead.
         warm_start: start each solve from the previous solution.
     """
 
@@ -110,6 +146,7 @@ def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
 
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_PROXQP_REPORT = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", 1.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -141,13 +178,21 @@ class QPResult:
 
     Attributes:
         u: motor torques in [N·m], (N−1,), inside the limits.
-        status: ProxQP status name (``PROXQP_SOLVED`` on success).
+        status: ``PROXQP_SOLVED`` (ProxQP's answer, perhaps polished),
+            ``BOX_QP_SOLVED`` (ProxQP failed; the exact box solver answered, KKT
+            verified) or ``BOX_QP_UNVERIFIED`` (its iteration cap was hit: u is
+            feasible, the best iterate).
         status_code: 0 for solved; see ``_STATUS_CODES``.
         iterations: ProxQP iterations.
         primal_residual: ProxQP's primal residual.
         dual_residual: ProxQP's dual residual.
         saturated: which torques sit at a limit (within tolerance), (N−1,) bool.
         problem: the problem that was solved (P and τ_osc for :attr:`realized`).
+        refinement: ``""`` (ProxQP's u), ``"polished"`` or ``"fallback"``.
+        proxqp_status: ProxQP's own status name.
+        scale: the factor s the data was divided by before ProxQP (1: not scaled).
+        polish_shift: max |u − ProxQP's clipped u| in [N·m]: how far the polish or the
+            fallback moved the answer (0 when ProxQP's u was returned).
     """
 
     u: np.ndarray
@@ -158,6 +203,10 @@ class QPResult:
     dual_residual: float
     saturated: np.ndarray
     problem: TorqueQPProblem = field(repr=False, compare=False)
+    refinement: str = ""
+    proxqp_status: str = "PROXQP_SOLVED"
+    scale: float = 1.0
+    polish_shift: float = 0.0
 
     @functools.cached_property
     def realized(self) -> np.ndarray:
@@ -208,6 +257,20 @@ class TorqueQP:
         self._saturation_bounds = (self.lower + self._tol, self.upper - self._tol)
         self._H = np.empty((n_active, n_active))  # the lean path's Hessian, filled in place
         self._lean: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0),) * 3
+        # |H| entries are ≤ 1 (exact: H = P[1:, 1:], P an orthogonal projector) or
+        # ≤ 1 + 2r (paper); with |u| ≤ u_abs, scale when gᵀg > _scale_threshold
+        u_abs = float(max(np.abs(self.lower).max(), np.abs(self.upper).max()))
+        h_abs = 1.0 + 2.0 * self.settings.r if self._paper else 1.0
+        self._scale_unit = h_abs * u_abs
+        self._scale_threshold = (SCALE_RATIO * self._scale_unit) ** 2
+        self._band = self._polish_band(self.lower, self.upper)
+        # the last solve's (status, refinement, ProxQP status, scale, polish shift)
+        self._report: tuple[str, str, str, float, float] = _PROXQP_REPORT
+
+    @staticmethod
+    def _polish_band(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        width = POLISH_BAND * (upper - lower)
+        return lower + width, upper - width
 
     @staticmethod
     def _check_limits(
@@ -254,7 +317,7 @@ class TorqueQP:
         """Solve ``problem`` with ProxQP, warm-started from the previous solve.
 
         Raises:
-            QPError: the solver did not report success; carries the problem.
+            QPError: ``problem`` has non-finite data; carries the problem.
         """
         u = self._solve(
             problem.H, problem.g, problem.lower, problem.upper, problem.P, problem.tau_osc, problem
@@ -268,7 +331,7 @@ class TorqueQP:
         solver's report with :meth:`result` before the next solve.
 
         Raises:
-            QPError: the solver did not report success; carries the problem.
+            QPError: non-finite data; carries the problem.
         """
         H = self._H
         g = self._fill(P, tau_osc, H)
@@ -294,14 +357,17 @@ class TorqueQP:
         # test. On the lean path H and g come from the same P (g = ±c P[1:] τ), and a
         # non-finite entry of H = c P[1:, 1:] (+ I) or of τ makes g non-finite: gᵀg is enough.
         screen = g.dot(g) if problem is None else g.dot(H.dot(g))
-        if not math.isfinite(screen) and not (np.isfinite(H).all() and np.isfinite(g).all()):
-            raise QPError(
-                "the torque QP has non-finite data (τ_osc or P contains NaN or inf); "
-                "the state or the law diverged: check the gains, the time step and "
-                "whether the arm passed through a singularity",
-                problem=problem or self._problem(H, g, P, tau_osc),
-                status="INVALID_DATA",
-            )
+        if not math.isfinite(screen):
+            self._check_finite(H, g, P, tau_osc, problem)
+        scale = 1.0
+        own_limits = lower is self.lower and upper is self.upper
+        gg = screen if problem is None else g.dot(g)
+        if not gg <= self._scale_threshold or not own_limits:
+            # far outside the box: divide by s so that ProxQP's absolute tolerance can
+            # be met (the same minimizer)
+            scale = self._scale(g, gg, lower, upper, own_limits)
+            if scale > 1.0:
+                H, g = H / scale, g / scale
         solver = self._solver
         if self._initialized and lower is self._solver_lower and upper is self._solver_upper:
             solver.update(H=H, g=g, update_preconditioner=False)
@@ -316,21 +382,90 @@ class TorqueQP:
             self._solver_lower, self._solver_upper = lower, upper
         solver.solve()
         results = solver.results
-        info = results.info
-        if info.status != _SOLVED:
-            problem = problem or self._problem(H, g, P, tau_osc)
-            status = info.status.name
-            raise QPError(
-                f"the torque QP did not solve: {status} after {info.iter} iterations "
-                f"(primal residual {info.pri_res:.3g}, dual residual {info.dua_res:.3g}); "
-                "raise qp.max_iter or loosen qp.eps_abs, or check τ_osc for NaN or huge values "
-                f"(max |τ_osc| = {np.max(np.abs(problem.tau_osc)):.3g} N·m)",
-                problem=problem,
-                status=status,
-            )
         u = np.maximum(results.x, lower)  # a fresh array, clipped in place
         np.minimum(u, upper, out=u)
+        if results.info.status != _SOLVED:
+            return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
+        band_lower, band_upper = self._band if own_limits else self._polish_band(lower, upper)
+        if (u < band_lower).any() or (u > band_upper).any():
+            return self._polish(H, g, lower, upper, u, scale)
+        self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0.0)
         return u
+
+    def _check_finite(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        P: np.ndarray,
+        tau_osc: np.ndarray,
+        problem: TorqueQPProblem | None,
+    ) -> None:
+        """Raise :class:`QPError` naming the cause if H or g has a NaN or an infinity."""
+        if np.isfinite(H).all() and np.isfinite(g).all():
+            return  # finite data whose gᵀg overflowed: it is scaled
+        raise QPError(
+            "the torque QP has non-finite data (τ_osc or P contains NaN or inf); "
+            "the state or the law diverged: check the gains, the time step and "
+            "whether the arm passed through a singularity",
+            problem=problem or self._problem(H, g, P, tau_osc),
+            status="INVALID_DATA",
+        )
+
+    def _scale(
+        self, g: np.ndarray, gg: float, lower: np.ndarray, upper: np.ndarray, own_limits: bool
+    ) -> float:
+        """s = ‖g‖ / unit when ‖g‖ > SCALE_RATIO · unit, else 1.
+
+        unit = max|H| bound × max|u_limit| (see ``__init__``): after the division
+        ‖g/s‖ = unit, the scale of a problem whose optimum is near the box.
+        """
+        unit = self._scale_unit
+        if not own_limits:
+            h_abs = 1.0 + 2.0 * self.settings.r if self._paper else 1.0
+            unit = h_abs * float(max(np.abs(lower).max(), np.abs(upper).max()))
+        if gg <= (SCALE_RATIO * unit) ** 2:
+            return 1.0
+        if math.isfinite(gg):
+            return math.sqrt(gg) / unit
+        return float(np.abs(g).max()) / unit  # gᵀg overflowed
+
+    def _polish(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        u: np.ndarray,
+        scale: float,
+    ) -> np.ndarray:
+        """The exact minimizer from ProxQP's ``u`` (its active set); ProxQP's u if that fails."""
+        exact = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
+        if exact.converged:
+            polished = np.array(exact.u)
+            shift = float(np.abs(polished - u).max())
+            self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, shift)
+            return polished
+        self._report = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", scale, 0.0)
+        return u
+
+    def _fallback(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        u: np.ndarray,
+        proxqp_status: str,
+        scale: float,
+    ) -> np.ndarray:
+        """ProxQP failed: the exact box solver from ProxQP's clipped iterate (or none)."""
+        finite = bool(np.isfinite(u).all())
+        exact = solve_box_qp(H, g, lower, upper, u if finite else None, snap=POLISH_BAND)
+        status = "BOX_QP_SOLVED" if exact.converged else "BOX_QP_UNVERIFIED"
+        answer = np.array(exact.u)
+        shift = float(np.abs(answer - u).max()) if finite else math.inf
+        self._report = (status, "fallback", proxqp_status, scale, shift)
+        return answer
 
     def _problem(
         self, H: np.ndarray, g: np.ndarray, P: np.ndarray, tau_osc: np.ndarray
@@ -344,14 +479,19 @@ class TorqueQP:
         lower_tol, upper_tol = self._saturation_bounds
         return (
             int(info.iter),
-            _STATUS_CODES.get(info.status.name, -1),
+            _STATUS_CODES.get(self._report[0], -1),
             (u <= lower_tol) | (u >= upper_tol),
         )
+
+    @property
+    def last_refinement(self) -> str:
+        """How the last solve's u was obtained: ``""``, ``"polished"`` or ``"fallback"``."""
+        return self._report[1]
 
     def result(self, u: np.ndarray, problem: TorqueQPProblem) -> QPResult:
         """The :class:`QPResult` of the last solve, whose solution is ``u``, for ``problem``."""
         info = self._solver.results.info
-        status = info.status.name
+        status, refinement, proxqp_status, scale, shift = self._report
         if problem.lower is self.lower and problem.upper is self.upper:
             lower_tol, upper_tol = self._saturation_bounds
         else:
@@ -365,6 +505,10 @@ class TorqueQP:
             float(info.dua_res),
             (u <= lower_tol) | (u >= upper_tol),
             problem,
+            refinement,
+            proxqp_status,
+            scale,
+            shift,
         )
 
     def __call__(self, P: np.ndarray, tau_osc: np.ndarray) -> QPResult:

@@ -2,8 +2,9 @@
 
 :class:`~pa_osc.core.laws.PDLaw` and :class:`~pa_osc.core.laws.InverseDynamicsLaw` run
 kernels rearranged for speed (no M̄⁻¹, no Ṗ, 2-vectors on Python floats). The functions
-here compute the same τ_osc the way docs/mathematics.md ("Laws") writes it, with
-explicit inverses, from the fields of a :class:`~pa_osc.core.projection.ProjectedState`;
+here compute the same τ_osc the way docs/mathematics.md ("Laws", "Null-space damping",
+"Singular passages") writes it, with explicit inverses and an eigen-decomposition for
+the truncated Λ, from the fields of a :class:`~pa_osc.core.projection.ProjectedState`;
 ``tests/test_core_reference_laws.py`` compares the two at random states.
 """
 
@@ -14,7 +15,12 @@ import numpy as np
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.tasks import JointRangeObjective, Reference
 
-__all__ = ["inverse_dynamics_reference", "pd_reference"]
+__all__ = [
+    "inverse_dynamics_bound",
+    "inverse_dynamics_reference",
+    "pd_reference",
+    "truncated_lambda",
+]
 
 
 def pd_reference(
@@ -33,6 +39,53 @@ def pd_reference(
     return J.T @ kp @ e - J.T @ kd @ J @ dq
 
 
+def truncated_lambda(state: ProjectedState, sigma0: float) -> tuple[np.ndarray, float]:
+    """Λ = f(J M̄⁻¹ Jᵀ) by eigen-decomposition, and μ₀ = σ₀² / tr(P M P).
+
+    f(μ) = 1/μ for μ ≥ μ₀ and (2μ₀ − μ)/μ₀² below (σ₀ = 0: the plain inverse).
+
+    Args:
+        state: the projected state.
+        sigma0: threshold on σ_min(J) in [m/rad].
+    """
+    P, M = state.P, state.terms.M
+    G = state.J @ np.linalg.inv(state.Mbar) @ state.J.T
+    if sigma0 <= 0.0:
+        return np.linalg.inv(G), 0.0
+    mu0 = sigma0**2 / float(np.trace(P @ M @ P))
+    mu, V = np.linalg.eigh(0.5 * (G + G.T))
+    f = np.where(mu >= mu0, 1.0 / np.maximum(mu, mu0), (2.0 * mu0 - np.maximum(mu, 0.0)) / mu0**2)
+    if np.all(mu >= mu0):
+        return np.linalg.inv(G), mu0
+    return V @ np.diag(f) @ V.T, mu0
+
+
+def _pieces(
+    state: ProjectedState,
+    ref: Reference,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    secondary: JointRangeObjective | None,
+    null_space_damping: float,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """f = ẍ_d + Kd ė + Kp e + J M̄⁻¹ c̄ − J̇ q̇ and τ0 (None when τ0 = 0)."""
+    J, Jdot, Mbar, cbar = state.J, state.Jdot, state.Mbar, state.cbar
+    q, dq = state.terms.q, state.terms.dq
+    e = ref.x - state.x
+    de = ref.dx - J @ dq
+    f = ref.ddx + kd @ de + kp @ e + J @ np.linalg.inv(Mbar) @ cbar - Jdot @ dq
+    if secondary is None and null_space_damping == 0.0:
+        return f, None
+    n = q.shape[0]
+    if secondary is None:
+        dq0, ddq0 = np.zeros(n), np.zeros(n)
+    else:
+        dq0 = -secondary.k0 * secondary.gradient(q)
+        ddq0 = -secondary.k0 * secondary.hessian_diagonal(n) * dq
+    ddq0 = ddq0 + null_space_damping * (dq0 - dq)
+    return f, Mbar @ ddq0 + cbar
+
+
 def inverse_dynamics_reference(
     state: ProjectedState,
     ref: Reference,
@@ -40,34 +93,58 @@ def inverse_dynamics_reference(
     kd: np.ndarray,
     secondary: JointRangeObjective | None = None,
     kv: float = 0.0,
+    sigma0: float = 0.0,
 ) -> np.ndarray:
     """Eq. 20 with the null-space term of eq. 22, through M̄⁻¹, in [N·m], (N,).
 
-    Λ = (J M̄⁻¹ Jᵀ)⁻¹, F = Λ(ẍ_d + Kd ė + Kp e) + Λ(J M̄⁻¹ c̄ − J̇ q̇), ė = ẋ_d − J q̇,
-    J^T# = Λ J M̄⁻¹ P, τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0, τ0 = M̄ q̈0 + c̄ with
-    q̇0 = −k0 ∇H(q), q̈0 = −k0 ∇²H q̇ (+ kv (q̇0 − q̇)).
+    Λ = (J M̄⁻¹ Jᵀ)⁻¹ (truncated below μ₀ when σ₀ > 0), F = Λ(ẍ_d + Kd ė + Kp e) +
+    Λ(J M̄⁻¹ c̄ − J̇ q̇), ė = ẋ_d − J q̇, J^T# = Λ J M̄⁻¹ P,
+    τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0, τ0 = M̄ q̈0 + c̄ with q̈0 = d/dt q̇0 + kv (q̇0 − q̇),
+    q̇0 = −k0 ∇H(q) (0 without a secondary objective); τ0 = 0 when there is neither a
+    secondary objective nor damping.
 
     Args:
         state: the projected state.
         ref: the reference x_d, ẋ_d, ẍ_d.
         kp: position gain Kp, 2×2 in [1/s²].
         kd: velocity gain Kd, 2×2 in [1/s].
-        secondary: the joint-range objective H, or None for τ0 = 0.
-        kv: velocity feedback toward q̇0 in [1/s] (0: the paper's form).
+        secondary: the joint-range objective H, or None (q̇0 = 0).
+        kv: the null-space damping k_n in [1/s] (0: the paper's form).
+        sigma0: the truncation threshold σ₀ on σ_min(J) in [m/rad] (0: plain inverse).
     """
-    J, Jdot, P, Mbar, cbar = state.J, state.Jdot, state.P, state.Mbar, state.cbar
-    q, dq = state.terms.q, state.terms.dq
-    Mbar_inv = np.linalg.inv(Mbar)
-    Lambda = np.linalg.inv(J @ Mbar_inv @ J.T)
-    e = ref.x - state.x
-    de = ref.dx - J @ dq
-    F = Lambda @ (ref.ddx + kd @ de + kp @ e) + Lambda @ (J @ Mbar_inv @ cbar - Jdot @ dq)
-    tau = J.T @ F
-    if secondary is None:
+    J, P, Mbar = state.J, state.P, state.Mbar
+    Lambda, _ = truncated_lambda(state, sigma0)
+    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv)
+    tau = J.T @ Lambda @ f
+    if tau0 is None:
         return tau
-    n = q.shape[0]
-    dq0 = -secondary.k0 * secondary.gradient(q)
-    ddq0 = -secondary.k0 * secondary.hessian_diagonal(n) * dq + kv * (dq0 - dq)
-    tau0 = Mbar @ ddq0 + cbar
-    J_dyn_inv_T = Lambda @ J @ Mbar_inv @ P  # J^T#
-    return tau + (np.eye(n) - J.T @ J_dyn_inv_T) @ tau0
+    J_dyn_inv_T = Lambda @ J @ np.linalg.inv(Mbar) @ P  # J^T#
+    return tau + (np.eye(state.n) - J.T @ J_dyn_inv_T) @ tau0
+
+
+def inverse_dynamics_bound(
+    state: ProjectedState,
+    ref: Reference,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    secondary: JointRangeObjective | None,
+    kv: float,
+    sigma0: float,
+) -> float:
+    """The bound ‖J‖ (2/μ₀) (‖f‖ + ‖J M̄⁻¹ P τ0‖) + ‖τ0‖ on ‖τ_osc‖, in [N·m].
+
+    It holds because ‖Λ‖ ≤ 2/μ₀ for the truncated inverse (docs/mathematics.md,
+    "Singular passages"); infinite when σ₀ = 0. Arguments as
+    :func:`inverse_dynamics_reference`.
+    """
+    if sigma0 <= 0.0:
+        return float("inf")
+    _, mu0 = truncated_lambda(state, sigma0)
+    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv)
+    norm_J = float(np.linalg.norm(state.J, 2))
+    null = 0.0
+    free = 0.0
+    if tau0 is not None:
+        null = float(np.linalg.norm(state.J @ np.linalg.inv(state.Mbar) @ state.P @ tau0))
+        free = float(np.linalg.norm(tau0))
+    return norm_J * (2.0 / mu0) * (float(np.linalg.norm(f)) + null) + free

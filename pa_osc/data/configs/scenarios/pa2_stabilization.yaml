@@ -9,6 +9,7 @@ q0: [1.6, 0.9, 0.5]
 law: pd
 gains: {kp: 50, kd: 50}
 task: {type: setpoint, target: [1.7, -1.2]}
+null_space: none                 # the paper's τ0 = 0 (no null-space damping)
 qp: {r: 1.0, mode: paper}
 duration: 20.0
 dt: 0.001

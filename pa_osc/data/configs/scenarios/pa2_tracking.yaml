@@ -7,6 +7,7 @@ q0_deg: [100, 50, 20]
 law: id
 gains: {kp: 100, kd: 100}
 task: {type: sinusoid, center: [-1.0, -1.5], amplitude: [0.0, 0.2], omega: pi}
+null_space: none                 # the paper's τ0 = 0 (no null-space damping)
 qp: {r: 50.0, mode: paper}
 duration: 20.0
 dt: 0.001

@@ -8,6 +8,7 @@ q0_deg: [100, 50, 20, 30]
 law: id
 gains: {kp: 200, kd: 200}
 task: {type: sinusoid, center: [-1.5, -2.0], amplitude: [0.0, 0.2], omega: pi}
+null_space: none                 # the paper's τ0 = 0 (no null-space damping)
 qp: {r: 10.0, mode: exact}
 duration: 20.0
 dt: 0.001
