@@ -121,3 +121,31 @@ def test_tracking_error_obeys_the_linear_ode_to_first_order_in_dt(case: str) -> 
     # zero-order hold is first order: halving dt roughly halves the deviation
     for coarse, fine in itertools.pairwise(deviations):
         assert 1.6 < coarse / fine < 2.5, deviations
+
+
+def test_a_box_corner_of_pa2_tracking_is_exact() -> None:
+    """At t = 0.141, 0.159, 0.184 s of ``pa2_tracking`` both torques sit at −10 N·m:
+    ProxQP alone stopped a few 1e-12 N·m (once 6.5e-5 N·m) inside; polished, u is the
+    bound to 1e-12 and the exact box minimizer of the step's own problem."""
+    from pa_osc.core.box_qp import solve_box_qp
+
+    scenario = Scenario.from_yaml(ROOT / "configs/scenarios/pa2_tracking.yaml").with_overrides(
+        duration=0.2
+    )
+    steps: dict[float, object] = {}
+
+    def keep(step) -> None:
+        if any(abs(step.t - t) < 1e-9 for t in (0.141, 0.159, 0.184)):
+            steps[round(step.t, 3)] = step
+
+    simulate(scenario, on_step=keep)
+    assert sorted(steps) == [0.141, 0.159, 0.184]
+    for step in steps.values():
+        qp = step.qp
+        problem = qp.problem
+        assert qp.refinement == "polished"
+        assert qp.saturated.all()
+        np.testing.assert_allclose(step.u, problem.lower, rtol=0, atol=1e-12)
+        exact = solve_box_qp(problem.H, problem.g, problem.lower, problem.upper)
+        assert exact.converged
+        np.testing.assert_allclose(step.u, exact.u, rtol=0, atol=1e-12)

@@ -475,6 +475,10 @@ RIG_CASES: list[tuple[str, Any, tuple[str, ...]]] = [
     ("controller.kd", [1, 2, 3], ("controller.kd: ", "expected 2 numbers")),
     ("controller.r", 0, ("controller.r: ", "> 0")),
     ("controller.qp_mode", "magic", ("controller.qp_mode: ", "not one of paper, exact")),
+    ("controller.null_space_damping", -1, ("controller.null_space_damping: ", "≥ 0")),
+    ("controller.null_space", "off", ("controller.null_space: ", "not one of none")),
+    ("controller.sigma0", -1, ("controller.sigma0: ", "≥ 0")),
+    ("controller.sigma0", "lots", ("controller.sigma0: ", "a string is not a number")),
     ("joints.joint2.motor.torque_constant", True, ("motor.torque_constant: ", "a boolean")),
     ("joints.joint2.motor.current_limit", 1e300, ("motor.current_limit: ", "≤ 10000 [A]")),
     ("joints.joint2.motor.reduction", -2.0, ("motor.reduction: ", "> 0")),
@@ -626,3 +630,17 @@ def test_old_import_paths_keep_every_rig_and_sweep_name() -> None:
     for item in sweep_spec.__all__:
         assert getattr(sweep_spec, item) is getattr(sweep, item)
     assert rig.RigConfig.__module__ == "pa_osc.config.rig_config"
+
+
+def test_rig_controller_null_space_keys(tmp_path: Path) -> None:
+    from pa_osc.config.rig import load_rig
+
+    data = rig_data()
+    data["controller"].update(null_space="none", sigma0=0.002)
+    path = tmp_path / "rig.yaml"
+    path.write_text(yaml.safe_dump(data))
+    spec = load_rig(path).controller
+    assert (spec.null_space_damping, spec.sigma0) == (0.0, 0.002)
+    data["controller"]["null_space_damping"] = 1.0
+    path.write_text(yaml.safe_dump(data))
+    refused(lambda: load_rig(path), f"{path}: ", "not both")

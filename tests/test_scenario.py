@@ -352,7 +352,8 @@ def test_programmatic_secondary_naming_a_missing_joint_is_refused(pa2: Robot) ->
 
 
 def test_the_paper_scenarios_state_the_papers_null_space_form() -> None:
-    """The README's paper table runs τ0 = 0 (no damping) except the `_kv` variant."""
+    """The README's paper table runs the paper's law: τ0 = 0 (no damping) except in the
+    `_kv` variant, and the plain Λ of eq. 20 (σ₀ = 0)."""
     paper = [p for p in SCENARIOS if p.name.startswith(("pa2_", "pa3_"))]
     assert len(paper) >= 10
     for path in paper:
@@ -363,13 +364,14 @@ def test_the_paper_scenarios_state_the_papers_null_space_form() -> None:
         assert isinstance(law, InverseDynamicsLaw)
         expected = 1.0 if path.stem.endswith("_kv") else 0.0
         assert law.damping == expected, path.name
+        assert law.sigma0 == 0.0, path.name  # pa2_tracking passes σ_min(J) = 3.5e-6
 
 
 def test_null_space_and_sigma0_keys(tmp_path: Path) -> None:
     from pa_osc.core.laws import DEFAULT_NULL_SPACE_DAMPING, DEFAULT_SIGMA0
 
     data = load_raw(PA3_STAB)
-    del data["null_space"]
+    del data["null_space"], data["sigma0"]
     default = Scenario.from_yaml(write(tmp_path, data)).make_law()
     assert isinstance(default, InverseDynamicsLaw)
     assert default.damping == DEFAULT_NULL_SPACE_DAMPING

@@ -39,7 +39,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from pa_osc.config.coerce import Range, check_keys, located, mapping, number
+from pa_osc.config.coerce import FieldError, Range, check_keys, located, mapping, number, one_of
 from pa_osc.config.io import load_yaml_mapping
 from pa_osc.config.rig_config import RigConfig
 from pa_osc.config.rig_specs import (
@@ -91,7 +91,7 @@ _ENCODER_KEYS = ("source", "channel", "counts_per_turn", "zero_offset", "directi
 _MOTOR_REQUIRED = ("can_id", "torque_constant", "current_limit")
 _MOTOR_KEYS = (*_MOTOR_REQUIRED, "direction", "reduction", "pole_pairs")
 _SAFETY_KEYS = ("position_limit", "velocity_limit", "max_torque")
-_CONTROLLER_KEYS = ("kp", "kd", "r", "qp_mode")
+_CONTROLLER_KEYS = ("kp", "kd", "r", "qp_mode", "null_space_damping", "null_space", "sigma0")
 _EMULATOR_KEYS = (
     "friction",
     "encoder_latency",
@@ -245,6 +245,15 @@ def rig_from_mapping(
     safety = _safety(data["safety"], robot, src)
     emulator = _emulator(data.get("emulator"), robot.n, src)
     with located(src, "controller"):
+        controller = dict(controller)
+        if "null_space" in controller:
+            if "null_space_damping" in controller:
+                raise FieldError(
+                    "null_space",
+                    "give null_space: none or null_space_damping: <number>, not both",
+                )
+            one_of(controller.pop("null_space"), ("none",), "null_space")
+            controller["null_space_damping"] = 0.0
         controller_spec = ControllerSpec(
             **{
                 **controller,

@@ -24,6 +24,8 @@ from pa_osc.config.coerce import (
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
 from pa_osc.core.qp import QP_MODES
 
+_SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
+
 __all__ = [
     "BUS_INTERFACES",
     "ENCODER_SOURCES",
@@ -202,12 +204,20 @@ class ControllerSpec:
         kd: diagonal of Kd in [N·s/m], (2,).
         r: QP weight r (dimensionless).
         qp_mode: ``"paper"`` or ``"exact"``.
+        null_space_damping: k_n of the inverse-dynamics law's null-space damping in
+            [1/s] (None: the law's default; file: ``null_space: none`` for 0). The rig
+            runs the PD law (eq. 15), which has no null-space term, and a PA² arm has no
+            self-motion: the key is checked, and has no effect on PA².
+        sigma0: σ₀ of the inverse-dynamics law's robust Λ in [m/rad] (None: the law's
+            default); like ``null_space_damping``, no effect on the PD law.
     """
 
     kp: tuple[float, float] = (45.0, 60.0)
     kd: tuple[float, float] = (30.0, 30.0)
     r: float = 1.0
     qp_mode: str = "paper"
+    null_space_damping: float | None = None
+    sigma0: float | None = None
 
     def __post_init__(self) -> None:
         with located("controller"):
@@ -217,6 +227,11 @@ class ControllerSpec:
             _set(self, "kd", (kd[0], kd[1]))
             _set(self, "r", number(self.r, "r", QP_WEIGHT))
             one_of(self.qp_mode, QP_MODES, "qp_mode")
+            if self.null_space_damping is not None:
+                damping = number(self.null_space_damping, "null_space_damping", GAIN)
+                _set(self, "null_space_damping", damping)
+            if self.sigma0 is not None:
+                _set(self, "sigma0", number(self.sigma0, "sigma0", _SIGMA0))
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ law: id
 gains: {kp: 100, kd: 100}
 task: {type: sinusoid, center: [-1.0, -1.5], amplitude: [0.0, 0.2], omega: pi}
 null_space: none                 # the paper's τ0 = 0 (no null-space damping)
+sigma0: 0                        # the paper's Λ = (J M̄⁻¹ Jᵀ)⁻¹: this case passes σ_min(J) = 3.5e-6 at t = 1.439 s
 qp: {r: 50.0, mode: exact}
 duration: 20.0
 dt: 0.001

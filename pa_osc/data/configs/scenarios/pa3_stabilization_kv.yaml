@@ -13,6 +13,7 @@ law: id
 gains: {kp: 10, kd: 3}
 task: {type: setpoint, target: [1.5, 2.0]}
 secondary: {type: joint_range, joints: [1, 3, 4], lower: -pi, upper: pi, k0: 10, kv: 1.0}
+sigma0: 0                        # the paper's plain Λ = (J M̄⁻¹ Jᵀ)⁻¹ of eq. 20
 qp: {r: 1.5, mode: paper}
 duration: 20.0
 dt: 0.001

@@ -8,6 +8,7 @@ law: id
 gains: {kp: 200, kd: 200}
 task: {type: sinusoid, center: [-1.5, -2.0], amplitude: [0.0, 0.2], omega: pi}
 null_space: none                 # the paper's τ0 = 0 (no null-space damping)
+sigma0: 0                        # the paper's plain Λ = (J M̄⁻¹ Jᵀ)⁻¹ of eq. 20
 qp: {r: 10.0, mode: paper}
 duration: 20.0
 dt: 0.001
