@@ -31,19 +31,21 @@ __all__ = [
     "gain_matrix",
 ]
 
-DEFAULT_NULL_SPACE_DAMPING = 2.0
+DEFAULT_NULL_SPACE_DAMPING = 20.0
 """Default gain k_n of the null-space damping q̈0 = … + k_n (q̇0 − q̇), in [1/s].
 
 Chosen on the random campaign (docs/mathematics.md, "Null-space damping"): with the
-paper's τ0 = 0 the self-motion of redundant arms is undamped; k_n = 2 /s damps it
-without slowing the task (the task dynamics do not see it). 0 gives the paper's form.
+paper's τ0 = 0 the self-motion of redundant arms is undamped (53 % of 60 random cases
+converged, 5 exceptions); k_n = 2, 5, 10, 20 /s gave 82, 85, 87, 90 % and 6, 2, 1, 0
+exceptions. The task dynamics do not see it; 0 gives the paper's form.
 """
 
-DEFAULT_SIGMA0 = 1e-3
+DEFAULT_SIGMA0 = 1e-2
 """Default threshold σ₀ on σ_min(J) in [m/rad] below which Λ is truncated.
 
-Below every σ_min(J) the paper's cases reach (their smallest is 0.05 m/rad), and the
-threshold the singular-stall diagnosis uses (docs/mathematics.md, "Singular passages").
+On the random campaign it cut the worst ‖τ_osc‖ tenfold against 1e-3 (1.1e7 → 1e6 N·m)
+with the same share converged; the paper's cases state σ₀ = 0 (``pa2_tracking`` passes
+σ_min(J) = 3.5e-6 m/rad), see docs/mathematics.md, "Singular passages".
 """
 
 
@@ -159,6 +161,7 @@ class InverseDynamicsLaw(Law):
     sigma0: float = DEFAULT_SIGMA0
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _damping: float = field(init=False, repr=False, compare=False)
+    _sigma0_sq: float = field(init=False, repr=False, compare=False)
     uses_inverse_inertia: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
@@ -172,6 +175,7 @@ class InverseDynamicsLaw(Law):
                 f"for the plain inverse of eq. 20 or e.g. {DEFAULT_SIGMA0}"
             )
         object.__setattr__(self, "sigma0", sigma0)
+        object.__setattr__(self, "_sigma0_sq", sigma0 * sigma0)
         # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for the kernel
         object.__setattr__(
             self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
@@ -285,7 +289,8 @@ class InverseDynamicsLaw(Law):
         if self.sigma0 > 0.0:
             # μ₂ ≥ μ₀ ⟺ det ≥ μ₀ μ₁ (μ₂ = det/μ₁)
             mu1 = 0.5 * (g00 + g11) + math.hypot(0.5 * (g00 - g11), 0.5 * (g01 + g10))
-            mu0 = eigenvalue_threshold(self.sigma0, arrays.M)
+            # μ₀ = σ₀²/tr(PMP), with tr(PMP) = tr(PM) = Σᵢⱼ Pᵢⱼ Mᵢⱼ (P² = P, M = Mᵀ)
+            mu0 = self._sigma0_sq / float(np.vdot(arrays.P, arrays.M))
             truncated = not g00 * g11 - g01 * g10 >= mu0 * mu1
         if truncated:
             l00, l01, l11, _ = robust_inverse(g00, 0.5 * (g01 + g10), g11, mu0)

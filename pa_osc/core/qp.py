@@ -268,9 +268,10 @@ class TorqueQP:
         self._report: tuple[str, str, str, float, float] = _PROXQP_REPORT
 
     @staticmethod
-    def _polish_band(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _polish_band(lower: np.ndarray, upper: np.ndarray) -> tuple[list[float], list[float]]:
+        """The inner edges of the polish band, (lower + w, upper − w) as float lists."""
         width = POLISH_BAND * (upper - lower)
-        return lower + width, upper - width
+        return (lower + width).tolist(), (upper - width).tolist()
 
     @staticmethod
     def _check_limits(
@@ -386,9 +387,11 @@ class TorqueQP:
         np.minimum(u, upper, out=u)
         if results.info.status != _SOLVED:
             return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
-        band_lower, band_upper = self._band if own_limits else self._polish_band(lower, upper)
-        if (u < band_lower).any() or (u > band_upper).any():
-            return self._polish(H, g, lower, upper, u, scale)
+        # the band test on Python floats (at small N cheaper than two numpy compares)
+        band = self._band if own_limits else self._polish_band(lower, upper)
+        for value, low, high in zip(u.tolist(), *band):
+            if value < low or value > high:
+                return self._polish(H, g, lower, upper, u, scale)
         self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0.0)
         return u
 
