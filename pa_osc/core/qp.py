@@ -389,7 +389,7 @@ class TorqueQP:
             return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
         # the band test on Python floats (at small N cheaper than two numpy compares)
         band = self._band if own_limits else self._polish_band(lower, upper)
-        for value, low, high in zip(u.tolist(), *band):
+        for value, low, high in zip(u.tolist(), *band, strict=True):
             if value < low or value > high:
                 return self._polish(H, g, lower, upper, u, scale)
         self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0.0)
