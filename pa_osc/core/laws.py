@@ -217,8 +217,10 @@ class InverseDynamicsLaw(Law):
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 20 (+ eq. 22) on the step's arrays, with the M⁻¹ of the step's pass."""
         tau, JM, Lambda, truncated = self._task_force(arrays, ref)
-        if self._skips_null_space(arrays.q.shape[0], truncated):
-            return tau
+        if self.secondary is None and (
+            self._damping == 0.0 or (not truncated and arrays.q.shape[0] == 3)
+        ):
+            return tau  # _skips_null_space, inline
         return self._null_space(tau, arrays.state(), JM, Lambda)
 
     def _skips_null_space(self, n: int, truncated: bool) -> bool:

@@ -146,7 +146,7 @@ def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
 
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-_PROXQP_REPORT = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", 1.0, 0.0)
+_PROXQP_REPORT: tuple[str, str, str, float, Any] = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", 1.0, 0)
 
 
 @dataclass(frozen=True)
@@ -264,8 +264,10 @@ class TorqueQP:
         self._scale_unit = h_abs * u_abs
         self._scale_threshold = (SCALE_RATIO * self._scale_unit) ** 2
         self._band = self._polish_band(self.lower, self.upper)
-        # the last solve's (status, refinement, ProxQP status, scale, polish shift)
-        self._report: tuple[str, str, str, float, float] = _PROXQP_REPORT
+        # the last solve's (status, refinement, ProxQP status, scale, ProxQP's clipped u
+        # when the polish or the fallback replaced it: None for a non-finite iterate)
+        self._report: tuple[str, str, str, float, Any] = _PROXQP_REPORT
+        self._limits = (self.lower.tolist(), self.upper.tolist())
 
     @staticmethod
     def _polish_band(lower: np.ndarray, upper: np.ndarray) -> tuple[list[float], list[float]]:
@@ -392,7 +394,7 @@ class TorqueQP:
         for value, low, high in zip(u.tolist(), *band, strict=True):
             if value < low or value > high:
                 return self._polish(H, g, lower, upper, u, scale)
-        self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0.0)
+        self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
         return u
 
     def _check_finite(
@@ -441,15 +443,56 @@ class TorqueQP:
         u: np.ndarray,
         scale: float,
     ) -> np.ndarray:
-        """The exact minimizer from ProxQP's ``u`` (its active set); ProxQP's u if that fails."""
-        exact = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
-        if exact.converged:
-            polished = np.array(exact.u)
-            shift = float(np.abs(polished - u).max())
-            self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, shift)
-            return polished
-        self._report = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", scale, 0.0)
-        return u
+        """The exact minimizer from ProxQP's ``u``; ProxQP's u if that fails.
+
+        First the active set read off ``u`` (entries in the band on their bound), the
+        reduced system solved, the KKT conditions checked: one matrix-vector product
+        when every entry is on a bound, the common case at a corner. Only when that
+        guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate.
+        """
+        exact = self._active_set_guess(H, g, lower, upper, u)
+        if exact is None:
+            solution = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
+            exact = np.array(solution.u) if solution.converged else None
+        if exact is None:
+            self._report = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", scale, 0)
+            return u
+        self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, u)
+        return exact
+
+    def _active_set_guess(
+        self, H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, u: np.ndarray
+    ) -> np.ndarray | None:
+        """The minimizer on the active set of ``u``'s band entries if KKT holds there, else None."""
+        own = lower is self.lower and upper is self.upper
+        band_lower, band_upper = self._band if own else self._polish_band(lower, upper)
+        values = u.tolist()
+        low, high = self._limits if own else (lower.tolist(), upper.tolist())
+        sides = []
+        for i, value in enumerate(values):
+            if value < band_lower[i]:
+                values[i], side = low[i], -1
+            elif value > band_upper[i]:
+                values[i], side = high[i], 1
+            else:
+                side = 0
+            sides.append(side)
+        v = np.array(values)
+        free = [i for i, side in enumerate(sides) if side == 0]
+        if free:
+            fixed = [i for i, side in enumerate(sides) if side != 0]
+            rhs = -g[free] - H[np.ix_(free, fixed)].dot(v[fixed])
+            v[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        r = (H.dot(v) + g).tolist()
+        # the multipliers' scale: |g| + |H|·|u| (the own box's bound on |H|·|u| if own)
+        unit = self._scale_unit if own else float(np.abs(H).max()) * max(map(abs, low + high))
+        tol = 1e-12 * (max(map(abs, g.tolist())) + unit)
+        for i, side in enumerate(sides):
+            if (side < 0 and r[i] < -tol) or (side > 0 and r[i] > tol):
+                return None  # a bound that pulls the wrong way: not the optimum
+            if side == 0 and not low[i] <= v[i] <= high[i]:
+                return None  # a free entry outside the box
+        return v
 
     def _fallback(
         self,
@@ -466,8 +509,7 @@ class TorqueQP:
         exact = solve_box_qp(H, g, lower, upper, u if finite else None, snap=POLISH_BAND)
         status = "BOX_QP_SOLVED" if exact.converged else "BOX_QP_UNVERIFIED"
         answer = np.array(exact.u)
-        shift = float(np.abs(answer - u).max()) if finite else math.inf
-        self._report = (status, "fallback", proxqp_status, scale, shift)
+        self._report = (status, "fallback", proxqp_status, scale, u if finite else None)
         return answer
 
     def _problem(
@@ -494,7 +536,11 @@ class TorqueQP:
     def result(self, u: np.ndarray, problem: TorqueQPProblem) -> QPResult:
         """The :class:`QPResult` of the last solve, whose solution is ``u``, for ``problem``."""
         info = self._solver.results.info
-        status, refinement, proxqp_status, scale, shift = self._report
+        status, refinement, proxqp_status, scale, raw = self._report
+        if isinstance(raw, np.ndarray):
+            shift = float(np.abs(u - raw).max())
+        else:
+            shift = math.inf if raw is None else 0.0
         if problem.lower is self.lower and problem.upper is self.upper:
             lower_tol, upper_tol = self._saturation_bounds
         else:
