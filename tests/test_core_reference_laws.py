@@ -204,6 +204,7 @@ def test_the_truncation_acts_where_it_should(n: int) -> None:
             below += 1
             assert difference > 1e-6
     assert below >= 1, "no state below σ₀: the test would not see the truncation"
+    assert above >= 1, "no state above σ₀: the test would not see the exact branch"
     assert below + above == STATES
 
 
@@ -232,3 +233,23 @@ def test_robust_kernel_is_the_reference_near_a_singularity(n: int) -> None:
             assert difference <= TOL * conditioning, f"N = {n}: {difference:.2e}"
         # and the bound holds there
         assert np.linalg.norm(law.tau_osc(state, ref)) <= law.tau_bound(state, ref)
+
+
+@pytest.mark.parametrize("n", SIZES)
+@pytest.mark.parametrize("secondary", [False, True])
+def test_the_stated_bound_holds_and_stays_finite_at_a_singularity(n: int, secondary: bool) -> None:
+    """‖τ_osc‖ ≤ tau_bound at random and near-singular states, where the plain law's
+    ‖τ_osc‖ is larger (its factor 1/μ₂ has no bound)."""
+    robot = arm(n)
+    h = objective(n) if secondary else None
+    law = InverseDynamicsLaw(KP, KD, secondary=h, null_space_damping=3.0, sigma0=1e-2)
+    plain = InverseDynamicsLaw(KP, KD, secondary=h, null_space_damping=3.0, sigma0=0.0)
+    for q, dq, ref in [*states(n, seed=15), *near_singular_states(n, seed=16)]:
+        state = project(robot.terms(q, dq))
+        bound = law.tau_bound(state, ref)
+        assert np.isfinite(bound)
+        assert np.linalg.norm(law.tau_osc(state, ref)) <= bound
+        if state.sigma_min() < 1e-4:
+            robust_norm = np.linalg.norm(law.tau_osc(state, ref))
+            assert np.linalg.norm(plain.tau_osc(state, ref)) > 10.0 * robust_norm
+    assert plain.tau_bound(state, ref) == np.inf
