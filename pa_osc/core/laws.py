@@ -44,8 +44,9 @@ DEFAULT_SIGMA0 = 1e-2
 """Default threshold σ₀ on σ_min(J) in [m/rad] below which Λ is truncated.
 
 On the random campaign it cut ‖τ_osc‖ in singular passages tenfold against 1e-3 (an
-N = 3 case through σ_min = 2e-6: 1.1e7 → 9.6e5 N·m) with the same share converged; the paper's cases state σ₀ = 0 (``pa2_tracking`` passes
-σ_min(J) = 3.5e-6 m/rad), see docs/mathematics.md, "Singular passages".
+N = 3 case through σ_min = 2e-6: 1.1e7 → 9.6e5 N·m) with the same share converged;
+the paper's cases state σ₀ = 0 (``pa2_tracking`` passes σ_min(J) = 3.5e-6 m/rad), see
+docs/mathematics.md, "Singular passages".
 """
 
 

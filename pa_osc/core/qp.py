@@ -41,20 +41,20 @@ path (the same arithmetic, u only, no result objects). See docs/mathematics.md,
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import proxsuite
 
 from pa_osc.core.box_qp import solve_box_qp
+from pa_osc.core.qp_values import QP_MODES, STATUS_CODES, QPResult, QPSettings, TorqueQPProblem
 from pa_osc.errors import ConfigError, QPError
 
 __all__ = [
     "POLISH_BAND",
     "QP_MODES",
+    "REFINEMENTS",
     "SCALE_RATIO",
     "QPResult",
     "QPSettings",
@@ -63,8 +63,7 @@ __all__ = [
     "proxqp_solver",
 ]
 
-QP_MODES = ("paper", "exact")
-
+_STATUS_CODES = STATUS_CODES  # the old name
 POLISH_BAND = 1e-3
 """ProxQP's u is polished when an entry lies within this share of (u_max − u_min) of a
 bound (ProxQP's stopping test leaves u up to ~1e-5 of the box inside a bound)."""
@@ -74,52 +73,6 @@ SCALE_RATIO = 1e3
 
 REFINEMENTS = ("", "polished", "fallback")
 """How the returned u was obtained: ProxQP's alone, polished, or the box solver alone."""
-
-_STATUS_CODES = {
-    "PROXQP_SOLVED": 0,
-    "BOX_QP_SOLVED": 0,
-    "BOX_QP_UNVERIFIED": 6,
-    "PROXQP_MAX_ITER_REACHED": 1,
-    "PROXQP_PRIMAL_INFEASIBLE": 2,
-    "PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE": 3,
-    "PROXQP_DUAL_INFEASIBLE": 4,
-    "PROXQP_NOT_RUN": 5,
-}
-
-
-@dataclass(frozen=True)
-class QPSettings:
-    """Settings of the torque QP.
-
-    Attributes:
-        r: weight r > 0 of the realization error in paper mode (dimensionless).
-        mode: ``"paper"`` or ``"exact"`` (see the module docstring).
-        eps_abs: ProxQP absolute tolerance on the residuals.
-        eps_rel: ProxQP relative tolerance.
-        max_iter: ProxQP iteration cap; when it is reached the exact box solver
-            answers instead.
-        warm_start: start each solve from the previous solution.
-    """
-
-    r: float = 1.0
-    mode: str = "paper"
-    eps_abs: float = 1e-10
-    eps_rel: float = 0.0
-    max_iter: int = 1000
-    warm_start: bool = True
-
-    def __post_init__(self) -> None:
-        if self.mode not in QP_MODES:
-            raise ConfigError(f"qp mode {self.mode!r} is not one of {', '.join(QP_MODES)}")
-        if not (np.isfinite(self.r) and self.r > 0):
-            raise ConfigError(f"qp weight r must be a finite number > 0, got {self.r!r}")
-        if not self.eps_abs > 0 or self.eps_rel < 0:
-            raise ConfigError(
-                f"qp tolerances must be eps_abs > 0 and eps_rel ≥ 0, got {self.eps_abs}, "
-                f"{self.eps_rel}"
-            )
-        if int(self.max_iter) < 1:
-            raise ConfigError(f"qp max_iter must be ≥ 1, got {self.max_iter}")
 
 
 def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
@@ -147,81 +100,6 @@ def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _PROXQP_REPORT: tuple[str, str, str, float, Any] = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", 1.0, 0)
-
-
-@dataclass(frozen=True)
-class TorqueQPProblem:
-    """One instance of the QP: min ½ uᵀHu + gᵀu s.t. lower ≤ u ≤ upper.
-
-    Attributes:
-        H: Hessian, (N−1, N−1).
-        g: linear term, (N−1,).
-        lower: u_min in [N·m], (N−1,).
-        upper: u_max in [N·m], (N−1,).
-        tau_osc: the desired generalized force in [N·m], (N,).
-        P: the projector it was built with, (N, N).
-        mode: "paper" or "exact".
-    """
-
-    H: np.ndarray
-    g: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    tau_osc: np.ndarray
-    P: np.ndarray
-    mode: str
-
-
-@dataclass(frozen=True)
-class QPResult:
-    """Solution of one torque QP.
-
-    Attributes:
-        u: motor torques in [N·m], (N−1,), inside the limits.
-        status: ``PROXQP_SOLVED`` (ProxQP's answer, perhaps polished),
-            ``BOX_QP_SOLVED`` (ProxQP failed; the exact box solver answered, KKT
-            verified) or ``BOX_QP_UNVERIFIED`` (its iteration cap was hit: u is
-            feasible, the best iterate).
-        status_code: 0 for solved; see ``_STATUS_CODES``.
-        iterations: ProxQP iterations.
-        primal_residual: ProxQP's primal residual.
-        dual_residual: ProxQP's dual residual.
-        saturated: which torques sit at a limit (within tolerance), (N−1,) bool.
-        problem: the problem that was solved (P and τ_osc for :attr:`realized`).
-        refinement: ``""`` (ProxQP's u), ``"polished"`` or ``"fallback"``.
-        proxqp_status: ProxQP's own status name.
-        scale: the factor s the data was divided by before ProxQP (1: not scaled).
-        polish_shift: max |u − ProxQP's clipped u| in [N·m]: how far the polish or the
-            fallback moved the answer (0 when ProxQP's u was returned).
-    """
-
-    u: np.ndarray
-    status: str
-    status_code: int
-    iterations: int
-    primal_residual: float
-    dual_residual: float
-    saturated: np.ndarray
-    problem: TorqueQPProblem = field(repr=False, compare=False)
-    refinement: str = ""
-    proxqp_status: str = "PROXQP_SOLVED"
-    scale: float = 1.0
-    polish_shift: float = 0.0
-
-    @functools.cached_property
-    def realized(self) -> np.ndarray:
-        """P(Bu − τ_osc) in [N·m], (N,): zero when the law is realized exactly (on first access)."""
-        problem = self.problem
-        Bu = np.zeros(problem.tau_osc.shape[0])
-        Bu[1:] = self.u  # B = [0; I]
-        realized = problem.P.dot(Bu - problem.tau_osc)
-        realized.setflags(write=False)
-        return realized
-
-    @property
-    def realization_error(self) -> float:
-        """‖P(Bu − τ_osc)‖ in [N·m]."""
-        return float(np.linalg.norm(self.realized))
 
 
 class TorqueQP:
