@@ -400,6 +400,12 @@ SCENARIO_CASES: list[tuple[str, Any, tuple[str, ...]]] = [
     ("secondary.k0", -1, ("secondary.k0: ", "≥ 0")),
     ("secondary.k0", 1e300, ("secondary.k0: ", "≤ 1e+06")),
     ("secondary.kv", -1, ("secondary.kv: ", "≥ 0")),
+    ("null_space", "off", ("null_space: ", "is not one of none")),
+    ("null_space", True, ("null_space: ", "is not one of none")),
+    ("null_space_damping", 2.0, ("null_space: ", "not both")),
+    ("sigma0", -1, ("sigma0: ", "≥ 0")),
+    ("sigma0", True, ("sigma0: ", "expected a number")),
+    ("sigma0", 1e300, ("sigma0: ", "≤ 1000 [m/rad]")),
     ("secondary.joints", [1, True], ("secondary.joints[1]: ", "a boolean")),
     ("secondary.lower", [0, 0], ("secondary.lower: ", "exactly 3")),
     ("task.target", [1.0, "x"], ("task.target[1]: ", "'x'")),
@@ -443,6 +449,9 @@ def test_scenario_constructor_checks_what_the_loader_checks() -> None:
         ("substeps", 1.5, "substeps: "),
         ("q0", [0.0, 0.0, "x"], "q0[2]: "),
         ("kv", -1.0, "secondary.kv: "),
+        ("null_space_damping", -1.0, "null_space_damping: "),
+        ("null_space_damping", "lots", "null_space_damping: "),
+        ("sigma0", math.nan, "sigma0: "),
         ("torque_limits", ([-1.0, -1.0], [1.0, 1e300]), "torque_limit (u_max)[1]: "),
         ("torque_limits", ([1.0, -1.0], [2.0, 1.0]), "torque_limit (u_min)[0]: "),
     ]:
@@ -466,6 +475,10 @@ RIG_CASES: list[tuple[str, Any, tuple[str, ...]]] = [
     ("controller.kd", [1, 2, 3], ("controller.kd: ", "expected 2 numbers")),
     ("controller.r", 0, ("controller.r: ", "> 0")),
     ("controller.qp_mode", "magic", ("controller.qp_mode: ", "not one of paper, exact")),
+    ("controller.null_space_damping", -1, ("controller.null_space_damping: ", "≥ 0")),
+    ("controller.null_space", "off", ("controller.null_space: ", "not one of none")),
+    ("controller.sigma0", -1, ("controller.sigma0: ", "≥ 0")),
+    ("controller.sigma0", "lots", ("controller.sigma0: ", "a string is not a number")),
     ("joints.joint2.motor.torque_constant", True, ("motor.torque_constant: ", "a boolean")),
     ("joints.joint2.motor.current_limit", 1e300, ("motor.current_limit: ", "≤ 10000 [A]")),
     ("joints.joint2.motor.reduction", -2.0, ("motor.reduction: ", "> 0")),
@@ -617,3 +630,17 @@ def test_old_import_paths_keep_every_rig_and_sweep_name() -> None:
     for item in sweep_spec.__all__:
         assert getattr(sweep_spec, item) is getattr(sweep, item)
     assert rig.RigConfig.__module__ == "pa_osc.config.rig_config"
+
+
+def test_rig_controller_null_space_keys(tmp_path: Path) -> None:
+    from pa_osc.config.rig import load_rig
+
+    data = rig_data()
+    data["controller"].update(null_space="none", sigma0=0.002)
+    path = tmp_path / "rig.yaml"
+    path.write_text(yaml.safe_dump(data))
+    spec = load_rig(path).controller
+    assert (spec.null_space_damping, spec.sigma0) == (0.0, 0.002)
+    data["controller"]["null_space_damping"] = 1.0
+    path.write_text(yaml.safe_dump(data))
+    refused(lambda: load_rig(path), f"{path}: ", "not both")

@@ -19,7 +19,20 @@ Two modes:
   rescaled). Without active limits it gives P B u = P τ exactly. Right for
   reproducing the closed-loop properties of the laws (ë + Kd ė + Kp e = 0).
 
-The QP is built once per controller and updated in place with a warm start.
+Every solve answers for finite data (docs/mathematics.md, "Torque QP polish"):
+
+* data far outside the box (‖g‖ ≫ ‖H‖·|u|max, e.g. τ_osc = 1e16 N·m) is scaled,
+  H/s and g/s, before ProxQP sees it: the minimizer is the same, ProxQP's absolute
+  tolerance is met;
+* where ProxQP's u has an entry within :data:`POLISH_BAND` of a bound, the answer is
+  polished by :func:`~pa_osc.core.box_qp.solve_box_qp` (the active set from ProxQP's
+  solution, the reduced system solved exactly, KKT verified), so u equals the bound
+  exactly when the optimum lies on it;
+* where ProxQP does not report success (MAX_ITER, …), the exact box solver answers
+  alone (``status = "BOX_QP_SOLVED"``).
+
+Only non-finite data raises :class:`QPError`. The QP is built once per controller and
+updated in place with a warm start.
 :meth:`TorqueQP.build` returns the inspectable :class:`TorqueQPProblem`;
 :meth:`TorqueQP.solve` solves it; :meth:`TorqueQP.solve_u` is the control step's lean
 path (the same arithmetic, u only, no result objects). See docs/mathematics.md,
@@ -28,62 +41,38 @@ path (the same arithmetic, u only, no result objects). See docs/mathematics.md,
 
 from __future__ import annotations
 
-import functools
 import math
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import proxsuite
 
+from pa_osc.core.box_qp import solve_box_qp
+from pa_osc.core.qp_values import QP_MODES, STATUS_CODES, QPResult, QPSettings, TorqueQPProblem
 from pa_osc.errors import ConfigError, QPError
 
-__all__ = ["QP_MODES", "QPResult", "QPSettings", "TorqueQP", "TorqueQPProblem", "proxqp_solver"]
+__all__ = [
+    "POLISH_BAND",
+    "QP_MODES",
+    "REFINEMENTS",
+    "SCALE_RATIO",
+    "QPResult",
+    "QPSettings",
+    "TorqueQP",
+    "TorqueQPProblem",
+    "proxqp_solver",
+]
 
-QP_MODES = ("paper", "exact")
+_STATUS_CODES = STATUS_CODES  # the old name
+POLISH_BAND = 1e-3
+"""ProxQP's u is polished when an entry lies within this share of (u_max − u_min) of a
+bound (ProxQP's stopping test leaves u up to ~1e-5 of the box inside a bound)."""
 
-_STATUS_CODES = {
-    "PROXQP_SOLVED": 0,
-    "PROXQP_MAX_ITER_REACHED": 1,
-    "PROXQP_PRIMAL_INFEASIBLE": 2,
-    "PROXQP_SOLVED_CLOSEST_PRIMAL_FEASIBLE": 3,
-    "PROXQP_DUAL_INFEASIBLE": 4,
-    "PROXQP_NOT_RUN": 5,
-}
+SCALE_RATIO = 1e3
+"""The data is scaled when ‖g‖ exceeds this many times max|H|·max|u_limit|."""
 
-
-@dataclass(frozen=True)
-class QPSettings:
-    """Settings of the torque QP.
-
-    Attributes:
-        r: weight r > 0 of the realization error in paper mode (dimensionless).
-        mode: ``"paper"`` or ``"exact"`` (see the module docstring).
-        eps_abs: ProxQP absolute tolerance on the residuals.
-        eps_rel: ProxQP relative tolerance.
-        max_iter: ProxQP iteration cap; reaching it raises :class:`QPError`.
-        warm_start: start each solve from the previous solution.
-    """
-
-    r: float = 1.0
-    mode: str = "paper"
-    eps_abs: float = 1e-10
-    eps_rel: float = 0.0
-    max_iter: int = 1000
-    warm_start: bool = True
-
-    def __post_init__(self) -> None:
-        if self.mode not in QP_MODES:
-            raise ConfigError(f"qp mode {self.mode!r} is not one of {', '.join(QP_MODES)}")
-        if not (np.isfinite(self.r) and self.r > 0):
-            raise ConfigError(f"qp weight r must be a finite number > 0, got {self.r!r}")
-        if not self.eps_abs > 0 or self.eps_rel < 0:
-            raise ConfigError(
-                f"qp tolerances must be eps_abs > 0 and eps_rel ≥ 0, got {self.eps_abs}, "
-                f"{self.eps_rel}"
-            )
-        if int(self.max_iter) < 1:
-            raise ConfigError(f"qp max_iter must be ≥ 1, got {self.max_iter}")
+REFINEMENTS = ("", "polished", "fallback")
+"""How the returned u was obtained: ProxQP's alone, polished, or the box solver alone."""
 
 
 def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
@@ -110,69 +99,7 @@ def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
 
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
-
-
-@dataclass(frozen=True)
-class TorqueQPProblem:
-    """One instance of the QP: min ½ uᵀHu + gᵀu s.t. lower ≤ u ≤ upper.
-
-    Attributes:
-        H: Hessian, (N−1, N−1).
-        g: linear term, (N−1,).
-        lower: u_min in [N·m], (N−1,).
-        upper: u_max in [N·m], (N−1,).
-        tau_osc: the desired generalized force in [N·m], (N,).
-        P: the projector it was built with, (N, N).
-        mode: "paper" or "exact".
-    """
-
-    H: np.ndarray
-    g: np.ndarray
-    lower: np.ndarray
-    upper: np.ndarray
-    tau_osc: np.ndarray
-    P: np.ndarray
-    mode: str
-
-
-@dataclass(frozen=True)
-class QPResult:
-    """Solution of one torque QP.
-
-    Attributes:
-        u: motor torques in [N·m], (N−1,), inside the limits.
-        status: ProxQP status name (``PROXQP_SOLVED`` on success).
-        status_code: 0 for solved; see ``_STATUS_CODES``.
-        iterations: ProxQP iterations.
-        primal_residual: ProxQP's primal residual.
-        dual_residual: ProxQP's dual residual.
-        saturated: which torques sit at a limit (within tolerance), (N−1,) bool.
-        problem: the problem that was solved (P and τ_osc for :attr:`realized`).
-    """
-
-    u: np.ndarray
-    status: str
-    status_code: int
-    iterations: int
-    primal_residual: float
-    dual_residual: float
-    saturated: np.ndarray
-    problem: TorqueQPProblem = field(repr=False, compare=False)
-
-    @functools.cached_property
-    def realized(self) -> np.ndarray:
-        """P(Bu − τ_osc) in [N·m], (N,): zero when the law is realized exactly (on first access)."""
-        problem = self.problem
-        Bu = np.zeros(problem.tau_osc.shape[0])
-        Bu[1:] = self.u  # B = [0; I]
-        realized = problem.P.dot(Bu - problem.tau_osc)
-        realized.setflags(write=False)
-        return realized
-
-    @property
-    def realization_error(self) -> float:
-        """‖P(Bu − τ_osc)‖ in [N·m]."""
-        return float(np.linalg.norm(self.realized))
+_PROXQP_REPORT: tuple[str, str, str, float, Any] = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", 1.0, 0)
 
 
 class TorqueQP:
@@ -208,6 +135,23 @@ class TorqueQP:
         self._saturation_bounds = (self.lower + self._tol, self.upper - self._tol)
         self._H = np.empty((n_active, n_active))  # the lean path's Hessian, filled in place
         self._lean: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0),) * 3
+        # |H| entries are ≤ 1 (exact: H = P[1:, 1:], P an orthogonal projector) or
+        # ≤ 1 + 2r (paper); with |u| ≤ u_abs, scale when gᵀg > _scale_threshold
+        u_abs = float(max(np.abs(self.lower).max(), np.abs(self.upper).max()))
+        h_abs = 1.0 + 2.0 * self.settings.r if self._paper else 1.0
+        self._scale_unit = h_abs * u_abs
+        self._scale_threshold = (SCALE_RATIO * self._scale_unit) ** 2
+        self._band = self._polish_band(self.lower, self.upper)
+        # the last solve's (status, refinement, ProxQP status, scale, ProxQP's clipped u
+        # when the polish or the fallback replaced it: None for a non-finite iterate)
+        self._report: tuple[str, str, str, float, Any] = _PROXQP_REPORT
+        self._limits = (self.lower.tolist(), self.upper.tolist())
+
+    @staticmethod
+    def _polish_band(lower: np.ndarray, upper: np.ndarray) -> tuple[list[float], list[float]]:
+        """The inner edges of the polish band, (lower + w, upper − w) as float lists."""
+        width = POLISH_BAND * (upper - lower)
+        return (lower + width).tolist(), (upper - width).tolist()
 
     @staticmethod
     def _check_limits(
@@ -254,7 +198,7 @@ class TorqueQP:
         """Solve ``problem`` with ProxQP, warm-started from the previous solve.
 
         Raises:
-            QPError: the solver did not report success; carries the problem.
+            QPError: ``problem`` has non-finite data; carries the problem.
         """
         u = self._solve(
             problem.H, problem.g, problem.lower, problem.upper, problem.P, problem.tau_osc, problem
@@ -268,7 +212,7 @@ class TorqueQP:
         solver's report with :meth:`result` before the next solve.
 
         Raises:
-            QPError: the solver did not report success; carries the problem.
+            QPError: non-finite data; carries the problem.
         """
         H = self._H
         g = self._fill(P, tau_osc, H)
@@ -294,14 +238,17 @@ class TorqueQP:
         # test. On the lean path H and g come from the same P (g = ±c P[1:] τ), and a
         # non-finite entry of H = c P[1:, 1:] (+ I) or of τ makes g non-finite: gᵀg is enough.
         screen = g.dot(g) if problem is None else g.dot(H.dot(g))
-        if not math.isfinite(screen) and not (np.isfinite(H).all() and np.isfinite(g).all()):
-            raise QPError(
-                "the torque QP has non-finite data (τ_osc or P contains NaN or inf); "
-                "the state or the law diverged: check the gains, the time step and "
-                "whether the arm passed through a singularity",
-                problem=problem or self._problem(H, g, P, tau_osc),
-                status="INVALID_DATA",
-            )
+        if not math.isfinite(screen):
+            self._check_finite(H, g, P, tau_osc, problem)
+        scale = 1.0
+        own_limits = lower is self.lower and upper is self.upper
+        gg = screen if problem is None else g.dot(g)
+        if not gg <= self._scale_threshold or not own_limits:
+            # far outside the box: divide by s so that ProxQP's absolute tolerance can
+            # be met (the same minimizer)
+            scale = self._scale(g, gg, lower, upper, own_limits)
+            if scale > 1.0:
+                H, g = H / scale, g / scale
         solver = self._solver
         if self._initialized and lower is self._solver_lower and upper is self._solver_upper:
             solver.update(H=H, g=g, update_preconditioner=False)
@@ -316,21 +263,132 @@ class TorqueQP:
             self._solver_lower, self._solver_upper = lower, upper
         solver.solve()
         results = solver.results
-        info = results.info
-        if info.status != _SOLVED:
-            problem = problem or self._problem(H, g, P, tau_osc)
-            status = info.status.name
-            raise QPError(
-                f"the torque QP did not solve: {status} after {info.iter} iterations "
-                f"(primal residual {info.pri_res:.3g}, dual residual {info.dua_res:.3g}); "
-                "raise qp.max_iter or loosen qp.eps_abs, or check τ_osc for NaN or huge values "
-                f"(max |τ_osc| = {np.max(np.abs(problem.tau_osc)):.3g} N·m)",
-                problem=problem,
-                status=status,
-            )
         u = np.maximum(results.x, lower)  # a fresh array, clipped in place
         np.minimum(u, upper, out=u)
+        if results.info.status != _SOLVED:
+            return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
+        # the band test on Python floats (at small N cheaper than two numpy compares)
+        band = self._band if own_limits else self._polish_band(lower, upper)
+        for value, low, high in zip(u.tolist(), *band, strict=True):
+            if value < low or value > high:
+                return self._polish(H, g, lower, upper, u, scale)
+        self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
         return u
+
+    def _check_finite(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        P: np.ndarray,
+        tau_osc: np.ndarray,
+        problem: TorqueQPProblem | None,
+    ) -> None:
+        """Raise :class:`QPError` naming the cause if H or g has a NaN or an infinity."""
+        if np.isfinite(H).all() and np.isfinite(g).all():
+            return  # finite data whose gᵀg overflowed: it is scaled
+        raise QPError(
+            "the torque QP has non-finite data (τ_osc or P contains NaN or inf); "
+            "the state or the law diverged: check the gains, the time step and "
+            "whether the arm passed through a singularity",
+            problem=problem or self._problem(H, g, P, tau_osc),
+            status="INVALID_DATA",
+        )
+
+    def _scale(
+        self, g: np.ndarray, gg: float, lower: np.ndarray, upper: np.ndarray, own_limits: bool
+    ) -> float:
+        """s = ‖g‖ / unit when ‖g‖ > SCALE_RATIO · unit, else 1.
+
+        unit = max|H| bound × max|u_limit| (see ``__init__``): after the division
+        ‖g/s‖ = unit, the scale of a problem whose optimum is near the box.
+        """
+        unit = self._scale_unit
+        if not own_limits:
+            h_abs = 1.0 + 2.0 * self.settings.r if self._paper else 1.0
+            unit = h_abs * float(max(np.abs(lower).max(), np.abs(upper).max()))
+        if gg <= (SCALE_RATIO * unit) ** 2:
+            return 1.0
+        if math.isfinite(gg):
+            return math.sqrt(gg) / unit
+        return float(np.abs(g).max()) / unit  # gᵀg overflowed
+
+    def _polish(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        u: np.ndarray,
+        scale: float,
+    ) -> np.ndarray:
+        """The exact minimizer from ProxQP's ``u``; ProxQP's u if that fails.
+
+        First the active set read off ``u`` (entries in the band on their bound), the
+        reduced system solved, the KKT conditions checked: one matrix-vector product
+        when every entry is on a bound, the common case at a corner. Only when that
+        guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate.
+        """
+        exact = self._active_set_guess(H, g, lower, upper, u)
+        if exact is None:
+            solution = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
+            exact = np.array(solution.u) if solution.converged else None
+        if exact is None:
+            self._report = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", scale, 0)
+            return u
+        self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, u)
+        return exact
+
+    def _active_set_guess(
+        self, H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, u: np.ndarray
+    ) -> np.ndarray | None:
+        """The minimizer on the active set of ``u``'s band entries if KKT holds there, else None."""
+        own = lower is self.lower and upper is self.upper
+        band_lower, band_upper = self._band if own else self._polish_band(lower, upper)
+        values = u.tolist()
+        low, high = self._limits if own else (lower.tolist(), upper.tolist())
+        sides = []
+        for i, value in enumerate(values):
+            if value < band_lower[i]:
+                values[i], side = low[i], -1
+            elif value > band_upper[i]:
+                values[i], side = high[i], 1
+            else:
+                side = 0
+            sides.append(side)
+        v = np.array(values)
+        free = [i for i, side in enumerate(sides) if side == 0]
+        if free:
+            fixed = [i for i, side in enumerate(sides) if side != 0]
+            rhs = -g[free] - H[np.ix_(free, fixed)].dot(v[fixed])
+            v[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        r = (H.dot(v) + g).tolist()
+        # the multipliers' scale: |g| + |H|·|u| (the own box's bound on |H|·|u| if own)
+        unit = self._scale_unit if own else float(np.abs(H).max()) * max(map(abs, low + high))
+        tol = 1e-12 * (max(map(abs, g.tolist())) + unit)
+        for i, side in enumerate(sides):
+            if (side < 0 and r[i] < -tol) or (side > 0 and r[i] > tol):
+                return None  # a bound that pulls the wrong way: not the optimum
+            if side == 0 and not low[i] <= v[i] <= high[i]:
+                return None  # a free entry outside the box
+        return v
+
+    def _fallback(
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        u: np.ndarray,
+        proxqp_status: str,
+        scale: float,
+    ) -> np.ndarray:
+        """ProxQP failed: the exact box solver from ProxQP's clipped iterate (or none)."""
+        finite = bool(np.isfinite(u).all())
+        exact = solve_box_qp(H, g, lower, upper, u if finite else None, snap=POLISH_BAND)
+        status = "BOX_QP_SOLVED" if exact.converged else "BOX_QP_UNVERIFIED"
+        answer = np.array(exact.u)
+        self._report = (status, "fallback", proxqp_status, scale, u if finite else None)
+        return answer
 
     def _problem(
         self, H: np.ndarray, g: np.ndarray, P: np.ndarray, tau_osc: np.ndarray
@@ -344,14 +402,23 @@ class TorqueQP:
         lower_tol, upper_tol = self._saturation_bounds
         return (
             int(info.iter),
-            _STATUS_CODES.get(info.status.name, -1),
+            _STATUS_CODES.get(self._report[0], -1),
             (u <= lower_tol) | (u >= upper_tol),
         )
+
+    @property
+    def last_refinement(self) -> str:
+        """How the last solve's u was obtained: ``""``, ``"polished"`` or ``"fallback"``."""
+        return self._report[1]
 
     def result(self, u: np.ndarray, problem: TorqueQPProblem) -> QPResult:
         """The :class:`QPResult` of the last solve, whose solution is ``u``, for ``problem``."""
         info = self._solver.results.info
-        status = info.status.name
+        status, refinement, proxqp_status, scale, raw = self._report
+        if isinstance(raw, np.ndarray):
+            shift = float(np.abs(u - raw).max())
+        else:
+            shift = math.inf if raw is None else 0.0
         if problem.lower is self.lower and problem.upper is self.upper:
             lower_tol, upper_tol = self._saturation_bounds
         else:
@@ -365,6 +432,10 @@ class TorqueQP:
             float(info.dua_res),
             (u <= lower_tol) | (u >= upper_tol),
             problem,
+            refinement,
+            proxqp_status,
+            scale,
+            shift,
         )
 
     def __call__(self, P: np.ndarray, tau_osc: np.ndarray) -> QPResult:
