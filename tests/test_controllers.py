@@ -51,7 +51,7 @@ N_VALUES = [3, 4, 5]
 @pytest.mark.parametrize("n", N_VALUES)
 def test_pd_law_is_eq_15(n: int) -> None:
     arm = robot(n)
-    law = PDLaw(KP, KD)
+    law = PDLaw(KP, KD, momentum="zero")  # as printed: damps J q̇ = Jx P q̇
     for q, dq, ref in states(n, seed=1):
         terms = arm.terms(q, dq)
         _, J = direct_projection(np.array(terms.M), np.array(terms.Jx))
@@ -61,20 +61,23 @@ def test_pd_law_is_eq_15(n: int) -> None:
 
 
 def eq_20(state, ref: Reference, kp: np.ndarray, kd: np.ndarray) -> np.ndarray:
-    """τ_osc = Jᵀ F of eq. 20 (τ0 = 0) with explicit inverses."""
+    """τ_osc = Jᵀ F of eq. 20 (τ0 = 0) as printed, with the paper's c̄, explicit inverses."""
     J, Jdot, dq = np.array(state.J), np.array(state.Jdot), np.array(state.terms.dq)
+    P, M = np.array(state.P), np.array(state.terms.M)
+    A_pinv, Adot = np.array(state.A_pinv), np.array(state.Adot)
+    cbar = P @ state.terms.h + P @ M @ state.Pdot @ dq + A_pinv @ (Adot @ dq)  # p1 = 0 form
     Mbar_inv = np.linalg.inv(np.array(state.Mbar))
     Lambda = np.linalg.inv(J @ Mbar_inv @ J.T)
     e = ref.x - np.array(state.x)
     de = ref.dx - J @ dq
-    F = Lambda @ (ref.ddx + kd @ de + kp @ e) + Lambda @ (J @ Mbar_inv @ state.cbar - Jdot @ dq)
+    F = Lambda @ (ref.ddx + kd @ de + kp @ e) + Lambda @ (J @ Mbar_inv @ cbar - Jdot @ dq)
     return J.T @ F
 
 
 @pytest.mark.parametrize("n", N_VALUES)
 def test_inverse_dynamics_law_is_eq_20(n: int) -> None:
     arm = robot(n)
-    law = InverseDynamicsLaw(KP, KD)
+    law = InverseDynamicsLaw(KP, KD, momentum="zero")  # the paper's p1 = 0 law
     for q, dq, ref in states(n, seed=2):
         state = project(arm.terms(q, dq))
         expected = eq_20(state, ref, KP, KD)
@@ -83,16 +86,16 @@ def test_inverse_dynamics_law_is_eq_20(n: int) -> None:
 
 @pytest.mark.parametrize("n", N_VALUES)
 def test_inverse_dynamics_law_commands_the_task_acceleration(n: int) -> None:
-    """With P τ realized exactly, ẍ = J q̈ + J̇ q̇ = ẍ_d + Kd ė + Kp e."""
+    """With P τ realized exactly, ẍ = Jx q̈ + J̇x q̇ = ẍ_d + Kd ė + Kp e, any p1 = A q̇."""
     arm = robot(n)
     law = InverseDynamicsLaw(KP, KD)
     for q, dq, ref in states(n, seed=3):
         state = project(arm.terms(q, dq))
         tau = law.tau_osc(state, ref)
         ddq = np.linalg.solve(state.Mbar, state.P @ tau - state.cbar)
-        ddx = state.J @ ddq + state.Jdot @ dq
+        ddx = state.terms.Jx @ ddq + state.terms.dJx @ dq
         e = ref.x - state.x
-        de = ref.dx - state.J @ dq
+        de = ref.dx - state.terms.Jx @ dq
         np.testing.assert_allclose(ddx, ref.ddx + KD @ de + KP @ e, rtol=1e-8, atol=1e-8)
 
 

@@ -23,6 +23,7 @@ from pa_osc.core.tasks import JointRangeObjective, Reference, SetPoint
 from closed_form import ChainParams
 
 SIZES = range(3, 9)
+MODES = ("measured", "zero", 0.37)  # the law's momentum: the states have p1 = A q̇ ≠ 0
 STATES = 6
 TOL = 1e-12
 KP = np.array([[40.0, 5.0], [5.0, 25.0]])  # symmetric, not diagonal: catches transposes
@@ -76,12 +77,14 @@ def step_arrays(robot: Robot, law, q: np.ndarray, dq: np.ndarray):
 
 
 @pytest.mark.parametrize("n", SIZES)
-def test_pd_kernel_is_eq_15(n: int) -> None:
-    robot, law = arm(n), PDLaw(KP, KD)
+@pytest.mark.parametrize("momentum", MODES)
+def test_pd_kernel_is_eq_15(n: int, momentum: str | float) -> None:
+    robot, law = arm(n), PDLaw(KP, KD, momentum=momentum)
     worst = 0.0
     for q, dq, ref in states(n, seed=1):
         state = project(robot.terms(q, dq))
-        expected = pd_reference(state, ref, KP, KD)
+        assert abs(state.p1) > 1e-3  # the modes differ at these states
+        expected = pd_reference(state, ref, KP, KD, momentum)
         scale_ = scale(expected)
         for tau in (
             law.tau_osc(state, ref),
@@ -93,20 +96,53 @@ def test_pd_kernel_is_eq_15(n: int) -> None:
 
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("secondary", [False, True])
-def test_inverse_dynamics_kernel_is_eq_20_and_22(n: int, secondary: bool) -> None:
+@pytest.mark.parametrize("momentum", MODES)
+def test_inverse_dynamics_kernel_is_eq_20_and_22(
+    n: int, secondary: bool, momentum: str | float
+) -> None:
     robot = arm(n)
     h = objective(n) if secondary else None
     kv = 1.5 if secondary else 0.0
-    law = InverseDynamicsLaw(KP, KD, secondary=h, kv=kv)
+    law = InverseDynamicsLaw(KP, KD, secondary=h, kv=kv, momentum=momentum)
     worst = 0.0
     for q, dq, ref in states(n, seed=2):
         state = project(robot.terms(q, dq))
-        expected = inverse_dynamics_reference(state, ref, KP, KD, h, kv)
+        expected = inverse_dynamics_reference(state, ref, KP, KD, h, kv, momentum)
         scale_ = scale(expected)
         kernels = (law.tau_osc(state, ref), law.tau_osc_arrays(step_arrays(robot, law, q, dq), ref))
         for tau in kernels:
             worst = max(worst, float(np.max(np.abs(tau - expected))) / scale_)
     assert worst <= TOL, f"N = {n}: {worst:.2e}"
     # a reference that differs from the kernel must fail: the test can catch a wrong formula
-    wrong = inverse_dynamics_reference(state, ref, KP, KD.T * 1.01, h, kv)
+    wrong = inverse_dynamics_reference(state, ref, KP, KD.T * 1.01, h, kv, momentum)
     assert np.max(np.abs(wrong - kernels[0])) > 1e3 * TOL * scale_
+    # ... and so must the reference of another momentum mode
+    other = "zero" if momentum != "zero" else "measured"
+    wrong = inverse_dynamics_reference(state, ref, KP, KD, h, kv, other)
+    assert np.max(np.abs(wrong - kernels[0])) > 1e3 * TOL * scale_
+
+
+@pytest.mark.parametrize("n", [3, 5])
+def test_the_momentum_modes_agree_at_zero_momentum(n: int) -> None:
+    """With A q̇ = 0 the three modes and the paper's law are the same to round-off."""
+    robot = arm(n)
+    for q, dq, ref in states(n, seed=5):
+        terms = robot.terms(q, dq)
+        dq0 = project(terms).P @ dq  # the admissible part: p1 = 0
+        state = project(robot.terms(q, dq0))
+        assert abs(state.p1) < 1e-12
+        taus = [
+            InverseDynamicsLaw(KP, KD, momentum=m).tau_osc(state, ref) for m in MODES[:2] + (0.0,)
+        ]
+        taus += [PDLaw(KP, KD, momentum=m).tau_osc(state, ref) for m in MODES[:2] + (0.0,)]
+        for a, b in ((0, 1), (0, 2), (3, 4), (3, 5)):
+            assert np.max(np.abs(taus[a] - taus[b])) <= 1e-11 * scale(taus[a])
+
+
+@pytest.mark.parametrize("bad", ["true", "Measured", float("nan"), True, None, [0.1]])
+def test_a_bad_momentum_mode_is_a_config_error(bad: object) -> None:
+    from pa_osc.errors import ConfigError
+
+    for law in (PDLaw, InverseDynamicsLaw):
+        with pytest.raises(ConfigError, match="'measured'.*'zero'"):
+            law(KP, KD, momentum=bad)  # type: ignore[arg-type]

@@ -14,6 +14,7 @@ from typing import ClassVar
 
 import numpy as np
 
+from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_mode
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.step_work import StepArrays
 from pa_osc.core.tasks import JointRangeObjective, Reference
@@ -64,20 +65,28 @@ class Law(ABC):
 
 @dataclass(frozen=True)
 class PDLaw(Law):
-    """PD stabilizer, eq. 15: τ_osc = Jᵀ Kp e − Jᵀ Kd J q̇, with e = x_d − x.
+    """PD stabilizer, eq. 15: τ_osc = Jᵀ Kp e − Jᵀ Kd Jx v, with e = x_d − x.
+
+    v is the velocity the law assumes (:mod:`pa_osc.core.momentum`): q̇ itself by
+    default, so it damps the true tip velocity; P q̇ (the paper's J q̇) with
+    ``momentum="zero"``.
 
     Attributes:
         kp: position gain Kp, 2×2 in [N/m].
         kd: damping gain Kd, 2×2 in [N·s/m].
+        momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
+            or a given p1 in [kg·m²/s].
     """
 
     kp: np.ndarray
     kd: np.ndarray
+    momentum: MomentumMode = "measured"
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
         object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
+        object.__setattr__(self, "momentum", check_momentum_mode(self.momentum))
         object.__setattr__(
             self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
         )
@@ -90,22 +99,28 @@ class PDLaw(Law):
         """Eq. 15 on the step's arrays: the 2-vectors on Python floats (at small N a numpy
         call on a (2,) array costs more than its arithmetic)."""
         J = arrays.J
-        vx, vy = J.dot(arrays.dq).tolist()  # J q̇
+        w = assumed_velocity(self.momentum, arrays.dq, arrays.P, arrays.M)
+        vx, vy = arrays.Jx.dot(w).tolist()  # Jx v
         xdx, xdy = ref.x.tolist()
         ex, ey = xdx - arrays.xx, xdy - arrays.xy  # e = x_d − x
         kp00, kp01, kp10, kp11, kd00, kd01, kd10, kd11 = self._gains
         fx = kp00 * ex + kp01 * ey - (kd00 * vx + kd01 * vy)
         fy = kp10 * ex + kp11 * ey - (kd10 * vx + kd11 * vy)
-        return J.T.dot((fx, fy))  # Jᵀ (Kp e − Kd J q̇)
+        return J.T.dot((fx, fy))  # Jᵀ (Kp e − Kd Jx v)
 
 
 @dataclass(frozen=True)
 class InverseDynamicsLaw(Law):
     """Inverse-dynamics tracker, eq. 20, with the null-space term of eq. 22.
 
-    Λ = (J M̄⁻¹ Jᵀ)⁻¹, F = Λ(ẍ_d + Kd ė + Kp e) + Λ(J M̄⁻¹ c̄ − J̇ q̇),
-    J^T# = Λ J M̄⁻¹ P, τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0,
+    Λ = (J M̄⁻¹ Jᵀ)⁻¹, F = Λ(ẍ_d + Kd ė + Kp e) + Λ(Jx M̄⁻¹ c̄ − J̇x v),
+    ė = ẋ_d − Jx v, J^T# = Λ J M̄⁻¹ P, τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0,
     τ0 = M̄ q̈0 + c̄ with q̈0 = −k0 ∇²H q̇ (+ kv (q̇0 − q̇) if ``kv`` > 0).
+
+    v is the velocity the law assumes (:mod:`pa_osc.core.momentum`) and c̄ takes Ȧ v:
+    with the default ``momentum="measured"``, v = q̇ and the law holds for every p1;
+    with ``"zero"`` it is the paper's law (v = P q̇), exact only at p1 = 0
+    (docs/mathematics.md, "Non-zero momentum"). τ0 uses the measured c̄ in every mode.
 
     Attributes:
         kp: position gain Kp, 2×2 in [1/s²].
@@ -113,12 +128,15 @@ class InverseDynamicsLaw(Law):
         secondary: joint-range objective H for τ0, or None for τ0 = 0.
         kv: optional velocity feedback [1/s] pulling q̇ toward q̇0 = −k0 ∇H (0 in the
             paper's form, which feeds only d/dt q̇0 forward).
+        momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
+            or a given p1 in [kg·m²/s].
     """
 
     kp: np.ndarray
     kd: np.ndarray
     secondary: JointRangeObjective | None = None
     kv: float = 0.0
+    momentum: MomentumMode = "measured"
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
     uses_inverse_inertia: ClassVar[bool] = True
 
@@ -127,6 +145,7 @@ class InverseDynamicsLaw(Law):
         object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
         if self.kv < 0:
             raise ConfigError(f"secondary-task kv must be ≥ 0 [1/s], got {self.kv}")
+        object.__setattr__(self, "momentum", check_momentum_mode(self.momentum))
         # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for the kernel
         object.__setattr__(
             self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
@@ -160,16 +179,17 @@ class InverseDynamicsLaw(Law):
         annihilates). Hence J M̄⁻¹ Jᵀ = Jx N_c Jxᵀ, J M̄⁻¹ c̄ = Jx N_c (h + M Ṗ q̇) and
         J M̄⁻¹ P = Jx N_c.
 
-        Ṗ and J̇ are not formed either. With w = P q̇, J̇ q̇ = J̇x w + Jx Ṗ q̇, and
-        N_c M = I − e₁A/M₁₁ with A Ṗ q̇ = −Ȧ w (A P = 0), so the bias term is
-        J M̄⁻¹ c̄ − J̇ q̇ = Jx M⁻¹ h − J̇x w + Jx e₁ (Ȧ w − h₁)/M₁₁ with
+        Ṗ and J̇ are not formed either. With c̄ = P h + (I − P M) A⁺ Ȧ w and
+        N_c M = I − e₁A/M₁₁, the bias term is
+        Jx M̄⁻¹ c̄ − J̇x w = Jx M⁻¹ h − J̇x w + Jx e₁ (Ȧ w − h₁)/M₁₁ for the velocity w the
+        law assumes (q̇ measured, P q̇ at the paper's p1 = 0, where it is J M̄⁻¹ c̄ − J̇ q̇), with
         Ȧ w = (C w)₁ + (Cᵀ w)₁ (Ṁ = C + Cᵀ). Everything past the N-vector products is
         2-vector arithmetic, done on Python floats: at small N a numpy call on a (2,)
         array costs more than the arithmetic.
         """
         C, dq, Jx = arrays.C, arrays.dq, arrays.Jx
         h = C.dot(dq)
-        w = arrays.P.dot(dq)  # P q̇ (= q̇ along admissible motion)
+        w = assumed_velocity(self.momentum, dq, arrays.P, arrays.M)  # q̇, P q̇ or P q̇ + A⁺p
         Minv = arrays.Minv
         if Minv is None:  # a caller that did not ask the pass for M⁻¹
             Minv = arrays.terms().Minv
@@ -188,14 +208,14 @@ class InverseDynamicsLaw(Law):
         k = (C.dot(w).item(0) + w.dot(C).item(0) - h.item(0)) * inv_m11  # (Ȧ w − h₁)/M₁₁
         bx, by = JM.dot(h).tolist()  # Jx M⁻¹ h
         djx, djy = arrays.dJx.dot(w).tolist()  # J̇x w
-        vx, vy = Jx.dot(w).tolist()  # J q̇ = Jx P q̇
+        vx, vy = Jx.dot(w).tolist()  # ẋ = Jx w
         xdx, xdy = ref.x.tolist()
         ex, ey = xdx - arrays.xx, xdy - arrays.xy  # e = x_d − x
         dxdx, dxdy = ref.dx.tolist()
-        dex, dey = dxdx - vx, dxdy - vy  # ė = ẋ_d − J q̇
+        dex, dey = dxdx - vx, dxdy - vy  # ė = ẋ_d − Jx w
         ax, ay = ref.ddx.tolist()
         kp00, kp01, kp10, kp11, kd00, kd01, kd10, kd11 = self._gains
-        # ẍ_d + Kd ė + Kp e + J M̄⁻¹ c̄ − J̇ q̇
+        # ẍ_d + Kd ė + Kp e + Jx M̄⁻¹ c̄ − J̇x w
         fx = ax + kd00 * dex + kd01 * dey + kp00 * ex + kp01 * ey + bx - djx + jx * k
         fy = ay + kd10 * dex + kd11 * dey + kp10 * ex + kp11 * ey + by - djy + jy * k
         tau = arrays.J.T.dot((l00 * fx + l01 * fy, l10 * fx + l11 * fy))  # Jᵀ Λ (…)

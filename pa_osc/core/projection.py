@@ -1,6 +1,7 @@
-"""The projection layer: constrained dynamics of the momentum constraint A(q) q̇ = 0.
+"""The projection layer: constrained dynamics of the momentum constraint A(q) q̇ = p1.
 
-See docs/mathematics.md, "Projection".
+p1 is conserved (the first joint is passive); the formulas hold for every p1, the
+paper's p1 = 0 included. See docs/mathematics.md, "Projection" and "Non-zero momentum".
 """
 
 from __future__ import annotations
@@ -111,8 +112,22 @@ class ProjectedState:
 
     @functools.cached_property
     def cbar(self) -> np.ndarray:
-        """C̄ q̇ = P h + P M Ṗ q̇ + A⁺ Ȧ q̇ in [N·m], (N,)."""
+        """C̄ q̇ = P h + (I − P M) A⁺ Ȧ q̇ in [N·m], (N,), valid for every p1.
+
+        At p1 = 0 it equals the paper's P h + P M Ṗ q̇ + A⁺ Ȧ q̇ (docs/mathematics.md,
+        "Non-zero momentum").
+        """
         return self._dynamics["cbar"]
+
+    def bias_at(self, velocity: np.ndarray) -> np.ndarray:
+        """c̄ for a law that assumes the joint velocity ``velocity`` [rad/s] in Ȧ q̇.
+
+        P h + (I − P M) A⁺ Ȧ v in [N·m], (N,), with h and Ȧ of the measured state;
+        ``bias_at(terms.dq)`` is :attr:`cbar`. A new array.
+        """
+        M, a = self.terms.M, self.terms.M[0]
+        g = a * (float(self.terms.Mdot[0].dot(velocity)) / float(a.dot(a)))  # A⁺ Ȧ v
+        return self.P.dot(self.terms.h - M.dot(g)) + g
 
     @functools.cached_property
     def Jdot(self) -> np.ndarray:
@@ -131,8 +146,8 @@ class ProjectedState:
 
     @property
     def dx(self) -> np.ndarray:
-        """End-effector velocity J q̇ in [m/s] (equal to Jx q̇ along admissible motion)."""
-        return self.J @ self.terms.dq
+        """End-effector velocity Jx q̇ in [m/s] (J q̇ = Jx P q̇ only when p1 = 0)."""
+        return self.terms.Jx @ self.terms.dq
 
     def sigma_min(self) -> float:
         """Smallest singular value of J (see :func:`sigma_min`)."""
@@ -179,11 +194,11 @@ def _complete(terms: Terms, P: np.ndarray, uu: np.ndarray) -> dict[str, np.ndarr
     Mbar = PMP + PMP.T
     Mbar *= 0.5
     Mbar += uu
-    # c̄ = P (h + M Ṗ q̇) + A⁺ Ȧ q̇
-    r = M.dot(Pdot.dot(dq))
-    r += terms.h
+    # c̄ = P (h − M g) + g, g = A⁺ Ȧ q̇: P h + (I − P M) A⁺ Ȧ q̇, for every p1
+    g = a * (float(adot.dot(dq)) / s)
+    r = terms.h - M.dot(g)
     cbar = P.dot(r)
-    cbar += a * (float(adot.dot(dq)) / s)
+    cbar += g
     Jdot = terms.dJx.dot(P)
     Jdot += Jx.dot(Pdot)
     fields = {
