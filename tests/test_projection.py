@@ -155,3 +155,74 @@ def test_velocity_outside_the_constraint_is_seen_in_p1() -> None:
     assert state.sigma_min() == pytest.approx(np.linalg.svd(state.J, compute_uv=False)[-1])
     assert state.n == 4
     np.testing.assert_array_equal(state.x, state.terms.x)
+
+
+def _paper_cbar(state: ProjectedState) -> np.ndarray:
+    """The paper's C̄ q̇ = P h + P M Ṗ q̇ + A⁺ Ȧ q̇ (exact only at p1 = 0)."""
+    dq = state.terms.dq
+    return (
+        state.P @ state.terms.h
+        + state.P @ state.terms.M @ state.Pdot @ dq
+        + state.A_pinv @ (state.Adot @ dq)
+    )
+
+
+@pytest.mark.parametrize(("n", "convention"), CASES)
+def test_constrained_dynamics_hold_with_nonzero_momentum(n: int, convention: str) -> None:
+    """M̄ q̈ + c̄ = P B u with c̄ = P h + (I − P M) A⁺ Ȧ q̇, q̈ from ABA, any p1 = A q̇.
+
+    The paper's form misses P M (d/dt A⁺) p1 and fails by far more than round-off.
+    """
+    robot = random_robot(n, convention)
+    data = robot.model.createData()
+    rng = np.random.default_rng([14, n])
+    for q, dq in states(n, seed=14):
+        u = rng.uniform(-5.0, 5.0, n - 1)
+        ddq = pin.aba(robot.model, data, q, dq, robot.B @ u)
+        state = projected(robot, q, dq)
+        assert abs(state.p1) > 1e-2
+        scale = max(1.0, float(np.max(np.abs(state.Mbar @ ddq))))
+        residual = state.Mbar @ ddq + state.cbar - state.P @ robot.B @ u
+        assert np.max(np.abs(residual)) / scale <= 1e-13
+        old = state.Mbar @ ddq + _paper_cbar(state) - state.P @ robot.B @ u
+        assert np.max(np.abs(old)) / scale > 1e-4
+        # (I − P) q̈ = −A⁺ Ȧ q̇ for every p1
+        np.testing.assert_allclose(
+            (np.eye(n) - state.P) @ ddq, -state.A_pinv @ (state.Adot @ dq), atol=1e-12 * scale
+        )
+        # q̇ = P q̇ + A⁺ p1
+        np.testing.assert_allclose(dq, state.P @ dq + state.A_pinv[:, 0] * state.p1, atol=1e-13)
+        # the bias for an assumed velocity: bias_at(q̇) is c̄, bias_at(P q̇) the paper's at p1 = 0
+        np.testing.assert_array_equal(state.bias_at(dq), state.cbar)
+
+
+@pytest.mark.parametrize(("n", "convention"), CASES)
+def test_the_two_cbar_forms_agree_at_zero_momentum(n: int, convention: str) -> None:
+    robot = random_robot(n, convention)
+    for q, dq in admissible_states(robot, seed=15):
+        state = projected(robot, q, dq)
+        scale = max(1.0, float(np.max(np.abs(state.cbar))))
+        assert np.max(np.abs(state.cbar - _paper_cbar(state))) <= 1e-13 * scale
+
+
+@pytest.mark.parametrize(("n", "convention"), CASES)
+def test_task_velocity_and_acceleration_with_nonzero_momentum(n: int, convention: str) -> None:
+    """ẋ = Jx q̇ (J q̇ misses Jx A⁺ p1) and ẍ = Jx q̈ + J̇x q̇, with the fast-kernel identity
+    Jx M̄⁻¹ c̄ − J̇x q̇ = Jx M⁻¹ h − J̇x q̇ + Jx e₁ (Ȧ q̇ − h₁)/M₁₁."""
+    robot = random_robot(n, convention)
+    data = robot.model.createData()
+    rng = np.random.default_rng([16, n])
+    for q, dq in states(n, seed=16):
+        u = rng.uniform(-5.0, 5.0, n - 1)
+        ddq = pin.aba(robot.model, data, q, dq, robot.B @ u)
+        state = projected(robot, q, dq)
+        terms = state.terms
+        np.testing.assert_allclose(state.dx, terms.Jx @ dq, atol=1e-13)
+        assert relative_error(state.J @ dq, terms.Jx @ dq) > 1e-4
+        xdd = terms.Jx @ ddq + terms.dJx @ dq
+        assert relative_error(xdd, tip_acceleration_fd(robot, q, dq, ddq, 2e-3)) <= FD_TOL
+        M, h, Jx = np.array(terms.M), np.array(terms.h), np.array(terms.Jx)
+        lhs = Jx @ np.linalg.solve(state.Mbar, state.cbar) - terms.dJx @ dq
+        rhs = Jx @ np.linalg.solve(M, h) - terms.dJx @ dq
+        rhs += Jx[:, 0] * (float(state.Adot[0] @ dq) - h[0]) / M[0, 0]
+        assert relative_error(lhs, rhs) <= 1e-11
