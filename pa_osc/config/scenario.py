@@ -18,6 +18,9 @@ expressions, or given in degrees under ``q0_deg``)::
     duration: 20.0                     # [s]
     dt: 0.001                          # control period [s] (zero-order hold)
     substeps: 1                        # RK4 steps of the plant per control period
+    dq0: [0.002, 0, 0]                 # optional initial velocity [rad/s]
+    momentum: 0.01                     # optional p1 = A q̇0 [kg·m²/s]: q̇0 = P dq0 + A⁺ p1
+    law_momentum: measured             # measured (p1 = A q̇ each step) | zero (the paper's)
 
 :class:`Scenario` checks every field in its constructor with the shared rules
 (:mod:`pa_osc.config.rules`: bounded gains, durations, angles and torque limits;
@@ -62,7 +65,15 @@ from pa_osc.config.rules import (
     VELOCITY,
     check_gain,
 )
+from pa_osc.config.scenario_momentum import (
+    MOMENTUM as _MOMENTUM,
+)
+from pa_osc.config.scenario_momentum import (
+    check_hold_with_momentum,
+    velocity_with_momentum,
+)
 from pa_osc.config.scenario_sections import parse_qp, parse_secondary, parse_task, torque_box
+from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw
 from pa_osc.core.model import RobotModel
@@ -87,6 +98,8 @@ _SCENARIO_OPTIONAL = (
     "q0",
     "q0_deg",
     "dq0",
+    "momentum",
+    "law_momentum",
     "secondary",
     "qp",
     "torque_limit",
@@ -105,6 +118,11 @@ class Scenario:
         q0: initial joint angles in [rad], (N,).
         dq0: initial joint velocities in [rad/s], (N,) (zero: the method assumes rest).
         law: ``"pd"`` or ``"id"``.
+        momentum: the initial momentum p1 [kg·m²/s], or None for dq0 as given; with a
+            value, dq0 becomes P dq0 + A⁺ p1 (its admissible part plus the least-norm
+            velocity with that momentum).
+        law_momentum: the law's momentum mode, ``"measured"`` (default), ``"zero"``
+            (the paper's p1 = 0) or a given p1 [kg·m²/s] (:mod:`pa_osc.core.momentum`).
         kp: 2×2 position gain in [N/m] (given as a number, a diagonal pair or 2×2;
             stored as a read-only 2×2 matrix).
         kd: 2×2 velocity gain in [N·s/m] (as ``kp``).
@@ -139,6 +157,8 @@ class Scenario:
     description: str = ""
     paper: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    momentum: float | None = None
+    law_momentum: str | float = "measured"
 
     def __post_init__(self) -> None:
         with located(self.source or self.name or "scenario"):
@@ -152,6 +172,12 @@ class Scenario:
         object.__setattr__(self, "q0", np.array(vector(self.q0, "q0", ANGLE, length=n)))
         dq0 = np.zeros(n) if self.dq0 is None else vector(self.dq0, "dq0", VELOCITY, length=n)
         object.__setattr__(self, "dq0", np.array(dq0))
+        if self.momentum is not None:
+            p1 = number(self.momentum, "momentum", _MOMENTUM)
+            object.__setattr__(self, "momentum", p1)
+            object.__setattr__(self, "dq0", velocity_with_momentum(self.robot, self.q0, p1, dq0))
+        with located("", "law_momentum"):
+            object.__setattr__(self, "law_momentum", check_momentum_mode(self.law_momentum))
         one_of(self.law, LAWS, "law")
         object.__setattr__(self, "kp", check_gain(self.kp, "gains.kp"))
         object.__setattr__(self, "kd", check_gain(self.kd, "gains.kd"))
@@ -203,6 +229,8 @@ class Scenario:
             raise FieldError("paper", f"expected a mapping, got {self.paper!r}")
         text(self.source, "source")
         check_reachable(self.task, self.robot.reach(), self.duration)
+        key = "dq0" if self.momentum is None else "momentum"
+        check_hold_with_momentum(self.robot, self.q0, self.dq0, self.task, key)
 
     @property
     def steps(self) -> int:
@@ -212,8 +240,10 @@ class Scenario:
     def make_law(self) -> Law:
         """The scenario's law, freshly built."""
         if self.law == "pd":
-            return PDLaw(self.kp, self.kd)
-        return InverseDynamicsLaw(self.kp, self.kd, secondary=self.secondary, kv=self.kv)
+            return PDLaw(self.kp, self.kd, momentum=self.law_momentum)
+        return InverseDynamicsLaw(
+            self.kp, self.kd, secondary=self.secondary, kv=self.kv, momentum=self.law_momentum
+        )
 
     def make_controller(self, robot: Robot | None = None) -> OperationalSpaceController:
         """A controller with ``reset()`` and ``torques(t, q, dq) -> u`` for any plant.
@@ -295,6 +325,10 @@ class Scenario:
                 robot=robot,
                 q0=q0,
                 dq0=None if "dq0" not in data else expressions(data["dq0"], "dq0"),
+                momentum=(
+                    None if "momentum" not in data else expression(data["momentum"], where="momentum")
+                ),
+                law_momentum=data.get("law_momentum", "measured"),
                 law=data["law"],
                 kp=expressions(gains["kp"], "gains.kp"),
                 kd=expressions(gains["kd"], "gains.kd"),

@@ -19,7 +19,13 @@ import numpy as np
 
 from pa_osc.errors import ConfigError
 
-__all__ = ["MOMENTUM_MODES", "MomentumMode", "assumed_velocity", "check_momentum_mode"]
+__all__ = [
+    "MOMENTUM_MODES",
+    "MomentumMode",
+    "assumed_velocity",
+    "check_momentum_mode",
+    "velocity_with_momentum",
+]
 
 MomentumMode = str | float
 MOMENTUM_MODES = ("measured", "zero")
@@ -60,3 +66,20 @@ def assumed_velocity(mode: MomentumMode, dq: np.ndarray, P: np.ndarray, M: np.nd
     a = M[0]
     w += a * (float(mode) / float(a.dot(a)))  # + A⁺ p
     return w
+
+
+def velocity_with_momentum(M: np.ndarray, dq: np.ndarray, p1: float) -> np.ndarray:
+    """P q̇ + A⁺ p1: ``dq``'s admissible part plus the least-norm velocity with momentum p1.
+
+    Args:
+        M: the joint-space inertia at the configuration (A is its first row), (N, N).
+        dq: a joint velocity in [rad/s], (N,) (zeros: the least-norm velocity A⁺ p1).
+        p1: the momentum in [kg·m²/s].
+
+    Returns:
+        a new (N,) velocity in [rad/s] with A q̇ = p1.
+    """
+    a = np.asarray(M, dtype=float)[0]
+    s = float(a.dot(a))
+    dq = np.asarray(dq, dtype=float)
+    return dq - a * (float(a.dot(dq)) / s) + a * (p1 / s)

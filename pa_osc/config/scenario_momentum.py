@@ -1,0 +1,65 @@
+"""The scenario keys for a non-zero initial momentum: ``momentum`` and the PA² hold check.
+
+``momentum: p1`` picks the initial velocity q̇0 = P dq0 + A⁺ p1 (the admissible part of
+``dq0`` plus the least-norm velocity with momentum p1). A PA² set-point with p1 ≠ 0 is
+refused at load when the self-motion loop of its target makes the hold impossible
+(:mod:`pa_osc.core.self_motion`; docs/mathematics.md, "Non-zero momentum").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from pa_osc.config.coerce import FieldError, Range
+from pa_osc.core.model import RobotModel
+from pa_osc.core.momentum import velocity_with_momentum as _velocity
+from pa_osc.core.self_motion import hold_obstruction
+from pa_osc.core.tasks import Task
+
+__all__ = ["HOLD_TOLERANCE", "MOMENTUM", "check_hold_with_momentum", "velocity_with_momentum"]
+
+MOMENTUM = Range(-1e4, 1e4, unit="kg·m²/s", fix="give the initial momentum p1 = A q̇0")
+HOLD_TOLERANCE = 1e-9
+"""|p1| [kg·m²/s] below which a set-point counts as started without momentum."""
+
+
+def velocity_with_momentum(
+    robot: RobotModel, q0: Sequence[float] | np.ndarray, p1: float, dq0: Sequence[float]
+) -> np.ndarray:
+    """q̇0 = P dq0 + A⁺ p1 at ``q0`` [rad], in [rad/s], (N,)."""
+    q = np.asarray(q0, dtype=float)
+    M = np.array(robot.terms(q, np.zeros_like(q)).M)
+    return _velocity(M, np.asarray(dq0, dtype=float), p1)
+
+
+def check_hold_with_momentum(
+    robot: RobotModel, q0: np.ndarray, dq0: np.ndarray, task: Task, key: str = "momentum"
+) -> None:
+    """Refuse a PA² set-point that starts with a momentum it cannot carry.
+
+    Raises:
+        FieldError: N = 3, the task is a set-point, |p1| > :data:`HOLD_TOLERANCE` and
+            A t changes sign around the self-motion loop of the target.
+    """
+    if robot.n != 3 or not task.is_setpoint:
+        return
+    terms = robot.terms(np.asarray(q0, dtype=float), np.asarray(dq0, dtype=float))
+    p1 = float(np.asarray(terms.M)[0].dot(dq0))
+    if abs(p1) <= HOLD_TOLERANCE:
+        return
+    target = task.reference(0.0).x
+    found = hold_obstruction(robot, q0, target)
+    if found.sign_changes == 0:
+        return
+    q = ", ".join(f"{v:.3f}" for v in found.q)
+    raise FieldError(
+        key,
+        f"PA² cannot hold the tip still with p1 = {p1:.4g} kg·m²/s: with the tip fixed at "
+        f"({target[0]:g}, {target[1]:g}) m the arm can move only along its self-motion "
+        f"direction t, and A t changes sign {found.sign_changes} times around that loop "
+        f"(A t = 0 at q = ({q}) rad), so the speed p1/(A t) needed there is unbounded; "
+        "start at rest (momentum: 0, or a dq0 with A q̇ = 0), track a moving target, or "
+        "use an arm with N ≥ 4 joints",
+    )
