@@ -132,9 +132,9 @@ def test_the_momentum_modes_agree_at_zero_momentum(n: int) -> None:
         state = project(robot.terms(q, dq0))
         assert abs(state.p1) < 1e-12
         taus = [
-            InverseDynamicsLaw(KP, KD, momentum=m).tau_osc(state, ref) for m in MODES[:2] + (0.0,)
+            InverseDynamicsLaw(KP, KD, momentum=m).tau_osc(state, ref) for m in (*MODES[:2], 0.0)
         ]
-        taus += [PDLaw(KP, KD, momentum=m).tau_osc(state, ref) for m in MODES[:2] + (0.0,)]
+        taus += [PDLaw(KP, KD, momentum=m).tau_osc(state, ref) for m in (*MODES[:2], 0.0)]
         for a, b in ((0, 1), (0, 2), (3, 4), (3, 5)):
             assert np.max(np.abs(taus[a] - taus[b])) <= 1e-11 * scale(taus[a])
 
@@ -144,5 +144,5 @@ def test_a_bad_momentum_mode_is_a_config_error(bad: object) -> None:
     from pa_osc.errors import ConfigError
 
     for law in (PDLaw, InverseDynamicsLaw):
-        with pytest.raises(ConfigError, match="'measured'.*'zero'"):
+        with pytest.raises(ConfigError, match=r"'measured'.*'zero'"):
             law(KP, KD, momentum=bad)  # type: ignore[arg-type]

@@ -91,7 +91,7 @@ _ENCODER_KEYS = ("source", "channel", "counts_per_turn", "zero_offset", "directi
 _MOTOR_REQUIRED = ("can_id", "torque_constant", "current_limit")
 _MOTOR_KEYS = (*_MOTOR_REQUIRED, "direction", "reduction", "pole_pairs")
 _SAFETY_KEYS = ("position_limit", "velocity_limit", "max_torque")
-_CONTROLLER_KEYS = ("kp", "kd", "r", "qp_mode")
+_CONTROLLER_KEYS = ("kp", "kd", "r", "qp_mode", "momentum")
 _EMULATOR_KEYS = (
     "friction",
     "encoder_latency",

@@ -22,6 +22,7 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
+from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES
 
 __all__ = [
@@ -202,12 +203,15 @@ class ControllerSpec:
         kd: diagonal of Kd in [N·s/m], (2,).
         r: QP weight r (dimensionless).
         qp_mode: ``"paper"`` or ``"exact"``.
+        momentum: the law's momentum mode: ``"measured"`` (p1 = A q̇ from the filtered
+            velocity, the default), ``"zero"`` (the paper's p1 = 0) or p1 [kg·m²/s].
     """
 
     kp: tuple[float, float] = (45.0, 60.0)
     kd: tuple[float, float] = (30.0, 30.0)
     r: float = 1.0
     qp_mode: str = "paper"
+    momentum: str | float = "measured"
 
     def __post_init__(self) -> None:
         with located("controller"):
@@ -217,6 +221,8 @@ class ControllerSpec:
             _set(self, "kd", (kd[0], kd[1]))
             _set(self, "r", number(self.r, "r", QP_WEIGHT))
             one_of(self.qp_mode, QP_MODES, "qp_mode")
+            with located("", "momentum"):
+                _set(self, "momentum", check_momentum_mode(self.momentum))
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ expressions, or given in degrees under ``q0_deg``)::
     #     {type: sinusoid, center: [-1, -1.5], amplitude: [0, 0.2], omega: pi, phase: 0}
     #     {type: waypoints, times: [0, 2], points: [[1, 1], [1.5, 0.5]]}
     secondary: {type: joint_range, joints: [1, 3, 4], lower: -pi, upper: pi, k0: 10, kv: 0}
+    #          {type: manipulability, k0: 0.1, kv: 2}   (away from constrained singularities)
     qp: {r: 1.0, mode: paper, eps_abs: 1.0e-10, eps_rel: 0, max_iter: 1000}
     torque_limit: 10.0                 # optional override of the robot's [N·m]
     duration: 20.0                     # [s]
@@ -70,15 +71,23 @@ from pa_osc.config.scenario_momentum import (
 )
 from pa_osc.config.scenario_momentum import (
     check_hold_with_momentum,
+    is_manipulability,
+    parse_manipulability,
     velocity_with_momentum,
 )
 from pa_osc.config.scenario_sections import parse_qp, parse_secondary, parse_task, torque_box
-from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw
 from pa_osc.core.model import RobotModel
+from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES, QPSettings
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Task, check_reachable
+from pa_osc.core.tasks import (
+    JointRangeObjective,
+    ManipulabilityObjective,
+    SetPoint,
+    Task,
+    check_reachable,
+)
 from pa_osc.errors import ConfigError
 
 __all__ = ["LAWS", "Scenario", "parse_angle", "parse_expression"]
@@ -149,7 +158,7 @@ class Scenario:
     duration: float
     dt: float
     dq0: np.ndarray | None = None
-    secondary: JointRangeObjective | None = None
+    secondary: JointRangeObjective | ManipulabilityObjective | None = None
     kv: float = 0.0
     qp: QPSettings = field(default_factory=QPSettings)
     torque_limits: tuple[np.ndarray, np.ndarray] | None = None
@@ -184,9 +193,11 @@ class Scenario:
         if not isinstance(self.task, Task):
             raise FieldError("task", f"expected a Task, got {type(self.task).__name__}")
         if self.secondary is not None:
-            if not isinstance(self.secondary, JointRangeObjective):
+            if not isinstance(self.secondary, JointRangeObjective | ManipulabilityObjective):
                 raise FieldError(
-                    "secondary", f"expected a JointRangeObjective, got {self.secondary!r}"
+                    "secondary",
+                    "expected a JointRangeObjective or ManipulabilityObjective, "
+                    f"got {self.secondary!r}",
                 )
             if self.law != "id":
                 raise FieldError(
@@ -194,7 +205,9 @@ class Scenario:
                     "a secondary task needs the inverse-dynamics law (law: id), "
                     "the PD law has no null-space term",
                 )
-            if not all(0 <= j < n for j in self.secondary.joints):
+            if isinstance(self.secondary, JointRangeObjective) and not all(
+                0 <= j < n for j in self.secondary.joints
+            ):
                 raise FieldError(
                     "secondary",
                     f"the secondary task names joints {list(self.secondary.joints)} "
@@ -230,7 +243,7 @@ class Scenario:
         text(self.source, "source")
         check_reachable(self.task, self.robot.reach(), self.duration)
         key = "dq0" if self.momentum is None else "momentum"
-        check_hold_with_momentum(self.robot, self.q0, self.dq0, self.task, key)
+        check_hold_with_momentum(self.robot, self.q0, np.asarray(self.dq0), self.task, key)
 
     @property
     def steps(self) -> int:
@@ -317,8 +330,11 @@ class Scenario:
                 degrees = vector(expressions(data["q0_deg"], "q0_deg"), "q0_deg")
                 q0 = np.deg2rad(degrees).tolist()
             gains = mapping(data["gains"], "gains", required=("kp", "kd"))
-            secondary, kv = None, 0.0
-            if data.get("secondary") is not None:
+            secondary: JointRangeObjective | ManipulabilityObjective | None = None
+            kv = 0.0
+            if is_manipulability(data.get("secondary")):
+                secondary, kv = parse_manipulability(data["secondary"], robot)
+            elif data.get("secondary") is not None:
                 secondary, kv = parse_secondary(data["secondary"], robot.n)
             return cls(
                 name=data["name"],
@@ -326,7 +342,9 @@ class Scenario:
                 q0=q0,
                 dq0=None if "dq0" not in data else expressions(data["dq0"], "dq0"),
                 momentum=(
-                    None if "momentum" not in data else expression(data["momentum"], where="momentum")
+                    None
+                    if "momentum" not in data
+                    else expression(data["momentum"], where="momentum")
                 ),
                 law_momentum=data.get("law_momentum", "measured"),
                 law=data["law"],

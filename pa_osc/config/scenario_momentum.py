@@ -8,17 +8,26 @@ refused at load when the self-motion loop of its target makes the hold impossibl
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
-from pa_osc.config.coerce import FieldError, Range
+from pa_osc.config.coerce import FieldError, Range, expression, located, mapping, number, one_of
+from pa_osc.config.rules import GAIN
 from pa_osc.core.model import RobotModel
 from pa_osc.core.momentum import velocity_with_momentum as _velocity
 from pa_osc.core.self_motion import hold_obstruction
-from pa_osc.core.tasks import Task
+from pa_osc.core.tasks import ManipulabilityObjective, Task
 
-__all__ = ["HOLD_TOLERANCE", "MOMENTUM", "check_hold_with_momentum", "velocity_with_momentum"]
+__all__ = [
+    "HOLD_TOLERANCE",
+    "MOMENTUM",
+    "check_hold_with_momentum",
+    "is_manipulability",
+    "parse_manipulability",
+    "velocity_with_momentum",
+]
 
 MOMENTUM = Range(-1e4, 1e4, unit="kg·m²/s", fix="give the initial momentum p1 = A q̇0")
 HOLD_TOLERANCE = 1e-9
@@ -26,7 +35,10 @@ HOLD_TOLERANCE = 1e-9
 
 
 def velocity_with_momentum(
-    robot: RobotModel, q0: Sequence[float] | np.ndarray, p1: float, dq0: Sequence[float]
+    robot: RobotModel,
+    q0: Sequence[float] | np.ndarray,
+    p1: float,
+    dq0: Sequence[float] | np.ndarray,
 ) -> np.ndarray:
     """q̇0 = P dq0 + A⁺ p1 at ``q0`` [rad], in [rad/s], (N,)."""
     q = np.asarray(q0, dtype=float)
@@ -63,3 +75,22 @@ def check_hold_with_momentum(
         "start at rest (momentum: 0, or a dq0 with A q̇ = 0), track a moving target, or "
         "use an arm with N ≥ 4 joints",
     )
+
+
+def is_manipulability(data: Any) -> bool:
+    """Whether a ``secondary:`` section asks for ``type: manipulability``."""
+    return isinstance(data, Mapping) and data.get("type") == "manipulability"
+
+
+def parse_manipulability(
+    data: Any, robot: RobotModel, where: str = "secondary"
+) -> tuple[ManipulabilityObjective, float]:
+    """``{type: manipulability, k0, kv}`` → the objective and its velocity gain kv [1/s]."""
+    mapping(data, where, required=("type", "k0"), optional=("kv",))
+    with located("", where):
+        one_of(data["type"], ("manipulability",), "type")
+        k0 = number(expression(data["k0"], where="k0"), "k0", GAIN)
+        if not k0 > 0:
+            raise FieldError("k0", f"must be > 0, got {k0}; give the gain of q̇0 = −k0 ∇H")
+        kv = expression(data.get("kv", 0.0), where="kv")
+    return ManipulabilityObjective(robot, k0=k0), kv

@@ -17,7 +17,7 @@ import numpy as np
 from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_mode
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.step_work import StepArrays
-from pa_osc.core.tasks import JointRangeObjective, Reference
+from pa_osc.core.tasks import NullSpaceObjective, Reference
 from pa_osc.errors import ConfigError
 
 __all__ = ["InverseDynamicsLaw", "Law", "PDLaw", "gain_matrix"]
@@ -125,7 +125,8 @@ class InverseDynamicsLaw(Law):
     Attributes:
         kp: position gain Kp, 2×2 in [1/s²].
         kd: velocity gain Kd, 2×2 in [1/s].
-        secondary: joint-range objective H for τ0, or None for τ0 = 0.
+        secondary: the objective H for τ0 (joint range, eq. 23, or any
+            :class:`~pa_osc.core.tasks.NullSpaceObjective`), or None for τ0 = 0.
         kv: optional velocity feedback [1/s] pulling q̇ toward q̇0 = −k0 ∇H (0 in the
             paper's form, which feeds only d/dt q̇0 forward).
         momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
@@ -134,7 +135,7 @@ class InverseDynamicsLaw(Law):
 
     kp: np.ndarray
     kd: np.ndarray
-    secondary: JointRangeObjective | None = None
+    secondary: NullSpaceObjective | None = None
     kv: float = 0.0
     momentum: MomentumMode = "measured"
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
@@ -223,7 +224,7 @@ class InverseDynamicsLaw(Law):
 
     def _null_space(
         self,
-        secondary: JointRangeObjective,
+        secondary: NullSpaceObjective,
         tau: np.ndarray,
         state: ProjectedState,
         JM: np.ndarray,

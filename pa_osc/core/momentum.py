@@ -37,19 +37,23 @@ def check_momentum_mode(value: object, name: str = "momentum") -> MomentumMode:
     Raises:
         ConfigError: for anything else, naming the allowed values.
     """
-    if isinstance(value, str):
-        if value in MOMENTUM_MODES:
-            return value
-    elif isinstance(value, int | float) and not isinstance(value, bool):
-        if math.isfinite(float(value)):
-            return float(value)
+    if isinstance(value, str) and value in MOMENTUM_MODES:
+        return value
+    if (
+        isinstance(value, int | float)
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    ):
+        return float(value)
     raise ConfigError(
         f"{name} must be 'measured' (p1 = A q̇ each step), 'zero' (the paper's p1 = 0) "
         f"or a finite momentum p1 in [kg·m²/s], got {value!r}"
     )
 
 
-def assumed_velocity(mode: MomentumMode, dq: np.ndarray, P: np.ndarray, M: np.ndarray) -> np.ndarray:
+def assumed_velocity(
+    mode: MomentumMode, dq: np.ndarray, P: np.ndarray, M: np.ndarray
+) -> np.ndarray:
     """The joint velocity a law in ``mode`` uses, in [rad/s], (N,).
 
     Args:

@@ -81,9 +81,7 @@ def _wrap(angle: np.ndarray) -> np.ndarray:
     return (angle + np.pi) % (2 * np.pi) - np.pi
 
 
-def hold_obstruction(
-    robot: RobotModel, q_start: np.ndarray, target: np.ndarray
-) -> HoldObstruction:
+def hold_obstruction(robot: RobotModel, q_start: np.ndarray, target: np.ndarray) -> HoldObstruction:
     """Where A t vanishes around the self-motion loop of ``target`` (a PA², N = 3)."""
     path = self_motion_loop(robot, q_start, target)
     ratios = []

@@ -108,7 +108,12 @@ class RigRunner:
         self.currents = CurrentCommand(config.motors)
 
     def make_controller(self, target: Sequence[float]) -> Any:
-        """The PD law (eq. 15) + torque QP with the rig's gains and torque envelope."""
+        """The PD law (eq. 15) + torque QP with the rig's gains and torque envelope.
+
+        The law's momentum mode is the rig config's ``controller.momentum``: by default
+        ``"measured"``, p1 = A q̇ from the filtered velocity, so it damps the tip's
+        true velocity (docs/mathematics.md, "Non-zero momentum").
+        """
         from pa_osc.core.controller import OperationalSpaceController
         from pa_osc.core.laws import PDLaw
         from pa_osc.core.qp import QPSettings
@@ -118,7 +123,7 @@ class RigRunner:
         check_target(self.config, target)
         return OperationalSpaceController(
             self.config.robot,
-            law=PDLaw(kp=np.diag(spec.kp), kd=np.diag(spec.kd)),
+            law=PDLaw(kp=np.diag(spec.kp), kd=np.diag(spec.kd), momentum=spec.momentum),
             task=SetPoint(np.asarray(target, dtype=float)),
             qp=QPSettings(r=spec.r, mode=spec.qp_mode),
             torque_limits=self.config.torque_limits(),
