@@ -37,7 +37,11 @@ def test_every_shipped_scenario_loads(path: Path) -> None:
     assert scenario.source == str(path)
     n = scenario.robot.n
     assert scenario.q0.shape == (n,) and np.all(np.isfinite(scenario.q0))
-    np.testing.assert_array_equal(scenario.dq0, np.zeros(n))
+    if "momentum" in raw:  # q̇0 = A⁺ p1 (docs/mathematics.md, "Non-zero momentum")
+        M = np.asarray(scenario.robot.terms(scenario.q0, scenario.dq0).M)
+        assert M[0] @ scenario.dq0 == pytest.approx(float(raw["momentum"]), abs=1e-14)
+    else:
+        np.testing.assert_array_equal(scenario.dq0, np.zeros(n))
     assert scenario.law == raw["law"]
     assert scenario.qp.mode == raw["qp"]["mode"]
     assert scenario.qp.r == pytest.approx(float(raw["qp"]["r"]))
