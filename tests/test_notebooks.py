@@ -18,7 +18,7 @@ CELL_TIMEOUT = 240  # [s]
 
 def test_the_story_notebooks_exist() -> None:
     names = [path.stem for path in NOTEBOOKS]
-    for expected in ("01_quickstart", "02_paper_cases", "03_any_n"):
+    for expected in ("01_quickstart", "02_paper_cases", "03_any_n", "05_momentum"):
         assert expected in names
 
 
@@ -51,7 +51,7 @@ def test_notebook_runs_top_to_bottom(
     assert not [out for out in outputs if out.get("output_type") == "error"]
     images = [out for out in outputs if "image/png" in out.get("data", {})]
     assert images, f"{path.name} drew no matplotlib figure"
-    if path.stem in ("01_quickstart", "03_any_n", "04_rig"):
+    if path.stem in ("01_quickstart", "03_any_n", "04_rig", "05_momentum"):
         html = [out["data"]["text/html"] for out in outputs if "text/html" in out.get("data", {})]
         assert any("<iframe srcdoc=" in text for text in html), "no inline Meshcat replay"
     assert os.environ["PA_OSC_NOTEBOOK_FAST"] == "1"

@@ -31,7 +31,7 @@ __all__ = [
 
 MOMENTUM = Range(-1e4, 1e4, unit="kg·m²/s", fix="give the initial momentum p1 = A q̇0")
 HOLD_TOLERANCE = 1e-9
-"""|p1| [kg·m²/s] below which a set-point counts as started without momentum."""
+"""Momentum magnitude [kg·m²/s] below which a set-point counts as started at p1 = 0."""
 
 
 def velocity_with_momentum(
