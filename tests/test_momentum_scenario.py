@@ -133,3 +133,20 @@ def test_pa3_hovers_with_momentum(scenario_path) -> None:
     summary = hold_summary(simulate(Scenario.from_yaml(scenario_path("pa3_hover_momentum"))))
     assert summary.held_for > 10.0, summary
     assert summary.p1 == pytest.approx(0.1, abs=1e-5)
+
+
+def test_cli_refuses_a_pa2_hold_with_momentum_in_one_line(
+    tmp_path, capsys: pytest.CaptureFixture[str], configs_dir
+) -> None:
+    from pa_osc.cli import main
+
+    bad = tmp_path / "hold.yaml"
+    text = (configs_dir / "scenarios" / "pa2_stabilization.yaml").read_text(encoding="utf-8")
+    text = text.replace("../robots/", str(configs_dir / "robots") + "/")
+    bad.write_text(text + "momentum: 0.02\n", encoding="utf-8")
+    code = main(["simulate", str(bad), "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and "Traceback" not in err
+    assert len(err.strip().splitlines()) <= 2
+    assert "PA² cannot hold the tip still with p1 = 0.02 kg·m²/s" in err
+    assert "start at rest" in err and str(bad) in err
