@@ -101,14 +101,14 @@ def test_manipulability_objective_climbs_log_det(reference_robot) -> None:
 
 
 def test_manipulability_secondary_from_yaml(scenario_path) -> None:
-    case = Scenario.from_yaml(scenario_path("pa3_hover_momentum"))
+    case = Scenario.from_yaml(scenario_path("momentum_pa3_hover"))
     assert isinstance(case.secondary, ManipulabilityObjective) and case.kv == 2.0
     assert _p1(case) == pytest.approx(0.1, abs=1e-14)
     assert case.make_law().momentum == "measured"
 
 
 def test_hold_summary_and_diagnosis_of_a_short_run(scenario_path) -> None:
-    case = Scenario.from_yaml(scenario_path("pa2_tracking_momentum"))
+    case = Scenario.from_yaml(scenario_path("momentum_pa2_tracking"))
     run = simulate(case.with_overrides(duration=1.0, law_momentum="zero"))
     summary = hold_summary(run, 1e-4)
     assert summary.p1 == pytest.approx(0.1, abs=1e-4) and summary.held_from is None
@@ -122,7 +122,7 @@ def test_hold_summary_and_diagnosis_of_a_short_run(scenario_path) -> None:
 def test_shipped_momentum_tracking_meets_the_paper_bound_only_with_the_measured_law(
     scenario_path,
 ) -> None:
-    case = Scenario.from_yaml(scenario_path("pa2_tracking_momentum"))
+    case = Scenario.from_yaml(scenario_path("momentum_pa2_tracking"))
     new = simulate(case).max_error_over_last(5.0)
     old = simulate(case.with_overrides(law_momentum="zero")).max_error_over_last(5.0)
     assert new < 2.69e-4 < 1e-3 < old, (new, old)
@@ -130,7 +130,7 @@ def test_shipped_momentum_tracking_meets_the_paper_bound_only_with_the_measured_
 
 @pytest.mark.slow
 def test_pa3_hovers_with_momentum(scenario_path) -> None:
-    summary = hold_summary(simulate(Scenario.from_yaml(scenario_path("pa3_hover_momentum"))))
+    summary = hold_summary(simulate(Scenario.from_yaml(scenario_path("momentum_pa3_hover"))))
     assert summary.held_for > 10.0, summary
     assert summary.p1 == pytest.approx(0.1, abs=1e-5)
 

@@ -1,4 +1,4 @@
-name: pa3_hover_momentum
+name: momentum_pa3_hover
 description: >
   Hovering with momentum (docs/mathematics.md, "Non-zero momentum"): pa3_stabilization's
   target (1.5, 2) m and gains, exact realization, started with p1 = 0.1 kg·m²/s

@@ -1,4 +1,4 @@
-name: pa2_tracking_momentum
+name: momentum_pa2_tracking
 description: >
   pa2_tracking_exact started with p1 = 0.1 kg·m²/s (q̇0 = A⁺ p1, docs/mathematics.md,
   "Non-zero momentum"): the arm circulates while the tip tracks x_d = (−1, 0.2 sin πt − 1.5) m.
