@@ -91,7 +91,16 @@ _ENCODER_KEYS = ("source", "channel", "counts_per_turn", "zero_offset", "directi
 _MOTOR_REQUIRED = ("can_id", "torque_constant", "current_limit")
 _MOTOR_KEYS = (*_MOTOR_REQUIRED, "direction", "reduction", "pole_pairs")
 _SAFETY_KEYS = ("position_limit", "velocity_limit", "max_torque")
-_CONTROLLER_KEYS = ("kp", "kd", "r", "qp_mode", "null_space_damping", "null_space", "sigma0")
+_CONTROLLER_KEYS = (
+    "kp",
+    "kd",
+    "r",
+    "qp_mode",
+    "null_space_damping",
+    "null_space",
+    "sigma0",
+    "momentum",
+)
 _EMULATOR_KEYS = (
     "friction",
     "encoder_latency",

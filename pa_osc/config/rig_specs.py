@@ -22,6 +22,7 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
+from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES
 
 _SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
@@ -210,6 +211,8 @@ class ControllerSpec:
             self-motion: the key is checked, and has no effect on PA².
         sigma0: σ₀ of the inverse-dynamics law's robust Λ in [m/rad] (None: the law's
             default); like ``null_space_damping``, no effect on the PD law.
+        momentum: the law's momentum mode: ``"measured"`` (p1 = A q̇ from the filtered
+            velocity, the default), ``"zero"`` (the paper's p1 = 0) or p1 [kg·m²/s].
     """
 
     kp: tuple[float, float] = (45.0, 60.0)
@@ -218,6 +221,7 @@ class ControllerSpec:
     qp_mode: str = "paper"
     null_space_damping: float | None = None
     sigma0: float | None = None
+    momentum: str | float = "measured"
 
     def __post_init__(self) -> None:
         with located("controller"):
@@ -232,6 +236,8 @@ class ControllerSpec:
                 _set(self, "null_space_damping", damping)
             if self.sigma0 is not None:
                 _set(self, "sigma0", number(self.sigma0, "sigma0", _SIGMA0))
+            with located("", "momentum"):
+                _set(self, "momentum", check_momentum_mode(self.momentum))
 
 
 @dataclass(frozen=True)

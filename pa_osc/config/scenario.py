@@ -15,11 +15,15 @@ expressions, or given in degrees under ``q0_deg``)::
     secondary: {type: joint_range, joints: [1, 3, 4], lower: -pi, upper: pi, k0: 10}
     null_space_damping: 2.0            # k_n [1/s] (ID law); or null_space: none (the paper's)
     sigma0: 1.0e-3                     # σ₀ [m/rad] of the robust Λ (ID law); 0: plain inverse
+    #          {type: manipulability, k0: 0.1, kv: 2}   (away from constrained singularities)
     qp: {r: 1.0, mode: paper, eps_abs: 1.0e-10, eps_rel: 0, max_iter: 1000}
     torque_limit: 10.0                 # optional override of the robot's [N·m]
     duration: 20.0                     # [s]
     dt: 0.001                          # control period [s] (zero-order hold)
     substeps: 1                        # RK4 steps of the plant per control period
+    dq0: [0.002, 0, 0]                 # optional initial velocity [rad/s]
+    momentum: 0.01                     # optional p1 = A q̇0 [kg·m²/s]: q̇0 = P dq0 + A⁺ p1
+    law_momentum: measured             # measured (p1 = A q̇ each step) | zero (the paper's)
 
 :class:`Scenario` checks every field in its constructor with the shared rules
 (:mod:`pa_osc.config.rules`: bounded gains, durations, angles and torque limits;
@@ -64,12 +68,28 @@ from pa_osc.config.rules import (
     VELOCITY,
     check_gain,
 )
+from pa_osc.config.scenario_momentum import (
+    MOMENTUM as _MOMENTUM,
+)
+from pa_osc.config.scenario_momentum import (
+    check_hold_with_momentum,
+    is_manipulability,
+    parse_manipulability,
+    velocity_with_momentum,
+)
 from pa_osc.config.scenario_sections import parse_qp, parse_secondary, parse_task, torque_box
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import DEFAULT_SIGMA0, InverseDynamicsLaw, Law, PDLaw
 from pa_osc.core.model import RobotModel
+from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES, QPSettings
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Task, check_reachable
+from pa_osc.core.tasks import (
+    JointRangeObjective,
+    ManipulabilityObjective,
+    SetPoint,
+    Task,
+    check_reachable,
+)
 from pa_osc.errors import ConfigError
 
 __all__ = ["LAWS", "Scenario", "parse_angle", "parse_expression"]
@@ -89,6 +109,8 @@ _SCENARIO_OPTIONAL = (
     "q0",
     "q0_deg",
     "dq0",
+    "momentum",
+    "law_momentum",
     "secondary",
     "qp",
     "torque_limit",
@@ -113,6 +135,11 @@ class Scenario:
         q0: initial joint angles in [rad], (N,).
         dq0: initial joint velocities in [rad/s], (N,) (zero: the method assumes rest).
         law: ``"pd"`` or ``"id"``.
+        momentum: the initial momentum p1 [kg·m²/s], or None for dq0 as given; with a
+            value, dq0 becomes P dq0 + A⁺ p1 (its admissible part plus the least-norm
+            velocity with that momentum).
+        law_momentum: the law's momentum mode, ``"measured"`` (default), ``"zero"``
+            (the paper's p1 = 0) or a given p1 [kg·m²/s] (:mod:`pa_osc.core.momentum`).
         kp: 2×2 position gain in [N/m] (given as a number, a diagonal pair or 2×2;
             stored as a read-only 2×2 matrix).
         kd: 2×2 velocity gain in [N·s/m] (as ``kp``).
@@ -145,7 +172,7 @@ class Scenario:
     duration: float
     dt: float
     dq0: np.ndarray | None = None
-    secondary: JointRangeObjective | None = None
+    secondary: JointRangeObjective | ManipulabilityObjective | None = None
     kv: float = 0.0
     null_space_damping: float | None = None
     sigma0: float | None = None
@@ -155,6 +182,8 @@ class Scenario:
     description: str = ""
     paper: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    momentum: float | None = None
+    law_momentum: str | float = "measured"
 
     def __post_init__(self) -> None:
         with located(self.source or self.name or "scenario"):
@@ -168,15 +197,23 @@ class Scenario:
         object.__setattr__(self, "q0", np.array(vector(self.q0, "q0", ANGLE, length=n)))
         dq0 = np.zeros(n) if self.dq0 is None else vector(self.dq0, "dq0", VELOCITY, length=n)
         object.__setattr__(self, "dq0", np.array(dq0))
+        if self.momentum is not None:
+            p1 = number(self.momentum, "momentum", _MOMENTUM)
+            object.__setattr__(self, "momentum", p1)
+            object.__setattr__(self, "dq0", velocity_with_momentum(self.robot, self.q0, p1, dq0))
+        with located("", "law_momentum"):
+            object.__setattr__(self, "law_momentum", check_momentum_mode(self.law_momentum))
         one_of(self.law, LAWS, "law")
         object.__setattr__(self, "kp", check_gain(self.kp, "gains.kp"))
         object.__setattr__(self, "kd", check_gain(self.kd, "gains.kd"))
         if not isinstance(self.task, Task):
             raise FieldError("task", f"expected a Task, got {type(self.task).__name__}")
         if self.secondary is not None:
-            if not isinstance(self.secondary, JointRangeObjective):
+            if not isinstance(self.secondary, JointRangeObjective | ManipulabilityObjective):
                 raise FieldError(
-                    "secondary", f"expected a JointRangeObjective, got {self.secondary!r}"
+                    "secondary",
+                    "expected a JointRangeObjective or ManipulabilityObjective, "
+                    f"got {self.secondary!r}",
                 )
             if self.law != "id":
                 raise FieldError(
@@ -184,7 +221,9 @@ class Scenario:
                     "a secondary task needs the inverse-dynamics law (law: id), "
                     "the PD law has no null-space term",
                 )
-            if not all(0 <= j < n for j in self.secondary.joints):
+            if isinstance(self.secondary, JointRangeObjective) and not all(
+                0 <= j < n for j in self.secondary.joints
+            ):
                 raise FieldError(
                     "secondary",
                     f"the secondary task names joints {list(self.secondary.joints)} "
@@ -239,6 +278,8 @@ class Scenario:
             raise FieldError("paper", f"expected a mapping, got {self.paper!r}")
         text(self.source, "source")
         check_reachable(self.task, self.robot.reach(), self.duration)
+        key = "dq0" if self.momentum is None else "momentum"
+        check_hold_with_momentum(self.robot, self.q0, np.asarray(self.dq0), self.task, key)
 
     @property
     def steps(self) -> int:
@@ -248,7 +289,7 @@ class Scenario:
     def make_law(self) -> Law:
         """The scenario's law, freshly built."""
         if self.law == "pd":
-            return PDLaw(self.kp, self.kd)
+            return PDLaw(self.kp, self.kd, momentum=self.law_momentum)
         return InverseDynamicsLaw(
             self.kp,
             self.kd,
@@ -256,6 +297,7 @@ class Scenario:
             kv=self.kv,
             null_space_damping=self.null_space_damping,
             sigma0=DEFAULT_SIGMA0 if self.sigma0 is None else self.sigma0,
+            momentum=self.law_momentum,
         )
 
     def make_controller(self, robot: Robot | None = None) -> OperationalSpaceController:
@@ -333,14 +375,23 @@ class Scenario:
                 degrees = vector(expressions(data["q0_deg"], "q0_deg"), "q0_deg")
                 q0 = np.deg2rad(degrees).tolist()
             gains = mapping(data["gains"], "gains", required=("kp", "kd"))
-            secondary, kv = None, 0.0
-            if data.get("secondary") is not None:
+            secondary: JointRangeObjective | ManipulabilityObjective | None = None
+            kv = 0.0
+            if is_manipulability(data.get("secondary")):
+                secondary, kv = parse_manipulability(data["secondary"], robot)
+            elif data.get("secondary") is not None:
                 secondary, kv = parse_secondary(data["secondary"], robot.n)
             return cls(
                 name=data["name"],
                 robot=robot,
                 q0=q0,
                 dq0=None if "dq0" not in data else expressions(data["dq0"], "dq0"),
+                momentum=(
+                    None
+                    if "momentum" not in data
+                    else expression(data["momentum"], where="momentum")
+                ),
+                law_momentum=data.get("law_momentum", "measured"),
                 law=data["law"],
                 kp=expressions(gains["kp"], "gains.kp"),
                 kd=expressions(gains["kd"], "gains.kd"),

@@ -13,9 +13,10 @@ from __future__ import annotations
 import numpy as np
 
 from pa_osc.core.projection import ProjectedState
-from pa_osc.core.tasks import JointRangeObjective, Reference
+from pa_osc.core.tasks import NullSpaceObjective, Reference
 
 __all__ = [
+    "assumed_velocity_reference",
     "inverse_dynamics_bound",
     "inverse_dynamics_reference",
     "pd_reference",
@@ -23,20 +24,41 @@ __all__ = [
 ]
 
 
+def assumed_velocity_reference(state: ProjectedState, momentum: str | float) -> np.ndarray:
+    """The velocity a law in mode ``momentum`` uses, in [rad/s], (N,).
+
+    ``"measured"``: q̇; ``"zero"``: P q̇; a number p: P q̇ + A⁺ p
+    (docs/mathematics.md, "Non-zero momentum").
+    """
+    dq = state.terms.dq
+    if momentum == "measured":
+        return np.array(dq)
+    if momentum == "zero":
+        return state.P @ dq
+    return state.P @ dq + state.A_pinv[:, 0] * float(momentum)
+
+
 def pd_reference(
-    state: ProjectedState, ref: Reference, kp: np.ndarray, kd: np.ndarray
+    state: ProjectedState,
+    ref: Reference,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    momentum: str | float = "measured",
 ) -> np.ndarray:
-    """Eq. 15: τ_osc = Jᵀ Kp e − Jᵀ Kd J q̇ with e = x_d − x, in [N·m], (N,).
+    """Eq. 15: τ_osc = Jᵀ Kp e − Jᵀ Kd Jx v with e = x_d − x, in [N·m], (N,).
 
     Args:
         state: the projected state.
         ref: the reference (only x_d is used).
         kp: position gain Kp, 2×2 in [N/m].
         kd: damping gain Kd, 2×2 in [N·s/m].
+        momentum: the law's mode; v is :func:`assumed_velocity_reference` (at
+            ``"zero"``, Jx v = J q̇ of eq. 15 as printed).
     """
-    J, dq = state.J, state.terms.dq
+    J, Jx = state.J, state.terms.Jx
+    v = assumed_velocity_reference(state, momentum)
     e = ref.x - state.x
-    return J.T @ kp @ e - J.T @ kd @ J @ dq
+    return J.T @ kp @ e - J.T @ kd @ Jx @ v
 
 
 def truncated_lambda(state: ProjectedState, sigma0: float) -> tuple[np.ndarray, float]:
@@ -65,23 +87,29 @@ def _pieces(
     ref: Reference,
     kp: np.ndarray,
     kd: np.ndarray,
-    secondary: JointRangeObjective | None,
+    secondary: NullSpaceObjective | None,
     null_space_damping: float,
+    momentum: str | float,
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """f = ẍ_d + Kd ė + Kp e + J M̄⁻¹ c̄ − J̇ q̇ and τ0 (None when τ0 = 0)."""
-    J, Jdot, Mbar, cbar = state.J, state.Jdot, state.Mbar, state.cbar
+    """f = ẍ_d + Kd ė + Kp e + Jx M̄⁻¹ c̄_v − J̇x v and τ0 (None when τ0 = 0).
+
+    v is the velocity the law assumes (:func:`assumed_velocity_reference`) and
+    c̄_v = P h + (I − P M) A⁺ Ȧ v; τ0 uses the measured c̄ in every mode.
+    """
+    Mbar, cbar = state.Mbar, state.cbar
+    Jx, dJx = state.terms.Jx, state.terms.dJx
     q, dq = state.terms.q, state.terms.dq
+    v = assumed_velocity_reference(state, momentum)
     e = ref.x - state.x
-    de = ref.dx - J @ dq
-    f = ref.ddx + kd @ de + kp @ e + J @ np.linalg.inv(Mbar) @ cbar - Jdot @ dq
+    de = ref.dx - Jx @ v
+    f = ref.ddx + kd @ de + kp @ e + Jx @ np.linalg.inv(Mbar) @ state.bias_at(v) - dJx @ v
     if secondary is None and null_space_damping == 0.0:
         return f, None
     n = q.shape[0]
     if secondary is None:
         dq0, ddq0 = np.zeros(n), np.zeros(n)
     else:
-        dq0 = -secondary.k0 * secondary.gradient(q)
-        ddq0 = -secondary.k0 * secondary.hessian_diagonal(n) * dq
+        dq0, ddq0 = secondary.desired_motion(q, dq)
     ddq0 = ddq0 + null_space_damping * (dq0 - dq)
     return f, Mbar @ ddq0 + cbar
 
@@ -91,14 +119,16 @@ def inverse_dynamics_reference(
     ref: Reference,
     kp: np.ndarray,
     kd: np.ndarray,
-    secondary: JointRangeObjective | None = None,
+    secondary: NullSpaceObjective | None = None,
     kv: float = 0.0,
     sigma0: float = 0.0,
+    momentum: str | float = "measured",
 ) -> np.ndarray:
     """Eq. 20 with the null-space term of eq. 22, through M̄⁻¹, in [N·m], (N,).
 
     Λ = (J M̄⁻¹ Jᵀ)⁻¹ (truncated below μ₀ when σ₀ > 0), F = Λ(ẍ_d + Kd ė + Kp e) +
-    Λ(J M̄⁻¹ c̄ − J̇ q̇), ė = ẋ_d − J q̇, J^T# = Λ J M̄⁻¹ P,
+    Λ(Jx M̄⁻¹ c̄_v − J̇x v), ė = ẋ_d − Jx v (v the velocity the law assumes; at p1 = 0
+    and ``"zero"``: J M̄⁻¹ c̄ − J̇ q̇ and ẋ_d − J q̇ as printed), J^T# = Λ J M̄⁻¹ P,
     τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0, τ0 = M̄ q̈0 + c̄ with q̈0 = d/dt q̇0 + kv (q̇0 − q̇),
     q̇0 = −k0 ∇H(q) (0 without a secondary objective); τ0 = 0 when there is neither a
     secondary objective nor damping.
@@ -111,10 +141,12 @@ def inverse_dynamics_reference(
         secondary: the joint-range objective H, or None (q̇0 = 0).
         kv: the null-space damping k_n in [1/s] (0: the paper's form).
         sigma0: the truncation threshold σ₀ on σ_min(J) in [m/rad] (0: plain inverse).
+        momentum: the law's mode, ``"measured"``, ``"zero"`` or p1 in [kg·m²/s]
+            (:func:`assumed_velocity_reference`).
     """
     J, P, Mbar = state.J, state.P, state.Mbar
     Lambda, _ = truncated_lambda(state, sigma0)
-    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv)
+    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum)
     tau = J.T @ Lambda @ f
     if tau0 is None:
         return tau
@@ -127,9 +159,10 @@ def inverse_dynamics_bound(
     ref: Reference,
     kp: np.ndarray,
     kd: np.ndarray,
-    secondary: JointRangeObjective | None,
+    secondary: NullSpaceObjective | None,
     kv: float,
     sigma0: float,
+    momentum: str | float = "measured",
 ) -> float:
     """The bound ‖J‖ (2/μ₀) (‖f‖ + ‖J M̄⁻¹ P τ0‖) + ‖τ0‖ on ‖τ_osc‖, in [N·m].
 
@@ -140,7 +173,7 @@ def inverse_dynamics_bound(
     if sigma0 <= 0.0:
         return float("inf")
     _, mu0 = truncated_lambda(state, sigma0)
-    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv)
+    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum)
     norm_J = float(np.linalg.norm(state.J, 2))
     null = 0.0
     free = 0.0
