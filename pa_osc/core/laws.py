@@ -230,10 +230,11 @@ class InverseDynamicsLaw(Law):
 
         M⁻¹ is the terms' (:attr:`Terms.Minv <pa_osc.core.model.Terms.Minv>`).
         """
-        tau, JM, Lambda, truncated = self._task_force(_arrays_of(state, minverse=True), ref)
+        arrays = _arrays_of(state, minverse=True)
+        tau, JM, Lambda, truncated = self._task_force(arrays, ref)
         if self._skips_null_space(state.terms.q.shape[0], truncated):
             return tau
-        return self._null_space(tau, state, JM, Lambda)
+        return self._null_space(tau, arrays, JM, Lambda)
 
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 20 (+ eq. 22) on the step's arrays, with the M⁻¹ of the step's pass."""
@@ -242,7 +243,7 @@ class InverseDynamicsLaw(Law):
             self._damping == 0.0 or (not truncated and arrays.q.shape[0] == 3)
         ):
             return tau  # _skips_null_space, inline
-        return self._null_space(tau, arrays.state(), JM, Lambda)
+        return self._null_space(tau, arrays, JM, Lambda)
 
     def _skips_null_space(self, n: int, truncated: bool) -> bool:
         """τ0 = 0 (no secondary objective, no damping), or damping alone at N = 3 where
@@ -348,28 +349,40 @@ class InverseDynamicsLaw(Law):
     def _null_space(
         self,
         tau: np.ndarray,
-        state: ProjectedState,
+        arrays: StepArrays,
         JM: np.ndarray,
         Lambda: tuple[float, float, float, float],
     ) -> np.ndarray:
         """τ + (I − Jᵀ J^T#) τ0 with τ0 = M̄ q̈0 + c̄ and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c.
 
         q̈0 = d/dt q̇0 + k_n (q̇0 − q̇): the secondary objective's q̇0 (eq. 22), or 0.
+        M̄ and c̄ are never formed: with A⁺s = Aᵀ (Ȧ q̇)/(A Aᵀ) (the measured velocity,
+        every momentum mode), M̄ q̈0 + c̄ = P (M (P q̈0 − A⁺s) + h) + (I − P) q̈0 + A⁺s,
+        where Ȧ q̇ = h₁ + (Cᵀ q̇)₁ (Ṁ = C + Cᵀ): matrix-vector products only.
         """
-        terms = state.terms
-        dq, Jx = terms.dq, terms.Jx
+        dq, Jx, M, C, P = arrays.dq, arrays.Jx, arrays.M, arrays.C, arrays.P
         k_n = self._damping
         if self.secondary is not None:
-            dq0, ddq0 = self.secondary.desired_motion(terms.q, dq)
+            dq0, ddq0 = self.secondary.desired_motion(arrays.q, dq)
             if k_n > 0:
                 ddq0 = ddq0 + k_n * (dq0 - dq)
         else:
             ddq0 = dq * -k_n  # q̇0 = 0: damp the self-motion
-        tau0 = state.Mbar.dot(ddq0) + state.cbar
+        h = C.dot(dq)
+        a = M[0]
+        adot_dq = h.item(0) + C[:, 0].dot(dq)  # Ȧ q̇ = (C q̇)₁ + (Cᵀ q̇)₁
+        a_pinv_s = a * (adot_dq / a.dot(a))  # A⁺ (Ȧ q̇)
+        p_ddq0 = P.dot(ddq0)
+        inner = M.dot(p_ddq0 - a_pinv_s)
+        inner += h
+        tau0 = P.dot(inner)  # P (M (P q̈0 − A⁺s) + h)
+        tau0 += ddq0
+        tau0 -= p_ddq0  # + (I − P) q̈0
+        tau0 += a_pinv_s
         JN = JM.copy()
-        JN[:, 0] -= Jx[:, 0] * (1.0 / terms.M.item(0, 0))  # Jx N_c
+        JN[:, 0] -= Jx[:, 0] * (1.0 / M.item(0, 0))  # Jx N_c
         L = np.array(Lambda).reshape(2, 2)
-        return tau + tau0 - state.J.T.dot(L.dot(JN.dot(tau0)))
+        return tau + tau0 - arrays.J.T.dot(L.dot(JN.dot(tau0)))
 
 
 _ZERO_REF = Reference(np.zeros(2), np.zeros(2), np.zeros(2))
