@@ -10,7 +10,7 @@ import pytest
 
 from pa_osc import ConfigError, Robot, RobotConfig, Scenario, TargetError
 from pa_osc.config.robot import LinkParams
-from pa_osc.core.tasks import SetPoint, Sinusoid, Waypoints, check_reachable
+from pa_osc.core.tasks import MinimumJerk, SetPoint, Sinusoid, Waypoints, check_reachable
 
 ROOT = Path(__file__).resolve().parent.parent
 FD_STEP = 1e-5  # [s]
@@ -172,3 +172,37 @@ def test_waypoints_copy_their_input_and_are_read_only() -> None:
 def test_malformed_references_are_refused(make) -> None:
     with pytest.raises(ConfigError):
         make()
+
+
+# --- MinimumJerk -------------------------------------------------------------------------
+
+MINIMUM_JERK = MinimumJerk(start=[0.1, -0.3], goal=[-0.25, 0.2], t0=0.4, duration=1.7)
+
+
+@pytest.mark.parametrize("t", [0.41, 0.7, 1.1, 1.5, 2.09])
+def test_minimum_jerk_derivatives_match_finite_differences(t: float) -> None:
+    task = MINIMUM_JERK
+    ref = task.reference(t)
+    dx = central_difference(lambda s: task.reference(s).x, t)
+    ddx = central_difference(lambda s: task.reference(s).dx, t)
+    np.testing.assert_allclose(ref.dx, dx, atol=1e-7)
+    np.testing.assert_allclose(ref.ddx, ddx, atol=1e-5)
+
+
+def test_minimum_jerk_rests_at_both_ends_and_peaks_at_the_textbook_speed() -> None:
+    task = MINIMUM_JERK
+    for t, where in ((0.0, task.start), (0.4, task.start), (2.1, task.goal), (9.0, task.goal)):
+        ref = task.reference(t)
+        np.testing.assert_allclose(ref.x, where, atol=1e-12)
+        np.testing.assert_allclose(ref.dx, 0.0, atol=1e-12)
+        np.testing.assert_allclose(ref.ddx, 0.0, atol=1e-9)
+    middle = task.reference(0.4 + 1.7 / 2)
+    distance = float(np.linalg.norm(task.goal - task.start))
+    np.testing.assert_allclose(middle.x, 0.5 * (task.start + task.goal), atol=1e-12)
+    assert np.linalg.norm(middle.dx) == pytest.approx(1.875 * distance / 1.7, rel=1e-12)
+
+
+@pytest.mark.parametrize("duration", [0.0, -1.0, float("nan"), float("inf")])
+def test_minimum_jerk_refuses_a_bad_duration(duration: float) -> None:
+    with pytest.raises(ConfigError, match="duration"):
+        MinimumJerk([0.0, 0.0], [0.1, 0.0], duration=duration)

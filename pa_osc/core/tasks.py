@@ -15,6 +15,7 @@ from pa_osc.errors import ConfigError, TargetError
 __all__ = [
     "CallableTask",
     "JointRangeObjective",
+    "MinimumJerk",
     "Reference",
     "SetPoint",
     "Sinusoid",
@@ -188,6 +189,54 @@ class CallableTask(Task):
         """Whatever the function returns, as arrays."""
         x, dx, ddx = self.function(t)
         return Reference(np.asarray(x, float), np.asarray(dx, float), np.asarray(ddx, float))
+
+
+# --- minimum-jerk transfer (the rig's far targets, docs/hardware.md "Preflight") ---------
+
+
+@dataclass(frozen=True)
+class MinimumJerk(Task):
+    """A rest-to-rest minimum-jerk move from ``start`` to ``goal``, held at both ends.
+
+    x_d(t) = start + (goal − start) s(τ), τ = (t − t0)/T clipped to [0, 1],
+    s = 10τ³ − 15τ⁴ + 6τ⁵, so ẋ_d = (goal − start) s'(τ)/T and ẍ_d = (goal − start) s''(τ)/T².
+    Peak speed 1.875 ‖goal − start‖/T, peak acceleration 5.77 ‖goal − start‖/T².
+
+    Attributes:
+        start: position at t ≤ t0 in [m], (2,).
+        goal: position at t ≥ t0 + duration in [m], (2,).
+        t0: start time of the move in [s].
+        duration: length T of the move in [s], > 0.
+    """
+
+    start: np.ndarray
+    goal: np.ndarray
+    t0: float = 0.0
+    duration: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _vec2(self.start, "minimum-jerk start"))
+        object.__setattr__(self, "goal", _vec2(self.goal, "minimum-jerk goal"))
+        if not (math.isfinite(self.t0) and math.isfinite(self.duration) and self.duration > 0):
+            raise ConfigError(
+                f"minimum-jerk t0 [s] must be finite and duration [s] > 0, got t0 = {self.t0!r}, "
+                f"duration = {self.duration!r}"
+            )
+
+    def reference(self, t: float) -> Reference:
+        """x_d, ẋ_d, ẍ_d of the blend at ``t`` [s] (at rest outside [t0, t0 + T])."""
+        span = self.duration
+        tau = (t - self.t0) / span
+        if tau <= 0.0:
+            return Reference(self.start, _ZERO2, _ZERO2)
+        if tau >= 1.0:
+            return Reference(self.goal, _ZERO2, _ZERO2)
+        delta = self.goal - self.start
+        t2 = tau * tau
+        blend = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
+        dblend = 30.0 * t2 * (1.0 - 2.0 * tau + t2) / span
+        ddblend = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (span * span)
+        return Reference(self.start + blend * delta, dblend * delta, ddblend * delta)
 
 
 def check_reachable(
