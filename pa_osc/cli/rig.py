@@ -5,11 +5,15 @@
   [--log out.npz] [--dry-run] [--emulate [--stepped]]`` — the fixed-rate loop.
 * ``pa-osc rig emulate RIG.yaml [--bus …] [--channel …]`` — the emulated rig alone,
   answering on a CAN bus as the VESCs do.
+* ``pa-osc rig plan RIG.yaml --target X,Y | --task FILE.yaml [--q0 a,b,c] [--figure F]
+  [--html H]`` — the preflight alone, the planned run drawn.
 * ``pa-osc rig recover LOG.npz.partial [--out LOG.npz]`` — the rows a crashed run had
   flushed to its journal, as a log.
 
 Exit codes: 0 clean, 1 fault (motors stopped, log saved), 2 refused before anything was
-commanded (bad arguments or config, unwritable log, failed pre-flight check), 128 + the
+commanded (bad arguments or config, unwritable log, failed pre-flight check), 3 refused
+by preflight (the run simulated on the model would leave the envelope, stall or end beyond
+the tolerance; nothing was commanded), 128 + the
 signal number when SIGINT (130, Ctrl-C), SIGTERM (143) or SIGHUP (129) stopped it — each
 takes the same path: zero current to every motor, the log saved with the signal in it.
 """
@@ -26,8 +30,8 @@ from pa_osc.cli.rig_args import (
     OneLineErrors,
     add_bus,
     add_emulation,
+    add_request,
     floats,
-    pair,
     seconds,
     silence,
 )
@@ -55,8 +59,12 @@ def register(subparsers: Any) -> None:
         "--target=-0.1,0.2",
     )
     add_bus(run)
-    run.add_argument("--target", type=pair, required=True, help="end-effector target X,Y [m]")
-    run.add_argument("--duration", type=seconds, default=10.0, help="run length [s] (default 10)")
+    add_request(run)
+    run.add_argument(
+        "--no-preflight",
+        action="store_true",
+        help="do not simulate the run on the model first (a refused run exits 3 otherwise)",
+    )
     run.add_argument("--log", type=Path, help="log file (.npz; default rig-run-<time>.npz)")
     run.add_argument(
         "--dry-run", action="store_true", help="read the sensors, print what it would command"
@@ -99,6 +107,21 @@ def register(subparsers: Any) -> None:
     emulate.add_argument("--no-friction", action="store_true", help="friction-free twin")
     emulate.set_defaults(func=emulate_command)
 
+    plan = rig_sub.add_parser(
+        "plan",
+        help="preflight only: simulate the run on the rig's model and draw it",
+        description="The preflight of `rig run` without the rig: from --q0 (default the "
+        "twin's pose) the run is simulated with the rig's envelope, torque box, loop rate, "
+        "gains and friction estimate; a far step is replaced by a minimum-jerk or planned "
+        "move when one passes. Exit 0 when it passes, 3 when refused.",
+    )
+    plan.add_argument("config", type=Path, help="rig config YAML (configs/rigs/*.yaml)")
+    add_request(plan)
+    plan.add_argument("--q0", type=floats, help="start joint angles [rad], a,b,c")
+    plan.add_argument("--figure", type=Path, help="draw the planned run (.png, .svg, .pdf)")
+    plan.add_argument("--html", type=Path, help="write an HTML replay of the planned run")
+    plan.set_defaults(func=_plan)
+
     recover = rig_sub.add_parser(
         "recover",
         help="turn the journal of a crashed run (LOG.npz.partial) into a log",
@@ -108,6 +131,12 @@ def register(subparsers: Any) -> None:
     recover.add_argument("journal", type=Path, help="the journal (LOG.npz.partial)")
     recover.add_argument("--out", type=Path, help="the log to write (default: LOG.npz)")
     recover.set_defaults(func=recover_command)
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from pa_osc.cli.rig_preflight import plan_command
+
+    return plan_command(args)
 
 
 def _load(args: argparse.Namespace) -> Any:
@@ -183,6 +212,7 @@ def _check_silence(args: argparse.Namespace, config: Any) -> None:
 
 def run_command(args: argparse.Namespace) -> int:
     """``pa-osc rig run``: check, run, report; the exit code says how it ended."""
+    from pa_osc.cli.rig_preflight import requested_task
     from pa_osc.hardware.preflight import check_duration, check_target
     from pa_osc.hardware.rig_log import check_log_path
     from pa_osc.hardware.safety import StopSignal
@@ -190,8 +220,11 @@ def run_command(args: argparse.Namespace) -> int:
 
     config = _load(args)
     _check_silence(args, config)
-    check_target(config, args.target)  # before the bus is opened
+    task, args.law, args.duration = requested_task(args, config)  # before the bus is opened
+    args.target = tuple(task.reference(args.duration).x)
+    check_target(config, args.target)
     check_duration(config, args.duration)
+    args.request = task
     log = check_log_path(args.log or Path(time.strftime("rig-run-%Y%m%d-%H%M%S.npz")))
     with stop_on_signals() as scope:
         try:
@@ -226,6 +259,7 @@ def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
     Once the run has returned, later signals are only recorded (``scope``): the motors are
     stopped and the log saved, what is left is closing the bus and the report.
     """
+    from pa_osc.hardware.planning import EXIT_REFUSED
     from pa_osc.hardware.safety import StopSignal
 
     with _session(args, config) as session:
@@ -242,6 +276,18 @@ def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
                     file=sys.stderr,
                 )
                 return 2
+        run_task, law = args.request, args.law
+        if args.no_preflight:
+            print(
+                "WARNING: --no-preflight: the run was not simulated on the model first",
+                file=sys.stderr,
+            )
+        elif not args.dry_run:
+            plan = _preflight(session, config, run_task, args.duration, law)
+            if not plan.ok:
+                print(plan.refusal(), file=sys.stderr)
+                return EXIT_REFUSED
+            run_task, law = plan.accepted.task, plan.accepted.law
         if args.emulate_silence is not None:
             target, when = args.emulate_silence
             session.twin.silence(target, at=session.clock.now() + when)
@@ -261,11 +307,23 @@ def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
             args.duration,
             dry_run=args.dry_run,
             log_path=log,
-            meta={"emulated": bool(args.emulate)},
+            meta={"emulated": bool(args.emulate), "law": law},
             realtime_priority=not args.no_realtime,
+            task=run_task,
+            law=law,
         )
         scope.deferring += 1
     return result
+
+
+def _preflight(session: Any, config: Any, task: Any, duration: float, law: str) -> Any:
+    """Read the start from the encoders (nothing is commanded) and plan the run from it."""
+    from pa_osc.cli.rig_preflight import preflight
+    from pa_osc.hardware.mapping import TurnTracker
+
+    reading = session.encoders.read()
+    q0 = TurnTracker([j.encoder for j in config.joints]).angles(reading.counts)
+    return preflight(config, q0, task, duration, law)
 
 
 def emulate_command(args: argparse.Namespace) -> int:

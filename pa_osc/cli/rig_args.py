@@ -15,6 +15,7 @@ __all__ = [
     "OneLineErrors",
     "add_bus",
     "add_emulation",
+    "add_request",
     "floats",
     "pair",
     "seconds",
@@ -106,4 +107,25 @@ def add_emulation(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="the emulated rig runs in another process (`pa-osc rig emulate`) on this bus: "
         "read its encoders from the bus instead of SPI",
+    )
+
+
+def add_request(parser: argparse.ArgumentParser) -> None:
+    """``--target`` or ``--task``, ``--law``, ``--duration`` (``rig run`` and ``rig plan``)."""
+    parser.add_argument("--target", type=pair, help="end-effector set-point X,Y [m]")
+    parser.add_argument(
+        "--task",
+        type=Path,
+        metavar="FILE.yaml",
+        help="a task file instead of --target: a scenario `task:` section (setpoint, "
+        "sinusoid, waypoints), optional `law` and `duration`",
+    )
+    parser.add_argument(
+        "--law",
+        choices=["pd", "id"],
+        help="pd: PD law (eq. 15, the rig's gains; default); id: inverse dynamics (eq. 20, "
+        "the preflight section's gains)",
+    )
+    parser.add_argument(
+        "--duration", type=seconds, help="run length [s] (default: the task file's, or 10)"
     )

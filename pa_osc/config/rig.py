@@ -51,6 +51,7 @@ from pa_osc.config.rig_specs import (
     EncoderSpec,
     JointSpec,
     MotorSpec,
+    PreflightSpec,
     SafetySpec,
 )
 from pa_osc.config.robot import Robot
@@ -66,6 +67,7 @@ __all__ = [
     "EncoderSpec",
     "JointSpec",
     "MotorSpec",
+    "PreflightSpec",
     "RigConfig",
     "SafetySpec",
     "load_rig",
@@ -85,6 +87,7 @@ _RIG_KEYS = (
     "safety",
     "controller",
     "emulator",
+    "preflight",
     "description",
 )
 _ENCODER_KEYS = ("source", "channel", "counts_per_turn", "zero_offset", "direction")
@@ -103,6 +106,7 @@ _EMULATOR_KEYS = (
     "q0",
 )
 _FRICTION_KEYS = ("viscous", "coulomb", "smoothing")
+_PREFLIGHT_KEYS = ("tolerance", "id_kp", "id_kd")
 _SYMMETRIC_LIMIT = Range(0.0, ANGLE.high, low_open=True, unit="rad", fix="give |q| ≤ v with v > 0")
 
 
@@ -254,6 +258,7 @@ def rig_from_mapping(
         )
     with located(src, "bus"):
         bus_spec = BusSpec(**bus)
+    preflight = _preflight(data.get("preflight"), src)
     with located(src):
         return RigConfig(
             robot=robot,
@@ -268,7 +273,18 @@ def rig_from_mapping(
             spi_bus=spi.get("bus", 0),
             spi_speed_hz=spi.get("speed_hz", 1_000_000),
             source=src,
+            preflight=preflight,
         )
+
+
+def _preflight(raw: Any, src: str) -> PreflightSpec:
+    """The optional ``preflight:`` section (tolerance [m], the ID law's gains)."""
+    data = mapping(raw if raw is not None else {}, f"{src}: preflight", optional=_PREFLIGHT_KEYS)
+    for key in ("id_kp", "id_kd"):
+        if key in data:
+            data = {**data, key: _broadcast(data[key], 2)}
+    with located(src, "preflight"):
+        return PreflightSpec(**data)
 
 
 def load_rig(path: str | os.PathLike[str]) -> RigConfig:

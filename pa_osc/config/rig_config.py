@@ -19,6 +19,7 @@ from pa_osc.config.rig_specs import (
     EmulatorSpec,
     JointSpec,
     MotorSpec,
+    PreflightSpec,
     SafetySpec,
 )
 from pa_osc.config.robot import Robot
@@ -51,6 +52,7 @@ class RigConfig:
         spi_bus: SPI bus number of the encoders (``/dev/spidev<bus>.<channel>``).
         spi_speed_hz: SPI clock in [Hz] (AS5047D: ≤ 10 MHz).
         source: the file it came from.
+        preflight: what the model run before every run must show (tolerance, ID gains).
     """
 
     robot: Robot = field(compare=False, repr=False)
@@ -65,6 +67,7 @@ class RigConfig:
     spi_bus: int = 0
     spi_speed_hz: int = 1_000_000
     source: str = ""
+    preflight: PreflightSpec = field(default_factory=PreflightSpec)
 
     def __post_init__(self) -> None:
         with located(self.source or "rig config"):

@@ -33,6 +33,7 @@ __all__ = [
     "EncoderSpec",
     "JointSpec",
     "MotorSpec",
+    "PreflightSpec",
     "SafetySpec",
 ]
 
@@ -288,3 +289,33 @@ class BusSpec:
             one_of(self.interface, BUS_INTERFACES, "interface")
             text(self.channel, "channel", empty=False)
             integer(self.bitrate, "bitrate", 10_000, 8_000_000)
+
+
+# --- preflight (docs/hardware.md "Preflight, planning and tracking") ---------------------
+
+_TOLERANCE = Range(0.0, 10.0, low_open=True, unit="m", fix="give the largest final error to accept")
+
+
+@dataclass(frozen=True)
+class PreflightSpec:
+    """What the model run before every rig run must show, and the gains of its fallback.
+
+    Attributes:
+        tolerance: largest accepted final end-effector error in [m] (18 mm, the paper's
+            bound on its rig trials).
+        id_kp: diagonal of Kp of the inverse-dynamics law (eq. 20) that tracks a
+            minimum-jerk move in [1/s²], (2,).
+        id_kd: diagonal of Kd of that law in [1/s], (2,).
+    """
+
+    tolerance: float = 0.018
+    id_kp: tuple[float, float] = (100.0, 100.0)
+    id_kd: tuple[float, float] = (20.0, 20.0)
+
+    def __post_init__(self) -> None:
+        with located("preflight"):
+            _set(self, "tolerance", number(self.tolerance, "tolerance", _TOLERANCE))
+            kp = vector(self.id_kp, "id_kp", GAIN, length=2)
+            kd = vector(self.id_kd, "id_kd", GAIN, length=2)
+            _set(self, "id_kp", (kp[0], kp[1]))
+            _set(self, "id_kd", (kd[0], kd[1]))

@@ -107,22 +107,18 @@ class RigRunner:
         self.out = out or print
         self.currents = CurrentCommand(config.motors)
 
-    def make_controller(self, target: Sequence[float]) -> Any:
-        """The PD law (eq. 15) + torque QP with the rig's gains and torque envelope."""
-        from pa_osc.core.controller import OperationalSpaceController
-        from pa_osc.core.laws import PDLaw
-        from pa_osc.core.qp import QPSettings
-        from pa_osc.core.tasks import SetPoint
+    def make_controller(self, target: Sequence[float], task: Any = None, law: str = "pd") -> Any:
+        """The law (PD eq. 15, or ``law="id"`` eq. 20) + torque QP with the rig's envelope.
 
-        spec = self.config.controller
+        ``task`` replaces the set-point at ``target`` (a trajectory, a planned move).
+        """
+        from pa_osc.core.tasks import SetPoint
+        from pa_osc.hardware.preflight_model import rig_controller
+
         check_target(self.config, target)
-        return OperationalSpaceController(
-            self.config.robot,
-            law=PDLaw(kp=np.diag(spec.kp), kd=np.diag(spec.kd)),
-            task=SetPoint(np.asarray(target, dtype=float)),
-            qp=QPSettings(r=spec.r, mode=spec.qp_mode),
-            torque_limits=self.config.torque_limits(),
-        )
+        if task is None:
+            task = SetPoint(np.asarray(target, dtype=float))
+        return rig_controller(self.config, task, law)
 
     def check(self, timeout: float | None = None, *, realtime_priority: bool = True) -> CheckReport:
         """The pre-flight check (:func:`~pa_osc.hardware.preflight.run_check`).
@@ -151,6 +147,8 @@ class RigRunner:
         flush_every: float = 0.5,
         realtime_priority: bool = True,
         fallback_dir: str | None = None,
+        task: Any = None,
+        law: str = "pd",
     ) -> RunResult:
         """Stabilize the end effector at ``target`` (x, y) [m] for ``duration`` [s].
 
@@ -166,6 +164,8 @@ class RigRunner:
             realtime_priority: on the wall clock, try SCHED_FIFO and locked memory.
             fallback_dir: folder of the fallback log if ``log_path`` cannot be written at
                 the end (default the system's temporary directory).
+            task: a reference to follow instead of the set-point (``target`` is then its
+                final point); ``law``: ``pd`` (eq. 15) or ``id`` (eq. 20).
 
         Returns:
             A :class:`RunResult`; a fault is reported there, after zero current was sent.
@@ -177,7 +177,7 @@ class RigRunner:
         config = self.config
         n = config.n
         steps = check_duration(config, duration, truth=self.truth is not None)
-        controller = self.make_controller(target)
+        controller = self.make_controller(target, task, law)
         controller.reset()
         buffer = ChunkedBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))
         path = Path(log_path) if log_path is not None else None
