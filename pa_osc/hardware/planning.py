@@ -5,8 +5,8 @@
 fails, it tries in turn, each checked by the same preflight:
 
 1. a minimum-jerk task-space move to the same target (:class:`~pa_osc.core.tasks.MinimumJerk`)
-   tracked by the inverse-dynamics law, the shortest of a few durations that passes
-   (a slower move asks for smaller torques);
+   tracked by the inverse-dynamics law: the shortest of a few durations that passes with
+   its torques inside the box (a slower move asks for smaller torques);
 2. a path planned in the motors' joint space (:mod:`pa_osc.hardware.joint_paths`), which
    chooses the posture the arm arrives in.
 
@@ -39,6 +39,9 @@ MOVE_DURATIONS = (1.0, 2.0, 3.0, 5.0)
 """Minimum-jerk durations tried [s], shortest first."""
 PATH_DURATIONS = (2.0, 3.5, 5.0)
 """Joint-path move durations tried [s], shortest first."""
+TORQUE_SHARE = 0.95
+"""A move is timed so that its peak |u| stays below this share of the torque box: the
+shortest such duration is taken (a passing move that touches the box only if none does)."""
 
 
 @dataclass(frozen=True)
@@ -125,11 +128,17 @@ def plan_run(
         return Plan(None, requested, "", (), checked, time.perf_counter() - start)
     x0 = config.robot.ee_position(np.asarray(q0, float))
     tried = []
+    chosen = None  # the shortest passing move, preferably with its torques off the box
     for span in (T for T in MOVE_DURATIONS if duration - SETTLE >= T):
         verdict = check(MinimumJerk(x0, goal, 0.0, span), "id")
-        if verdict.ok:
-            note = f"the step failed preflight; taking {describe_task(verdict.task)} (ID law)"
-            return Plan(verdict, requested, note, (), checked, time.perf_counter() - start)
+        if verdict.ok and verdict.peak_torque <= TORQUE_SHARE:
+            chosen = verdict
+            break
+        if verdict.ok and chosen is None:
+            chosen = verdict
+    if chosen is not None:
+        note = f"the step failed preflight; taking {describe_task(chosen.task)} (ID law)"
+        return Plan(chosen, requested, note, (), checked, time.perf_counter() - start)
     tried.append("minimum-jerk moves of " + ", ".join(f"{T:g}" for T in MOVE_DURATIONS) + " s")
     paths = plan_joint_paths(config, np.asarray(q0, float), goal, keep=3)
     for path in paths:
