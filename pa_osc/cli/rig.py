@@ -236,6 +236,10 @@ def run_command(args: argparse.Namespace) -> int:
     print(result.timing.summary())
     where = f"log saved to {result.log_path}" if result.log_path else "NO LOG SAVED"
     print(f"final error {result.final_error():.4g} m (from the encoders); {where}")
+    if not args.request.is_setpoint:
+        from pa_osc.cli.rig_preflight import tracking_line
+
+        print(tracking_line(result.rollout))
     if result.log_note:
         print(f"WARNING: {result.log_note}", file=sys.stderr)
     if result.zero_failures:

@@ -20,7 +20,7 @@ from typing import Any
 
 from pa_osc.errors import ConfigError
 
-__all__ = ["plan_command", "preflight", "requested_task"]
+__all__ = ["plan_command", "preflight", "requested_task", "tracking_line"]
 
 _TASK_FILE_KEYS = ("task", "law", "duration", "description")
 
@@ -87,6 +87,11 @@ def preflight(config: Any, q0: Any, task: Any, duration: float, law: str, **kw: 
             f"{config.preflight.tolerance * 1e3:g} mm), peak torque {v.peak_torque * 100:.0f} % "
             "of the box"
         )
+        if not v.task.is_setpoint:
+            print(
+                f"preflight: tracking error over the last half {v.max_error_last_half * 1e3:.1f} "
+                "mm at most (model)"
+            )
         if plan.note:
             print(f"preflight: {plan.note}")
     return plan
@@ -125,3 +130,17 @@ def plan_command(args: argparse.Namespace) -> int:
         write_replay_html(rollout, args.html, robot=config.robot)
         print(f"replay written to {args.html}")
     return 0
+
+
+def tracking_line(rollout: Any) -> str:
+    """``tracking error over the last half: max … rms …`` of a run's log ("" if empty)."""
+    import numpy as np
+
+    if len(rollout) < 2:
+        return ""
+    half = np.asarray(rollout.err[len(rollout) // 2 :], dtype=float)
+    return (
+        f"tracking error over the last half ({float(rollout.t[len(rollout) // 2]):.1f} s on): "
+        f"max {float(np.max(half)) * 1e3:.2f} mm, "
+        f"rms {float(np.sqrt(np.mean(half**2))) * 1e3:.2f} mm"
+    )

@@ -20,6 +20,7 @@ from __future__ import annotations
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -28,7 +29,7 @@ from pa_osc.core.tasks import MinimumJerk, SetPoint, Task, Waypoints
 from pa_osc.hardware.joint_paths import JointPathTask, plan_joint_paths
 from pa_osc.hardware.preflight_model import Verdict, describe_task, simulate_run
 
-__all__ = ["EXIT_REFUSED", "Plan", "plan_run"]
+__all__ = ["EXIT_REFUSED", "Plan", "Suggestion", "plan_run"]
 
 EXIT_REFUSED = 3
 """Exit status of ``pa-osc rig run`` when preflight refuses the run."""
@@ -42,6 +43,18 @@ PATH_DURATIONS = (2.0, 3.5, 5.0)
 TORQUE_SHARE = 0.95
 """A move is timed so that its peak |u| stays below this share of the torque box: the
 shortest such duration is taken (a passing move that touches the box only if none does)."""
+
+
+class Suggestion(NamedTuple):
+    """A run that passed preflight instead of a refused one.
+
+    Attributes:
+        text: what to give on the command line (one sentence).
+        verdict: its preflight (``verdict.task``, ``verdict.law``).
+    """
+
+    text: str
+    verdict: Verdict
 
 
 @dataclass(frozen=True)
@@ -60,7 +73,7 @@ class Plan:
     accepted: Verdict | None
     requested: Verdict
     note: str
-    suggestions: tuple[str, ...]
+    suggestions: tuple[Suggestion, ...]
     checked: int
     elapsed: float
 
@@ -78,7 +91,7 @@ class Plan:
         if self.note:
             lines.append(f"preflight: also tried {self.note}")
         if self.suggestions:
-            lines += [f"preflight: would pass: {s}" for s in self.suggestions]
+            lines += [f"preflight: would pass: {s.text}" for s in self.suggestions]
         else:
             lines.append(
                 "preflight: nothing nearby passes; start from another posture (--q0 on the "
@@ -154,7 +167,7 @@ def plan_run(
                 return Plan(verdict, requested, note, (), checked, time.perf_counter() - start)
     if paths:
         tried.append(f"{len(paths)} joint-space paths")
-    suggestions: list[str] = []
+    suggestions: list[Suggestion] = []
     if suggest:
         suggestions = _suggest(config, q0, goal, duration, law, x0, paths, check)
     return Plan(
@@ -172,14 +185,16 @@ def _suggest(
     x0: np.ndarray,
     paths: list,
     check: object,
-) -> list[str]:
+) -> list[Suggestion]:
     """What would pass instead of a refused step, each checked by preflight."""
     run = check  # (task, law) -> Verdict
-    out: list[str] = []
+    out: list[Suggestion] = []
     other = "id" if law == "pd" else "pd"
     verdict = run(SetPoint(goal), other)  # type: ignore[operator]
     if verdict.ok:
-        out.append(f"the same step with the {other.upper()} law (--law {other})")
+        out.append(
+            Suggestion(f"the same step with the {other.upper()} law (--law {other})", verdict)
+        )
     span = min(2.0, max(0.5, duration - SETTLE))
     best = None
     lo, hi = 0.0, 1.0
@@ -196,11 +211,12 @@ def _suggest(
     if best is not None:
         point, passed = best
         how = "a step" if isinstance(passed.task, SetPoint) else f"a {span:g} s move"
-        out.append(
+        text = (
             f"the nearest target on the way, {lo * 100:.0f} % of the distance: "
             f"--target={point[0]:.4f},{point[1]:.4f} ({how}, ends "
             f"{passed.final_error * 1e3:.1f} mm from it)"
         )
+        out.append(Suggestion(text, passed))
     for path in paths[:1]:
         q_via = np.array([q0[0], *path.knots[1]])
         via = config.robot.ee_position(q_via)
@@ -210,8 +226,9 @@ def _suggest(
         task = Waypoints(np.array([0.0, half, 2 * half]), np.array([x0, via, goal]))
         passed = run(task, "id")  # type: ignore[operator]
         if passed.ok:
-            out.append(
-                f"a waypoint: a task file with waypoints {describe_task(task)} at 0, "
-                f"{half:g}, {2 * half:g} s (--task, ID law)"
+            text = (
+                f"a waypoint: a task file with {describe_task(task)} at 0, {half:g}, "
+                f"{2 * half:g} s (--task, ID law)"
             )
+            out.append(Suggestion(text, passed))
     return out

@@ -85,7 +85,7 @@ def _how(plan: object) -> str:
 
 def run_case(config: RigConfig, q0: np.ndarray, target: np.ndarray, duration: float) -> CaseResult:
     """Plan one case and, when accepted, run it on the twin."""
-    plan = plan_run(config, q0, SetPoint(target), duration, suggest=False)
+    plan = plan_run(config, [float(v) for v in q0], SetPoint(target), duration, suggest=False)
     base = (tuple(float(v) for v in q0), (float(target[0]), float(target[1])))
     if plan.accepted is None:
         v = plan.requested
@@ -93,9 +93,10 @@ def run_case(config: RigConfig, q0: np.ndarray, target: np.ndarray, duration: fl
             *base, False, v.kind, v.reason, math.nan, math.nan, "", plan.elapsed, plan.checked
         )
     accepted = plan.accepted
-    with open_session(config, emulate=True, stepped=True, q0=q0, out=lambda _: None) as session:
+    start = [float(v) for v in q0]
+    with open_session(config, emulate=True, stepped=True, q0=start, out=lambda _: None) as session:
         result = session.runner.run(
-            target, duration, task=accepted.task, law=accepted.law, realtime_priority=False
+            base[1], duration, task=accepted.task, law=accepted.law, realtime_priority=False
         )
         q_true = session.twin.q.copy()
     x = config.robot.ee_position(q_true)
