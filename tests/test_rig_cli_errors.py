@@ -22,7 +22,22 @@ EMU = ["--emulate", "--stepped"]
 
 BAD = [
     # (arguments after `pa-osc rig`, a phrase stderr must hold)
-    (["run", RIG], "the following arguments are required: --target"),
+    (["run", RIG], "give either --target X,Y or --task FILE.yaml"),
+    (["run", RIG, TARGET, "--task", RIG, *EMU], "give either --target X,Y or --task"),
+    (["run", RIG, "--task", str(ROOT / "nope.yaml"), *EMU], "cannot read the file"),
+    (["run", RIG, "--task", RIG, *EMU], "a task file needs a task: section"),
+    (["run", RIG, TARGET, "--law", "pid", *EMU], "invalid choice: 'pid'"),
+    (["run", RIG, TARGET, "--no-preflight", "--duration", "0", *EMU], "positive number of seconds"),
+    (["plan", RIG], "give either --target X,Y or --task FILE.yaml"),
+    (["plan", RIG, "--target", "1"], "expected two numbers X,Y"),
+    (["plan", RIG, "--target", "5,5"], "outside the reachable annulus"),
+    (["plan", RIG, TARGET, "--q0", "1,2"], "--q0 needs 3 joint angles, got 2"),
+    (["plan", RIG, TARGET, "--duration", "-1"], "must be a positive number of seconds"),
+    (["plan", RIG, TARGET, "--law", "pid"], "invalid choice: 'pid'"),
+    (["plan", RIG, TARGET, "--figure", str(ROOT / "plan.txt")], "--figure"),
+    (["plan", RIG, TARGET, "--html", str(ROOT)], "--html"),
+    (["plan", RIG, "--task", RIG], "a task file needs a task: section"),
+    (["plan", str(ROOT / "nope.yaml"), TARGET], "cannot read the file"),
     (["run", RIG, "--target", "1"], "expected two numbers X,Y"),
     (["run", RIG, "--target", "a,b"], "expected X,Y in metres"),
     (["run", RIG, "--target", "5,5", *EMU], "outside the reachable annulus"),

@@ -32,6 +32,11 @@ def load_task_file(path: Path) -> tuple[Any, str | None, float | None]:
     from pa_osc.hardware.preflight_model import LAWS
 
     data = load_yaml_mapping(path)
+    if "task" not in data and "type" not in data:
+        raise ConfigError(
+            f"{path}: a task file needs a task: section (type setpoint, sinusoid or "
+            "waypoints), e.g. configs/tasks/pa2_rig_sinusoid.yaml"
+        )
     if "task" not in data:
         return parse_task(data, f"{path}"), None, None
     unknown = sorted(set(data) - set(_TASK_FILE_KEYS))
