@@ -31,7 +31,7 @@ from pa_osc.config.rig import RigConfig
 from pa_osc.core.projection import projector, sigma_min
 from pa_osc.core.tasks import Reference, Task
 
-__all__ = ["JointPath", "JointPathTask", "plan_joint_paths"]
+__all__ = ["JointPath", "JointPathTask", "angle_gap", "plan_joint_paths"]
 
 GRID = 73
 """Points per axis of the (q₂, q₃) tables."""
@@ -41,6 +41,8 @@ SIGMA_FLOOR = 0.02
 """Smallest σ_min(J P) [m] a planned path may pass through."""
 MARGIN = 0.25
 """Distance [rad] the planned path keeps from the position limits of the motors' joints."""
+RESIDUAL_MAX = 0.35
+"""Largest angle [rad] about the base a planned path may leave to the closing blend."""
 
 
 class _Tables(NamedTuple):
@@ -123,12 +125,19 @@ def _segments(knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def plan_joint_paths(
-    config: RigConfig, q0: np.ndarray, target: np.ndarray, *, keep: int = 4, vias: int = 11
+    config: RigConfig,
+    q0: np.ndarray,
+    target: np.ndarray,
+    *,
+    keep: int = 4,
+    vias: int = 11,
+    residual_max: float = RESIDUAL_MAX,
 ) -> list[JointPath]:
     """The best ``keep`` motors' paths from ``q0`` [rad] to the target (x, y) [m], best first.
 
-    Returns an empty list for an arm other than PA² or when no path ends near the target's
-    angle clear of singularities.
+    Returns an empty list for an arm other than PA² or when no path ends within
+    ``residual_max`` [rad] of the target's angle clear of singularities (pass
+    ``math.inf`` to get the closest ones anyway: :func:`angle_gap`).
     """
     if config.n != 3:
         return []
@@ -166,7 +175,7 @@ def plan_joint_paths(
     sigma = np.min(_lookup(tables, tables.sigma, p2, p3), axis=-1)
     length = np.sum(np.linalg.norm(np.diff(knots, axis=-2), axis=-1), axis=-1)
     score = np.abs(residual) * 4.0 + 0.05 * length
-    score[sigma < SIGMA_FLOOR] = np.inf
+    score[(sigma < SIGMA_FLOOR) | (np.abs(residual) > residual_max)] = np.inf
     order = np.argsort(score, axis=None)[:keep]
     paths = []
     for flat in order:
@@ -183,6 +192,15 @@ def plan_joint_paths(
             )
         )
     return paths
+
+
+def angle_gap(config: RigConfig, q0: np.ndarray, target: np.ndarray) -> float:
+    """The smallest angle [rad] about the base between the target and where a two-segment
+    motors' path inside the envelope can bring the end effector on the target's circle
+    (0: the target is reachable that way; ``inf``: no such path clears the singularities).
+    """
+    paths = plan_joint_paths(config, q0, target, keep=1, residual_max=math.inf)
+    return abs(paths[0].residual) if paths else math.inf
 
 
 def _blend(tau: np.ndarray) -> np.ndarray:

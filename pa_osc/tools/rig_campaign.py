@@ -26,7 +26,14 @@ from pa_osc.core.tasks import SetPoint
 from pa_osc.hardware.planning import plan_run
 from pa_osc.hardware.session import open_session
 
-__all__ = ["CaseResult", "draw_pair", "draw_target", "format_summary", "run_case"]
+__all__ = [
+    "CaseResult",
+    "draw_pair",
+    "draw_target",
+    "format_summary",
+    "reach_map",
+    "run_case",
+]
 
 
 @dataclass(frozen=True)
@@ -136,6 +143,69 @@ def format_summary(name: str, cases: list[CaseResult], tolerance: float) -> str:
     return "\n".join(lines)
 
 
+def reach_map(
+    config: RigConfig,
+    q0: np.ndarray,
+    path: Path,
+    cases: list[CaseResult] | None = None,
+    points: int = 21,
+) -> tuple[Path, float]:
+    """Draw what is reachable from ``q0``: the angle gap of the best two-segment motors'
+    path to each target of a grid over the disk, with the campaign's outcomes on top.
+
+    The gap (:func:`~pa_osc.hardware.joint_paths.angle_gap`) is how far about the base
+    the end effector would still be from the target when the arm, moved inside the
+    envelope, reaches the target's radius: below ``RESIDUAL_MAX`` the planner can close
+    it; far above it, no path of that kind gets there from this start.
+
+    Returns:
+        The path written and the share of the grid's targets with a gap ≤ ``RESIDUAL_MAX``.
+    """
+    import io
+
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle
+
+    from pa_osc.config.io import atomic_write_bytes
+    from pa_osc.hardware.joint_paths import RESIDUAL_MAX, angle_gap
+
+    outer = config.robot.reach()[1]
+    axis = np.linspace(-outer, outer, points)
+    gap = np.full((points, points), np.nan)
+    for i, y in enumerate(axis):
+        for j, x in enumerate(axis):
+            if 0.05 * outer < math.hypot(x, y) < 0.97 * outer:
+                gap[i, j] = min(angle_gap(config, q0, np.array([x, y])), math.pi)
+    inside = gap[np.isfinite(gap)]
+    share = float(np.mean(inside <= RESIDUAL_MAX)) if inside.size else math.nan
+    fig = Figure(figsize=(7, 6), layout="constrained")
+    ax = fig.subplots()
+    mesh = ax.pcolormesh(axis, axis, gap, cmap="viridis_r", shading="nearest", vmin=0, vmax=math.pi)
+    fig.colorbar(mesh, ax=ax, label="angle gap about the base [rad]")
+    ax.contour(axis, axis, gap, levels=[RESIDUAL_MAX], colors="w", linewidths=1.5)
+    x0 = config.robot.ee_position(q0)
+    ax.plot(*x0, "w*", ms=14, mec="k", label="start (end effector)")
+    if cases:
+        tol = config.preflight.tolerance
+        good = np.array([c.target for c in cases if c.succeeded(tol)]).reshape(-1, 2)
+        bad = np.array([c.target for c in cases if not c.succeeded(tol)]).reshape(-1, 2)
+        ax.plot(good[:, 0], good[:, 1], "o", mfc="lime", mec="k", label="accepted, within tol.")
+        ax.plot(bad[:, 0], bad[:, 1], "x", c="r", mew=2, label="refused by preflight")
+    ax.add_patch(Circle((0, 0), outer, fill=False))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    q = ", ".join(f"{v:.2f}" for v in q0)
+    ax.set_title(
+        f"from q0 = [{q}] rad: gap ≤ {RESIDUAL_MAX} rad (white) on {share:.0%} of the disk"
+    )
+    ax.legend(loc="lower left", fontsize=8)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format=path.suffix.lstrip(".") or "png", dpi=110)
+    atomic_write_bytes(path, buffer.getvalue())
+    return path, share
+
+
 def main(argv: list[str] | None = None) -> int:
     """The two 50-case campaigns of issue 14 (seeded), printed."""
     parser = argparse.ArgumentParser(prog="python -m pa_osc.tools.rig_campaign")
@@ -143,12 +213,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cases", type=int, default=50)
     parser.add_argument("--duration", type=float, default=10.0)
     parser.add_argument("--seed", type=int, default=14)
-    parser.add_argument("--only", choices=["default", "pairs"])
+    parser.add_argument("--only", choices=["default", "pairs", "map"])
+    parser.add_argument("--map", type=Path, help="draw what is reachable from the default pose")
     args = parser.parse_args(argv)
     config = load_rig(args.rig)
     tol = config.preflight.tolerance
     q_default = np.array(config.emulator.q0)
     start = time.perf_counter()
+    if args.only == "map":
+        written, share = reach_map(config, q_default, args.map or Path("rig-reach-map.png"))
+        print(f"map written to {written}: gap ≤ 0.35 rad on {share:.0%} of the disk")
+        return 0
     if args.only != "pairs":
         rng = np.random.default_rng(args.seed)
         cases = [
@@ -156,6 +231,9 @@ def main(argv: list[str] | None = None) -> int:
             for _ in range(args.cases)
         ]
         print(format_summary("targets from the default pose", cases, tol), flush=True)
+        if args.map is not None:
+            written, share = reach_map(config, q_default, args.map, cases)
+            print(f"map written to {written}: gap ≤ 0.35 rad on {share:.0%} of the disk")
     if args.only != "default":
         rng = np.random.default_rng(args.seed + 1)
         pairs = [draw_pair(config, rng) for _ in range(args.cases)]
