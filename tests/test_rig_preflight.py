@@ -204,3 +204,40 @@ def test_the_shipped_sinusoid_passes_preflight_from_the_default_pose(config, q_d
     verdict = simulate_run(config, q_default, task, duration, law=law)
     assert verdict.ok, verdict.reason
     assert verdict.max_error_last_half < 0.025
+
+
+@pytest.mark.parametrize(
+    ("text", "phrase"),
+    [
+        (
+            "task: {type: setpoint, target: [0.1, -0.2]}\nlaw: fast\n",
+            "law 'fast' is not one of pd, id",
+        ),
+        ("task: {type: setpoint, target: [0.1, -0.2]}\nspeed: 2\n", "unknown key(s) speed"),
+        ("task: {type: setpoint, target: [0.1, -0.2]}\nduration: -1\n", "positive number"),
+        ("task: {type: spiral}\n", "task type 'spiral' is not one of"),
+    ],
+)
+def test_a_bad_task_file_is_refused_naming_the_key(tmp_path: Path, text: str, phrase: str) -> None:
+    from pa_osc.cli.rig_preflight import load_task_file
+
+    path = tmp_path / "task.yaml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as info:
+        load_task_file(path)
+    assert phrase in str(info.value)
+    assert str(path) in str(info.value)
+
+
+@pytest.mark.slow
+def test_a_small_campaign_either_refuses_or_ends_within_the_tolerance(config, q_default) -> None:
+    from pa_osc.tools.rig_campaign import draw_pair, draw_target, run_case
+
+    rng = np.random.default_rng(3)
+    cases = [run_case(config, q_default, draw_target(config, rng), 8.0) for _ in range(4)]
+    cases += [run_case(config, *draw_pair(config, rng), 8.0) for _ in range(4)]
+    tol = config.preflight.tolerance
+    assert any(c.accepted for c in cases)
+    for case in cases:
+        assert not case.accepted or (not case.fault and case.twin_error <= tol), case
+        assert case.accepted or case.reason
