@@ -124,19 +124,50 @@ def _segments(knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return points.reshape(shape), steps.reshape(shape)
 
 
+def _straight(tables: _Tables, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Joint-1 turn [rad], smallest σ_min(J P) [m] and length [rad] of straight segments
+    from ``a`` to ``b`` (broadcast, (…, 2) each)."""
+    a, b = np.broadcast_arrays(a, b)
+    mid = (np.arange(SAMPLES) + 0.5) / SAMPLES
+    points = a[..., None, :] + (b - a)[..., None, :] * mid[:, None]
+    step = (b - a)[..., None, :] / SAMPLES
+    p2, p3 = points[..., 0], points[..., 1]
+    turn = -np.sum(
+        _lookup(tables, tables.a, p2, p3) * step[..., 0]
+        + _lookup(tables, tables.b, p2, p3) * step[..., 1],
+        axis=-1,
+    )
+    sigma = np.min(_lookup(tables, tables.sigma, p2, p3), axis=-1)
+    return turn, sigma, np.linalg.norm(b - a, axis=-1)
+
+
+def _circle_ends(tables: _Tables, r_target: float) -> np.ndarray:
+    """(q₂, q₃) points where |x| = r_target, per q₃ column of the table (every other one)."""
+    ends = []
+    for j, v3 in enumerate(tables.q3):
+        column = tables.radius[:, j] - r_target
+        for i in np.nonzero(np.sign(column[:-1]) != np.sign(column[1:]))[0]:
+            w = column[i] / (column[i] - column[i + 1])
+            ends.append((tables.q2[i] + w * (tables.q2[i + 1] - tables.q2[i]), v3))
+    return np.array(ends).reshape(-1, 2)[::2]
+
+
 def plan_joint_paths(
     config: RigConfig,
     q0: np.ndarray,
     target: np.ndarray,
     *,
     keep: int = 4,
-    vias: int = 11,
+    vias: int = 9,
     residual_max: float = RESIDUAL_MAX,
 ) -> list[JointPath]:
     """The best ``keep`` motors' paths from ``q0`` [rad] to the target (x, y) [m], best first.
 
-    Returns an empty list for an arm other than PA² or when no path ends within
-    ``residual_max`` [rad] of the target's angle clear of singularities (pass
+    Paths with one via point (start → via → end) and with two (start → via → via → end,
+    which can loop to turn joint 1 further) are searched; the joint-1 turn, the smallest
+    σ_min(J P) and the length of a path are sums and minima over its straight segments,
+    each computed once. Returns an empty list for an arm other than PA² or when no path
+    ends within ``residual_max`` [rad] of the target's angle clear of singularities (pass
     ``math.inf`` to get the closest ones anyway: :func:`angle_gap`).
     """
     if config.n != 3:
@@ -144,54 +175,50 @@ def plan_joint_paths(
     tables = _tables(config)
     r_target = float(np.hypot(*target))
     phi_target = math.atan2(target[1], target[0])
-    ends = []  # (q₂, q₃) on |x| = r_target, per q₃ column: where the radius crosses it
-    for j, v3 in enumerate(tables.q3):
-        column = tables.radius[:, j] - r_target
-        for i in np.nonzero(np.sign(column[:-1]) != np.sign(column[1:]))[0]:
-            w = column[i] / (column[i] - column[i + 1])
-            ends.append((tables.q2[i] + w * (tables.q2[i + 1] - tables.q2[i]), v3))
-    if not ends:
+    ends = _circle_ends(tables, r_target)
+    if not len(ends):
         return []
-    ends_a = np.array(ends)[::2]
     g2 = np.linspace(tables.q2[0], tables.q2[-1], vias)
     g3 = np.linspace(tables.q3[0], tables.q3[-1], vias)
     via = np.stack(np.meshgrid(g2, g3, indexing="ij"), -1).reshape(-1, 2)
     start = np.asarray(q0[1:], float)
-    count_e, count_v = len(ends_a), len(via)
-    knots = np.empty((count_e, count_v, 3, 2))
-    knots[:, :, 0] = start
-    knots[:, :, 1] = via[None, :, :]
-    knots[:, :, 2] = ends_a[:, None, :]
-    points, steps = _segments(knots)
-    p2, p3 = points[..., 0], points[..., 1]
-    turn = -np.sum(
-        _lookup(tables, tables.a, p2, p3) * steps[..., 0]
-        + _lookup(tables, tables.b, p2, p3) * steps[..., 1],
-        axis=-1,
+    first = _straight(tables, start, via)  # (V,)
+    middle = _straight(tables, via[:, None], via[None, :])  # (V, V)
+    last = _straight(tables, via[:, None], ends[None, :])  # (V, E)
+    psi_end = _lookup(tables, tables.angle, ends[:, 0], ends[:, 1])  # (E,)
+    candidates = []
+    # one via: (V, E)
+    turn = first[0][:, None] + last[0]
+    sigma = np.minimum(first[1][:, None], last[1])
+    length = first[2][:, None] + last[2]
+    candidates.append((turn, sigma, length, lambda v, e: [start, via[v], ends[e]]))
+    # two vias: (V, V, E)
+    turn2 = first[0][:, None, None] + middle[0][:, :, None] + last[0][None, :, :]
+    sigma2 = np.minimum(
+        np.minimum(first[1][:, None, None], middle[1][:, :, None]), last[1][None, :, :]
     )
-    q1_end = q0[0] + turn
-    angle_end = q1_end + _lookup(tables, tables.angle, ends_a[:, 0], ends_a[:, 1])[:, None]
-    residual = (phi_target - angle_end + math.pi) % (2 * math.pi) - math.pi
-    sigma = np.min(_lookup(tables, tables.sigma, p2, p3), axis=-1)
-    length = np.sum(np.linalg.norm(np.diff(knots, axis=-2), axis=-1), axis=-1)
-    score = np.abs(residual) * 4.0 + 0.05 * length
-    score[(sigma < SIGMA_FLOOR) | (np.abs(residual) > residual_max)] = np.inf
-    order = np.argsort(score, axis=None)[:keep]
-    paths = []
-    for flat in order:
-        e, v = np.unravel_index(flat, score.shape)
-        if not np.isfinite(score[e, v]):
-            break
-        paths.append(
-            JointPath(
-                knots[e, v].copy(),
-                float(q1_end[e, v]),
-                float(residual[e, v]),
-                float(sigma[e, v]),
-                float(length[e, v]),
+    length2 = first[2][:, None, None] + middle[2][:, :, None] + last[2][None, :, :]
+    candidates.append((turn2, sigma2, length2, lambda v, w, e: [start, via[v], via[w], ends[e]]))
+    found = []
+    for turn_, sigma_, length_, knots_of in candidates:
+        q1_end = q0[0] + turn_
+        residual = (phi_target - (q1_end + psi_end) + math.pi) % (2 * math.pi) - math.pi
+        score = np.abs(residual) * 4.0 + 0.05 * length_
+        score[(sigma_ < SIGMA_FLOOR) | (np.abs(residual) > residual_max)] = np.inf
+        for flat in np.argsort(score, axis=None)[:keep]:
+            index = np.unravel_index(flat, score.shape)
+            if not np.isfinite(score[index]):
+                break
+            path = JointPath(
+                np.array(knots_of(*index)),
+                float(q1_end[index]),
+                float(residual[index]),
+                float(sigma_[index]),
+                float(length_[index]),
             )
-        )
-    return paths
+            found.append((float(score[index]), path))
+    found.sort(key=lambda item: item[0])
+    return [path for _, path in found[:keep]]
 
 
 def angle_gap(config: RigConfig, q0: np.ndarray, target: np.ndarray) -> float:
