@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import NamedTuple
 
@@ -186,7 +187,7 @@ def plan_joint_paths(
     middle = _straight(tables, via[:, None], via[None, :])  # (V, V)
     last = _straight(tables, via[:, None], ends[None, :])  # (V, E)
     psi_end = _lookup(tables, tables.angle, ends[:, 0], ends[:, 1])  # (E,)
-    candidates = []
+    candidates: list[tuple[np.ndarray, np.ndarray, np.ndarray, Callable[..., list]]] = []
     # one via: (V, E)
     turn = first[0][:, None] + last[0]
     sigma = np.minimum(first[1][:, None], last[1])
