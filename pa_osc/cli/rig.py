@@ -325,9 +325,16 @@ def _preflight(session: Any, config: Any, task: Any, duration: float, law: str) 
     from pa_osc.cli.rig_preflight import preflight
     from pa_osc.hardware.mapping import TurnTracker
 
+    session.bus.poll()  # the newest samples
     reading = session.encoders.read()
     q0 = TurnTracker([j.encoder for j in config.joints]).angles(reading.counts)
-    return preflight(config, q0, task, duration, law)
+    plan = preflight(config, q0, task, duration, law)
+    if not session.clock.stepped:
+        # the model run held the interpreter: a twin in this process (a thread) has to
+        # catch up with the wall clock before the loop starts, or the loop starts late
+        session.clock.wait_until(session.clock.now() + min(0.5, plan.elapsed))
+    session.bus.poll()  # what arrived while the model ran: the loop starts on fresh frames
+    return plan
 
 
 def emulate_command(args: argparse.Namespace) -> int:

@@ -293,6 +293,7 @@ class BusSpec:
 
 # --- preflight (docs/hardware.md "Preflight, planning and tracking") ---------------------
 
+_SETTLE = Range(0.0, 1e4, unit="s", fix="give the shortest run length to judge")
 _TOLERANCE = Range(0.0, 10.0, low_open=True, unit="m", fix="give the largest final error to accept")
 
 
@@ -306,15 +307,19 @@ class PreflightSpec:
         id_kp: diagonal of Kp of the inverse-dynamics law (eq. 20) that tracks a
             minimum-jerk move in [1/s²], (2,).
         id_kd: diagonal of Kd of that law in [1/s], (2,).
+        settle: shortest run [s] whose final error is judged against ``tolerance``; a
+            shorter run (a bring-up test) is checked for the envelope, the QP and stalls.
     """
 
     tolerance: float = 0.018
     id_kp: tuple[float, float] = (100.0, 100.0)
     id_kd: tuple[float, float] = (20.0, 20.0)
+    settle: float = 2.0
 
     def __post_init__(self) -> None:
         with located("preflight"):
             _set(self, "tolerance", number(self.tolerance, "tolerance", _TOLERANCE))
+            _set(self, "settle", number(self.settle, "settle", _SETTLE))
             kp = vector(self.id_kp, "id_kp", GAIN, length=2)
             kd = vector(self.id_kd, "id_kd", GAIN, length=2)
             _set(self, "id_kp", (kp[0], kp[1]))

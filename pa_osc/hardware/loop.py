@@ -177,7 +177,10 @@ class RigRunner:
         config = self.config
         n = config.n
         steps = check_duration(config, duration, truth=self.truth is not None)
-        controller = self.make_controller(target, task, law)
+        if task is None and law == "pd":
+            controller = self.make_controller(target)
+        else:
+            controller = self.make_controller(target, task, law)
         controller.reset()
         buffer = ChunkedBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))
         path = Path(log_path) if log_path is not None else None

@@ -123,6 +123,9 @@ def simulate_run(
             2 ms period ends within 0.03 mm of four, the twin's ``physics_dt``, at half
             the cost).
 
+    A run shorter than ``preflight.settle`` is not refused for its final error (it cannot
+    have settled, nor stalled), only for leaving the envelope or a failing QP.
+
     Returns:
         The :class:`Verdict`; refusals are verdicts, not exceptions.
     """
@@ -190,7 +193,8 @@ def simulate_run(
     half = errors[steps // 2 :]
     half = half[~np.isnan(half)]
     last_half = float(np.max(half)) if half.size else float("nan")
-    if kind == "ok" and not final <= config.preflight.tolerance:
+    judged = duration >= config.preflight.settle  # a short bring-up run: no final check
+    if kind == "ok" and judged and not final <= config.preflight.tolerance:
         sigma = controller.diagnostics().sigma_min
         if sigma < SINGULAR_SIGMA:
             kind = "stall"
