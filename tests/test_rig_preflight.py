@@ -3,6 +3,7 @@ that the twin then makes as the model said, and the ``preflight:`` config sectio
 
 from __future__ import annotations
 
+import math
 import re
 import uuid
 from pathlib import Path
@@ -149,8 +150,9 @@ def test_an_accepted_run_ends_on_the_twin_where_the_model_said(config, q_default
 def test_a_joint_path_task_starts_at_the_arm_and_ends_at_the_target(config) -> None:
     q0 = np.array([0.4, 1.2, -1.5])
     target = np.array([-0.3, 0.2])
-    paths = plan_joint_paths(config, q0, target)
+    paths = plan_joint_paths(config, q0, target, residual_max=math.inf)
     assert paths
+    assert plan_joint_paths(config, q0, target, residual_max=abs(paths[0].residual) / 2) == []
     task = JointPathTask(config, q0, paths[0], target, 3.0, config.period)
     np.testing.assert_allclose(task.reference(0.0).x, config.robot.ee_position(q0), atol=1e-12)
     np.testing.assert_allclose(task.reference(3.5).x, target, atol=1e-12)
