@@ -176,7 +176,7 @@ def test_the_rig_config_reads_its_preflight_section(tmp_path: Path) -> None:
     assert custom.preflight.id_kp == (64.0, 64.0)
     with pytest.raises(ConfigError, match=r"preflight.*tolerance"):
         rig_from_mapping({**data, "preflight": {"tolerance": 0}}, source="rig.yaml", base=base)
-    with pytest.raises(ConfigError, match="tolerance, id_kp, id_kd, settle"):
+    with pytest.raises(ConfigError, match="tolerance, id_kp, id_kd, settle, safety_factor"):
         rig_from_mapping({**data, "preflight": {"tolerence": 0.01}}, source="rig.yaml", base=base)
 
 

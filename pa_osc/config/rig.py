@@ -106,7 +106,7 @@ _EMULATOR_KEYS = (
     "q0",
 )
 _FRICTION_KEYS = ("viscous", "coulomb", "smoothing")
-_PREFLIGHT_KEYS = ("tolerance", "id_kp", "id_kd", "settle")
+_PREFLIGHT_KEYS = ("tolerance", "id_kp", "id_kd", "settle", "safety_factor")
 _SYMMETRIC_LIMIT = Range(0.0, ANGLE.high, low_open=True, unit="rad", fix="give |q| ≤ v with v > 0")
 
 

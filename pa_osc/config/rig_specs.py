@@ -293,6 +293,7 @@ class BusSpec:
 
 # --- preflight (docs/hardware.md "Preflight, planning and tracking") ---------------------
 
+_FACTOR = Range(1.0, 1e3, fix="give a factor ≥ 1 (1: trust the model fully)")
 _SETTLE = Range(0.0, 1e4, unit="s", fix="give the shortest run length to judge")
 _TOLERANCE = Range(0.0, 10.0, low_open=True, unit="m", fix="give the largest final error to accept")
 
@@ -309,15 +310,20 @@ class PreflightSpec:
         id_kd: diagonal of Kd of that law in [1/s], (2,).
         settle: shortest run [s] whose final error is judged against ``tolerance``; a
             shorter run (a bring-up test) is checked for the envelope, the QP and stalls.
+        safety_factor: the model run must end within ``tolerance / safety_factor`` (≥ 1:
+            the model is an estimate; the twin has ended 20 mm off a model run that ended
+            16 mm off).
     """
 
     tolerance: float = 0.018
     id_kp: tuple[float, float] = (100.0, 100.0)
     id_kd: tuple[float, float] = (20.0, 20.0)
     settle: float = 2.0
+    safety_factor: float = 2.0
 
     def __post_init__(self) -> None:
         with located("preflight"):
+            _set(self, "safety_factor", number(self.safety_factor, "safety_factor", _FACTOR))
             _set(self, "tolerance", number(self.tolerance, "tolerance", _TOLERANCE))
             _set(self, "settle", number(self.settle, "settle", _SETTLE))
             kp = vector(self.id_kp, "id_kp", GAIN, length=2)

@@ -194,7 +194,9 @@ def simulate_run(
     half = half[~np.isnan(half)]
     last_half = float(np.max(half)) if half.size else float("nan")
     judged = duration >= config.preflight.settle  # a short bring-up run: no final check
-    if kind == "ok" and judged and not final <= config.preflight.tolerance:
+    spec = config.preflight
+    limit = spec.tolerance / spec.safety_factor
+    if kind == "ok" and judged and not final <= limit:
         sigma = controller.diagnostics().sigma_min
         if sigma < SINGULAR_SIGMA:
             kind = "stall"
@@ -206,8 +208,8 @@ def simulate_run(
             kind = "error"
             reason = (
                 f"the end effector would end {final * 1e3:.1f} mm from the target at "
-                f"t = {t:.2f} s, beyond the tolerance {config.preflight.tolerance * 1e3:g} mm "
-                "(preflight.tolerance)"
+                f"t = {t:.2f} s, beyond {limit * 1e3:g} mm (preflight.tolerance "
+                f"{spec.tolerance * 1e3:g} mm / safety_factor {spec.safety_factor:g})"
             )
     rollout = None
     if buffer is not None:
