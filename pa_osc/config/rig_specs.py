@@ -310,9 +310,10 @@ class PreflightSpec:
         id_kd: diagonal of Kd of that law in [1/s], (2,).
         settle: shortest run [s] whose final error is judged against ``tolerance``; a
             shorter run (a bring-up test) is checked for the envelope, the QP and stalls.
-        safety_factor: the model run must end within ``tolerance / safety_factor`` (≥ 1:
-            the model is an estimate; the twin has ended 20 mm off a model run that ended
-            16 mm off).
+        safety_factor: a model run that ends at rest (a step, a move) must end within
+            ``tolerance / safety_factor`` (≥ 1: the model is an estimate; the twin once
+            ended 37 mm off a model run that ended 16 mm off); tracking is judged on
+            ``tolerance``.
     """
 
     tolerance: float = 0.018

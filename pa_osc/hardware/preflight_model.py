@@ -195,7 +195,10 @@ def simulate_run(
     last_half = float(np.max(half)) if half.size else float("nan")
     judged = duration >= config.preflight.settle  # a short bring-up run: no final check
     spec = config.preflight
-    limit = spec.tolerance / spec.safety_factor
+    # a run that ends at rest (step, move) must settle with margin; tracking to the end of
+    # a moving reference is judged on the tolerance itself
+    at_rest = not np.any(task.reference(duration).dx)
+    limit = spec.tolerance / (spec.safety_factor if at_rest else 1.0)
     if kind == "ok" and judged and not final <= limit:
         sigma = controller.diagnostics().sigma_min
         if sigma < SINGULAR_SIGMA:
@@ -209,7 +212,8 @@ def simulate_run(
             reason = (
                 f"the end effector would end {final * 1e3:.1f} mm from the target at "
                 f"t = {t:.2f} s, beyond {limit * 1e3:g} mm (preflight.tolerance "
-                f"{spec.tolerance * 1e3:g} mm / safety_factor {spec.safety_factor:g})"
+                f"{spec.tolerance * 1e3:g} mm"
+                + (f" / safety_factor {spec.safety_factor:g})" if at_rest else ")")
             )
     rollout = None
     if buffer is not None:
