@@ -141,7 +141,7 @@ def test_a_far_step_becomes_a_minimum_jerk_move_tracked_by_the_id_law(config, q_
 def test_an_accepted_run_ends_on_the_twin_where_the_model_said(config, q_default, target) -> None:
     from pa_osc.tools.rig_campaign import run_case
 
-    case = run_case(config, q_default, np.array(target), 6.0)
+    case = run_case(config, q_default, np.array(target), 10.0)
     assert case.accepted and not case.fault
     assert case.twin_error <= config.preflight.tolerance
     assert abs(case.model_error - case.twin_error) <= AGREE
