@@ -41,8 +41,10 @@ MOVE_DURATIONS = (1.0, 2.0, 3.0, 5.0)
 PATH_DURATIONS = (2.0, 3.5, 5.0)
 """Joint-path move durations tried [s], shortest first."""
 TORQUE_SHARE = 0.95
-"""A move is timed so that its peak |u| stays below this share of the torque box: the
-shortest such duration is taken (a passing move that touches the box only if none does)."""
+"""A move is timed so that its peak |u| stays below this share of the torque box (the
+shortest such duration is taken). A move that saturates is not taken even when its model
+run passes: on the twin two such moves ended 19 and 37 mm off where the model said 6 and
+16 mm — with the torques at the box the outcome changes from one duration to the next."""
 
 
 class Suggestion(NamedTuple):
@@ -141,14 +143,12 @@ def plan_run(
         return Plan(None, requested, "", (), checked, time.perf_counter() - start)
     x0 = config.robot.ee_position(np.asarray(q0, float))
     tried = []
-    chosen = None  # the shortest passing move, preferably with its torques off the box
+    chosen = None  # the shortest passing move with its torques off the box
     for span in (T for T in MOVE_DURATIONS if duration - SETTLE >= T):
         verdict = check(MinimumJerk(x0, goal, 0.0, span), "id")
         if verdict.ok and verdict.peak_torque <= TORQUE_SHARE:
             chosen = verdict
             break
-        if verdict.ok and chosen is None:
-            chosen = verdict
     if chosen is not None:
         note = f"the step failed preflight; taking {describe_task(chosen.task)} (ID law)"
         return Plan(chosen, requested, note, (), checked, time.perf_counter() - start)
@@ -158,7 +158,7 @@ def plan_run(
         for span in (T for T in PATH_DURATIONS if duration - SETTLE >= T):
             planned = JointPathTask(config, np.asarray(q0, float), path, goal, span, config.period)
             verdict = check(planned, "id")
-            if verdict.ok:
+            if verdict.ok and verdict.peak_torque <= TORQUE_SHARE:
                 note = (
                     f"the step failed preflight; taking a {span:g} s move along a joint-space "
                     f"path via (q2, q3) = ({path.knots[1][0]:+.2f}, {path.knots[1][1]:+.2f}) rad "
