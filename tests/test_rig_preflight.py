@@ -27,7 +27,8 @@ ROOT = Path(__file__).resolve().parents[1]
 RIG = str(ROOT / "configs" / "rigs" / "pa2_rig.yaml")
 FAR = (0.30, 0.09)  # 57 % of the reach: joint 3 leaves its envelope under a step
 NEAR = (0.10, -0.20)  # a plain step passes
-MOVE = (0.413, -0.265)  # the step fails, a minimum-jerk move passes
+MOVE_Q0 = (1.78, -0.723, 0.458)  # from here the step to MOVE stalls at a singularity,
+MOVE = (-0.082, 0.252)  # and a minimum-jerk move passes with its torques off the box
 AGREE = 2e-3  # [m] model and twin final errors agree to this
 
 
@@ -128,20 +129,24 @@ def test_the_suggested_nearest_target_passes_as_a_command_line_target(
     assert plan_run(config, q_default, SetPoint(np.array([x, y])), 10.0, suggest=False).ok
 
 
-def test_a_far_step_becomes_a_minimum_jerk_move_tracked_by_the_id_law(config, q_default) -> None:
-    plan = plan_run(config, q_default, SetPoint(np.array(MOVE)), 10.0)
+def test_a_far_step_becomes_a_minimum_jerk_move_tracked_by_the_id_law(config) -> None:
+    plan = plan_run(config, MOVE_Q0, SetPoint(np.array(MOVE)), 10.0)
     assert not plan.requested.ok
     assert plan.ok
     assert isinstance(plan.accepted.task, MinimumJerk) and plan.accepted.law == "id"
     assert "minimum-jerk move" in plan.note
     assert plan.accepted.final_error <= config.preflight.tolerance
+    assert plan.accepted.peak_torque <= 0.95
 
 
-@pytest.mark.parametrize("target", [NEAR, MOVE])
-def test_an_accepted_run_ends_on_the_twin_where_the_model_said(config, q_default, target) -> None:
+@pytest.mark.parametrize(("start", "target"), [(None, NEAR), (MOVE_Q0, MOVE)])
+def test_an_accepted_run_ends_on_the_twin_where_the_model_said(
+    config, q_default, start, target
+) -> None:
     from pa_osc.tools.rig_campaign import run_case
 
-    case = run_case(config, q_default, np.array(target), 10.0)
+    q0 = q_default if start is None else np.array(start)
+    case = run_case(config, q0, np.array(target), 10.0)
     assert case.accepted and not case.fault
     assert case.twin_error <= config.preflight.tolerance
     assert abs(case.model_error - case.twin_error) <= AGREE
