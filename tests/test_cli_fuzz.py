@@ -50,7 +50,7 @@ SEE_URDF = "see `pa-osc urdf --help`"
 SEE_SIM = "see `pa-osc simulate --help`"
 SEE_VIEW = "see `pa-osc view --help`"
 SEE_BENCH = "see `pa-osc bench --help`"
-SHIPPED = "give a path to a YAML file or one of: pa2_stabilization"
+SHIPPED = "give a path to a YAML file or one of:"
 
 # fmt: off
 BAD: dict[str, list[Bad]] = {
@@ -230,7 +230,7 @@ BAD: dict[str, list[Bad]] = {
         bad("simulate", "{robot}", cause="unknown key", fix="allowed keys are"),
         bad("simulate", "{binary}", cause="not valid YAML", fix="fix the syntax"),
         bad("simulate", "{failing}", "--no-progress", cause="the run failed at t = ",
-            fix="raise qp.max_iter", code=1),
+            fix="check the gains, the time step", code=1),
         bad("simulate", "{scenario}", "--bogus", cause="unrecognized arguments: --bogus",
             fix=SEE_SIM),
     ],
@@ -308,7 +308,16 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
         tmp / "scenario.yaml", repo_root, "pa2_stabilization", duration=0.1, dt=0.01
     )
     _scenario(tmp / "dt_bad.yaml", repo_root, "pa2_stabilization", duration=1.0, dt=0.3)
-    _scenario(tmp / "failing.yaml", repo_root, "pa2_tracking", duration=1.0, torque_limit=0.5)
+    _scenario(  # gains far too stiff for a 10 ms period: the state diverges to NaN
+        tmp / "failing.yaml",
+        repo_root,
+        "pa2_tracking",
+        duration=1.0,
+        dt=0.01,
+        gains={"kp": 1e6, "kd": 1e3},
+        torque_limit=1e6,
+        qp={"mode": "exact"},
+    )
     (tmp / "broken.urdf").write_text("<robot name='broken'/>")
     _scenario(tmp / "broken_urdf.yaml", repo_root, "pa2_stabilization", robot="broken.urdf")
     rollout = simulate(Scenario.from_yaml(scenario))

@@ -49,6 +49,7 @@ def test_rig_run_emulated_stepped(tmp_path: Path, capsys) -> None:
             f"--q0={Q0}",
             "--log",
             str(log),
+            "--no-preflight",  # 2 s end 10 mm off: preflight refuses it (its own tests)
         ]
     )
     out = capsys.readouterr().out
@@ -118,6 +119,7 @@ def test_rig_run_silent_motor_exits_nonzero_naming_it(tmp_path: Path, capsys) ->
             str(log),
             "--emulate-silence",
             "24@0.3",
+            "--no-preflight",  # the loop's fault path is under test, not the plan
         ]
     )
     err = capsys.readouterr().err
