@@ -1,0 +1,218 @@
+"""The random campaign: seeded random arms, starts and set-points, in closed loop.
+
+Each case draws an arm (N joints, masses, lengths, centres of mass and inertias in the
+ranges of :data:`RANGES`), a well-conditioned start at rest (σ_min(J) ≥
+:data:`MIN_SIGMA` × reach) and a reachable set-point near it (the tip of a posture
+≤ :data:`MAX_OFFSET` rad away in every joint, itself well-conditioned), and runs the
+inverse-dynamics law in exact QP mode with loose torque limits against the true
+plant. ``pa-osc campaign`` prints the summary the robustness claims rest on: the share
+that converged to :data:`CONVERGED` m, the worst momentum drift, the worst ‖τ_osc‖ and
+every exception.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from pa_osc.config.robot import LinkParams, Robot, RobotConfig
+from pa_osc.config.scenario import Scenario
+from pa_osc.core.projection import project
+from pa_osc.core.qp import QPSettings
+from pa_osc.core.tasks import SetPoint
+from pa_osc.simulation import simulate
+
+__all__ = [
+    "CONVERGED",
+    "RANGES",
+    "CampaignCase",
+    "CaseOutcome",
+    "draw_case",
+    "format_summary",
+    "run_case",
+]
+
+RANGES = {
+    "mass": (0.2, 5.0),  # [kg]
+    "length": (0.3, 1.5),  # [m]
+    "com": (0.1, 0.9),  # fraction of the length
+    "inertia": (1 / 30, 1 / 6),  # I_zz / (m L²)
+}
+"""Ranges of the random link parameters (uniform)."""
+MIN_SIGMA = 0.05
+"""Minimal σ_min(J) of the start and the set-point posture, relative to the reach."""
+MAX_OFFSET = 0.4
+"""Largest joint offset [rad] of the set-point posture from the start."""
+CONVERGED = 1e-6
+"""A case converged when its final ‖e‖ is below this [m]."""
+LOOSE_LIMIT = 1e4
+"""Torque limit [N·m] of every motor: loose, so the law is realized exactly."""
+
+
+@dataclass(frozen=True)
+class CampaignCase:
+    """One drawn case.
+
+    Attributes:
+        seed: the seed it was drawn from.
+        scenario: the closed-loop case (ID law, exact QP, loose limits, at rest).
+    """
+
+    seed: int
+    scenario: Scenario
+
+
+@dataclass(frozen=True)
+class CaseOutcome:
+    """What one case did.
+
+    Attributes:
+        seed: the case's seed.
+        n: joints N.
+        final_error: ‖e‖ at the end [m] (nan if it raised).
+        converged: final_error < :data:`CONVERGED`.
+        max_p1_drift: max |p1(t) − p1(0)| [kg·m²/s].
+        max_tau_osc: max ‖τ_osc‖ over the run [N·m].
+        max_dq: max |q̇| [rad/s].
+        min_sigma: min σ_min(J) over the run.
+        error: the exception's type and message, "" when none.
+        wall: wall time [s].
+    """
+
+    seed: int
+    n: int
+    final_error: float
+    converged: bool
+    max_p1_drift: float
+    max_tau_osc: float
+    max_dq: float
+    min_sigma: float
+    error: str
+    wall: float
+
+
+def _random_robot(rng: np.random.Generator, n: int) -> Robot:
+    links = []
+    for _ in range(n):
+        mass = rng.uniform(*RANGES["mass"])
+        length = rng.uniform(*RANGES["length"])
+        links.append(
+            LinkParams(
+                mass=mass,
+                length=length,
+                com=length * rng.uniform(*RANGES["com"]),
+                inertia=mass * length**2 * rng.uniform(*RANGES["inertia"]),
+            )
+        )
+    config = RobotConfig(
+        name=f"random_{n}",
+        convention="standard",
+        links=tuple(links),
+        torque_limits=(LOOSE_LIMIT,) * (n - 1),
+    )
+    return Robot.from_config(config)
+
+
+def _sigma(robot: Robot, q: np.ndarray) -> float:
+    return project(robot.terms(q, np.zeros(robot.n))).sigma_min()
+
+
+def draw_case(
+    seed: int,
+    *,
+    n_range: tuple[int, int] = (3, 7),
+    duration: float = 5.0,
+    dt: float = 1e-3,
+    gains: tuple[float, float] = (100.0, 20.0),
+) -> CampaignCase:
+    """Draw case ``seed``: an arm, a well-conditioned start and a nearby set-point.
+
+    Args:
+        seed: the case's seed (``numpy.random.default_rng(seed)``).
+        n_range: smallest and largest N (inclusive).
+        duration: run length [s].
+        dt: control period [s].
+        gains: (Kp [1/s²], Kd [1/s]) of the ID law, isotropic.
+    """
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(n_range[0], n_range[1] + 1))
+    robot = _random_robot(rng, n)
+    reach = robot.reach()[1]
+    for _ in range(1000):
+        q0 = rng.uniform(-math.pi, math.pi, n)
+        q_target = q0 + rng.uniform(-MAX_OFFSET, MAX_OFFSET, n)
+        if min(_sigma(robot, q0), _sigma(robot, q_target)) >= MIN_SIGMA * reach:
+            break
+    else:  # pragma: no cover - a thousand ill-conditioned draws in a row
+        raise RuntimeError(f"case {seed}: no well-conditioned start found")
+    kp, kd = gains
+    scenario = Scenario(
+        name=f"random_{seed}",
+        robot=robot,
+        q0=q0,
+        law="id",
+        kp=kp * np.eye(2),
+        kd=kd * np.eye(2),
+        task=SetPoint(robot.ee_position(q_target)),
+        duration=duration,
+        dt=dt,
+        qp=QPSettings(mode="exact"),
+    )
+    return CampaignCase(seed, scenario)
+
+
+def run_case(case: CampaignCase) -> CaseOutcome:
+    """Simulate ``case``; an exception is recorded, not raised."""
+    n = case.scenario.robot.n
+    start = time.perf_counter()
+    try:
+        rollout = simulate(case.scenario)
+    except Exception as exc:  # the campaign records every failure
+        return CaseOutcome(
+            case.seed, n, math.nan, False, math.nan, math.nan, math.nan, math.nan,
+            f"{type(exc).__name__}: {exc}", time.perf_counter() - start,
+        )  # fmt: skip
+    final = rollout.final_error()
+    return CaseOutcome(
+        seed=case.seed,
+        n=n,
+        final_error=final,
+        converged=bool(final < CONVERGED),
+        max_p1_drift=float(np.max(np.abs(rollout.p1 - rollout.p1[0]))),
+        max_tau_osc=float(np.max(np.linalg.norm(rollout.tau_osc, axis=1))),
+        max_dq=float(np.max(np.abs(rollout.dq))),
+        min_sigma=float(np.min(rollout.sigma_min)),
+        error=str(rollout.meta.get("error", "")),
+        wall=time.perf_counter() - start,
+    )
+
+
+def format_summary(outcomes: Sequence[CaseOutcome]) -> str:
+    """A few lines: cases, share converged, worst drift and ‖τ_osc‖, exceptions."""
+    count = len(outcomes)
+    converged = sum(o.converged for o in outcomes)
+    failed = [o for o in outcomes if o.error]
+    finite = [o for o in outcomes if not o.error]
+    lines = [
+        f"cases: {count}, converged to {CONVERGED:g} m: {converged} "
+        f"({100.0 * converged / max(count, 1):.1f} %), exceptions: {len(failed)}",
+    ]
+    if finite:
+        worst_p1 = max(finite, key=lambda o: o.max_p1_drift)
+        worst_tau = max(finite, key=lambda o: o.max_tau_osc)
+        lines.append(
+            f"worst |p1 − p1(0)|: {worst_p1.max_p1_drift:.3g} kg·m²/s (case {worst_p1.seed}); "
+            f"worst ‖τ_osc‖: {worst_tau.max_tau_osc:.3g} N·m (case {worst_tau.seed})"
+        )
+    for o in outcomes:
+        if not o.converged:
+            lines.append(
+                f"  case {o.seed} (N = {o.n}): final ‖e‖ {o.final_error:.3g} m, "
+                f"max |q̇| {o.max_dq:.3g} rad/s, min σ {o.min_sigma:.3g}"
+                + (f", {o.error}" if o.error else "")
+            )
+    return "\n".join(lines)
