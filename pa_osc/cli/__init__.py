@@ -28,6 +28,7 @@ SUBCOMMANDS = (
     "pa_osc.cli.sweep",
     "pa_osc.cli.paper",
     "pa_osc.cli.bench",
+    "pa_osc.cli.campaign",
 )
 
 

@@ -17,7 +17,7 @@ expressions, or given in degrees under ``q0_deg``)::
     torque_limit: 10.0                 # optional override of the robot's [N·m]
     duration: 20.0                     # [s]
     dt: 0.001                          # control period [s] (zero-order hold)
-    substeps: 1                        # RK4 steps of the plant per control period
+    substeps: auto                     # RK4 steps per control period: auto (default) or ≥ 1
 
 :class:`Scenario` checks every field in its constructor with the shared rules
 (:mod:`pa_osc.config.rules`: bounded gains, durations, angles and torque limits;
@@ -95,6 +95,21 @@ _SCENARIO_OPTIONAL = (
 )
 
 
+SUBSTEPS_AUTO = "auto"
+"""``substeps: auto``: the integrator chooses the RK4 substeps of every control period."""
+
+
+def check_substeps(value: Any, where: str) -> int | str:
+    """``value`` as a substep count: a whole number in 1..10⁶, or ``"auto"``."""
+    if isinstance(value, str):
+        if value.strip().lower() == SUBSTEPS_AUTO:
+            return SUBSTEPS_AUTO
+        raise FieldError(
+            where, f"got {value!r}; give a whole number ≥ 1 or auto (the integrator chooses)"
+        )
+    return integer(value, where, 1, 10**6)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A complete simulation case.
@@ -115,7 +130,9 @@ class Scenario:
         torque_limits: (u_min, u_max) in [N·m].
         duration: simulated time in [s].
         dt: control period in [s].
-        substeps: RK4 steps per control period.
+        substeps: RK4 steps per control period (≥ 1), or ``"auto"`` (the default): as
+            many per period as keep the plant's momentum p1 honest (see
+            :mod:`pa_osc.simulation.integration`).
         description: free text.
         paper: the paper's published figures for this case (free-form mapping).
         source: file the scenario came from.
@@ -135,7 +152,7 @@ class Scenario:
     kv: float = 0.0
     qp: QPSettings = field(default_factory=QPSettings)
     torque_limits: tuple[np.ndarray, np.ndarray] | None = None
-    substeps: int = 1
+    substeps: int | str = SUBSTEPS_AUTO
     description: str = ""
     paper: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
@@ -183,7 +200,7 @@ class Scenario:
             raise FieldError(
                 "dt", f"dt = {self.dt} s exceeds duration = {self.duration} s; shorten dt"
             )
-        object.__setattr__(self, "substeps", integer(self.substeps, "substeps", 1, 10**6))
+        object.__setattr__(self, "substeps", check_substeps(self.substeps, "substeps"))
         limits = self.robot.torque_limits if self.torque_limits is None else self.torque_limits
         if not isinstance(limits, (tuple, list)) or len(limits) != 2:
             raise FieldError(
@@ -309,7 +326,7 @@ class Scenario:
                 ),
                 duration=expression(data["duration"], where="duration"),
                 dt=expression(data["dt"], where="dt"),
-                substeps=data.get("substeps", 1),
+                substeps=data.get("substeps", SUBSTEPS_AUTO),
                 description=data.get("description", ""),
                 paper=dict(mapping(data.get("paper") or {}, "paper", check=False)),
                 source=source,

@@ -22,7 +22,6 @@ from pa_osc.config.coerce import (
     check_keys,
     expression,
     expressions,
-    integer,
     number,
     one_of,
     per_joint,
@@ -87,10 +86,12 @@ def _vector(value: Any, length: int, where: str, rule: Range = ANY) -> list[floa
     return list(vector(expressions(value, where), where, rule, length=length))
 
 
-def fixed_value(key: str, value: Any, where: str) -> float | int:
-    """An override of ``duration``, ``dt`` [s] or ``substeps``."""
+def fixed_value(key: str, value: Any, where: str) -> float | int | str:
+    """An override of ``duration``, ``dt`` [s] or ``substeps`` (a count ≥ 1 or ``auto``)."""
     if key == "substeps":
-        return integer(value, where, 1, 10**6)
+        from pa_osc.config.scenario import check_substeps
+
+        return check_substeps(value, where)
     return _number(value, where, DURATION)
 
 

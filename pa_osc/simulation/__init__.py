@@ -1,15 +1,33 @@
 """Plant simulation (ABA + RK4), closed-loop runs and the Rollout record."""
 
+from pa_osc.simulation.integration import (
+    AUTO,
+    IntegrationReport,
+    IntegrationWarning,
+    Integrator,
+    NonFiniteStateError,
+)
 from pa_osc.simulation.plant import Friction, Plant
 from pa_osc.simulation.rollout import CHANNELS, Rollout, RolloutBuffer
-from pa_osc.simulation.simulate import SingularityWarning, simulate, singular_stall
+from pa_osc.simulation.simulate import (
+    SimulationFailedWarning,
+    SingularityWarning,
+    simulate,
+    singular_stall,
+)
 
 __all__ = [
+    "AUTO",
     "CHANNELS",
     "Friction",
+    "IntegrationReport",
+    "IntegrationWarning",
+    "Integrator",
+    "NonFiniteStateError",
     "Plant",
     "Rollout",
     "RolloutBuffer",
+    "SimulationFailedWarning",
     "SingularityWarning",
     "simulate",
     "singular_stall",

@@ -87,28 +87,66 @@ class Plant:
         multiplies an array by a 0-d array faster than by a Python number, with the
         same IEEE product.
         """
+        q, dq, _, _ = self.integrate(q, dq, u, dt, substeps)
+        return q, dq
+
+    def integrate(
+        self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, dt: float, substeps: int = 1
+    ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """:meth:`step`, and what friction took over the period.
+
+        Returns:
+            (q, q̇, impulse, dissipated): the state after ``dt`` [s]; ∫ τ_f,1 dt
+            [N·m·s], the friction impulse on the passive joint (p1 changes by minus
+            it); ∫ q̇ᵀ τ_f dt [J], the energy friction dissipated. Both are RK4
+            quadratures on the stages the state was advanced with, 0 without friction.
+        """
         h = dt / substeps
         tau = self._input(u)
-        if self.friction is None:
-            model, data, aba = self.robot.model, self._data, pin.aba
-
-            def accel(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-                return aba(model, data, q, dq, tau)
-        else:
-
-            def accel(q: np.ndarray, dq: np.ndarray) -> np.ndarray:
-                return self._aba(q, dq, tau)
-
         full, half, sixth = np.array(h), np.array(0.5 * h), np.array(h / 6.0)
         two = _TWO
+        if self.friction is None:
+            model, data, aba = self.robot.model, self._data, pin.aba
+            for _ in range(substeps):
+                k1q, k1v = dq, aba(model, data, q, dq, tau)
+                k2q = dq + half * k1v
+                k2v = aba(model, data, q + half * k1q, k2q, tau)
+                k3q = dq + half * k2v
+                k3v = aba(model, data, q + half * k2q, k3q, tau)
+                k4q = dq + full * k3v
+                k4v = aba(model, data, q + full * k3q, k4q, tau)
+                q = q + sixth * (k1q + two * k2q + two * k3q + k4q)
+                dq = dq + sixth * (k1v + two * k2v + two * k3v + k4v)
+            return q, dq, 0.0, 0.0
+        return self._integrate_with_friction(self.friction, q, dq, tau, h, substeps)
+
+    def _integrate_with_friction(
+        self,
+        friction: Friction,
+        q: np.ndarray,
+        dq: np.ndarray,
+        tau: np.ndarray,
+        h: float,
+        substeps: int,
+    ) -> tuple[np.ndarray, np.ndarray, float, float]:
+        model, data = self.robot.model, self._data
+        impulse = dissipated = 0.0
+
+        def stage(q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            f = friction.torque(dq)
+            return pin.aba(model, data, q, dq, tau - f), f
+
         for _ in range(substeps):
-            k1q, k1v = dq, accel(q, dq)
-            k2q = dq + half * k1v
-            k2v = accel(q + half * k1q, k2q)
-            k3q = dq + half * k2v
-            k3v = accel(q + half * k2q, k3q)
-            k4q = dq + full * k3v
-            k4v = accel(q + full * k3q, k4q)
-            q = q + sixth * (k1q + two * k2q + two * k3q + k4q)
-            dq = dq + sixth * (k1v + two * k2v + two * k3v + k4v)
-        return q, dq
+            k1q = dq
+            k1v, f1 = stage(q, k1q)
+            k2q = dq + 0.5 * h * k1v
+            k2v, f2 = stage(q + 0.5 * h * k1q, k2q)
+            k3q = dq + 0.5 * h * k2v
+            k3v, f3 = stage(q + 0.5 * h * k2q, k3q)
+            k4q = dq + h * k3v
+            k4v, f4 = stage(q + h * k3q, k4q)
+            q = q + h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
+            dq = dq + h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
+            impulse += h / 6.0 * float(f1[0] + 2.0 * f2[0] + 2.0 * f3[0] + f4[0])
+            dissipated += h / 6.0 * float(k1q @ f1 + 2.0 * (k2q @ f2) + 2.0 * (k3q @ f3) + k4q @ f4)
+        return q, dq, impulse, dissipated

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from pa_osc.simulation.integration import IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
@@ -16,7 +17,7 @@ if TYPE_CHECKING:
     from pa_osc.config.scenario import Scenario
     from pa_osc.core.controller import ControlStep
 
-__all__ = ["SingularityWarning", "simulate", "singular_stall"]
+__all__ = ["SimulationFailedWarning", "SingularityWarning", "simulate", "singular_stall"]
 
 SINGULAR_SIGMA = 1e-3
 """σ_min(J) below this counts as a constrained singularity."""
@@ -26,6 +27,10 @@ STALL_ERROR = 1e-3
 
 class SingularityWarning(UserWarning):
     """The run ended with e ≠ 0 at a constrained singularity (J rank-deficient)."""
+
+
+class SimulationFailedWarning(UserWarning):
+    """The controller raised or the plant diverged: the run stopped early (see meta["error"])."""
 
 
 def simulate(
@@ -38,29 +43,44 @@ def simulate(
     """Run ``scenario`` in closed loop against the original dynamics (eq. 2).
 
     The controller runs every ``scenario.dt`` seconds and its torques are held
-    (zero-order hold) while the plant advances by ``scenario.substeps`` RK4 steps.
-    Each period calls the lean :meth:`~pa_osc.core.controller.OperationalSpaceController.torques`
+    (zero-order hold) while the plant advances by RK4: ``scenario.substeps`` steps per
+    period, or as many as the period needs under ``substeps: auto`` (see
+    :class:`~pa_osc.simulation.integration.Integrator`; the count used is the extra
+    channel ``substeps``). Each period calls the lean
+    :meth:`~pa_osc.core.controller.OperationalSpaceController.torques`
     and records its :meth:`~pa_osc.core.controller.OperationalSpaceController.diagnostics`
     (the same numbers :meth:`~pa_osc.core.controller.OperationalSpaceController.step`
     returns); the full :class:`ControlStep` is built only for ``on_step``.
+
+    Nothing computed is lost: if the controller raises, or the plant's state becomes
+    non-finite, the run stops there and the rollout holds every row before the failure,
+    with ``meta["error"] = {"type", "message", "t"}`` (the exception's class name, its
+    message, the time [s] of the failed step) and a :class:`SimulationFailedWarning`.
+    ``meta`` also records the integrator's report (``p1_drift_max``,
+    ``energy_residual_max``, ``substeps_max``, ...); a drift past
+    :data:`~pa_osc.simulation.integration.P1_DRIFT_BOUND` warns
+    (:class:`~pa_osc.simulation.integration.IntegrationWarning`).
 
     Args:
         scenario: the case to run.
         plant: the true plant; default the scenario's robot without friction.
         progress: show a progress bar (tqdm) on the terminal.
-        on_step: called with every :class:`ControlStep`.
+        on_step: called with every :class:`ControlStep` (its exceptions propagate).
 
     Returns:
-        The rollout, one row per control step from t = 0 to t = duration.
+        The rollout, one row per control step from t = 0 to t = duration (or to the
+        failure).
     """
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
     controller.reset()
     steps = scenario.steps
-    dt, substeps = scenario.dt, int(scenario.substeps)
-    buffer = RolloutBuffer(steps + 1, scenario.robot.n)
+    dt = scenario.dt
+    buffer = RolloutBuffer(steps + 1, scenario.robot.n, extra={"substeps": ()})
     q = scenario.q0.copy()
     dq = np.asarray(scenario.dq0, dtype=float).copy()
+    integrator = Integrator(plant, dt, scenario.substeps, q, dq)
+    error: dict[str, object] | None = None
     bar = None
     if progress:
         from tqdm import tqdm
@@ -70,8 +90,20 @@ def simulate(
     try:
         for k in range(steps + 1):
             t = k * dt
-            u = controller.torques(t, q, dq)  # the lean step; its numbers follow
-            d = controller.diagnostics()
+            try:
+                u = controller.torques(t, q, dq)  # the lean step; its numbers follow
+                d = controller.diagnostics()
+            except Exception as exc:  # recorded in meta, warned below
+                error = _error(exc, t)
+                break
+            failure = None
+            used = 0
+            if k < steps:
+                try:
+                    q_next, dq_next = integrator.advance(q, dq, u, t)
+                except Exception as exc:  # recorded in meta, warned below
+                    failure = exc
+                used = integrator.last_substeps
             buffer.append(
                 t=t,
                 q=q,
@@ -87,23 +119,48 @@ def simulate(
                 qp_status=d.qp_status,
                 saturated=d.saturated,
                 step_time=d.compute_time,
+                substeps=used,
             )
             if on_step is not None:
                 step = controller.last  # built on demand from what torques() kept
                 if step is not None:
                     on_step(step)
-            if k < steps:
-                q, dq = plant.step(q, dq, u, dt, substeps)
             if bar is not None:
                 bar.update(1)
+            if failure is not None:
+                error = _error(failure, t)
+                break
+            if k < steps:
+                q, dq = q_next, dq_next
     finally:
         if bar is not None:
             bar.close()
-    rollout = buffer.freeze(meta=_meta(scenario, time.perf_counter() - wall))
+    report = integrator.report()
+    meta = _meta(scenario, time.perf_counter() - wall)
+    meta.update(report.as_meta())
+    if error is not None:
+        meta["error"] = error
+    rollout = buffer.freeze(meta=meta)
+    if error is not None:
+        warnings.warn(
+            f"the simulation of {scenario.name!r} stopped at t = {error['t']:.6g} s: "
+            f"{error['type']}: {error['message']}; the rollout holds the {len(rollout)} "
+            "rows computed before it (meta['error'] says what failed)",
+            SimulationFailedWarning,
+            stacklevel=2,
+        )
+    drift = report.drift_message()
+    if drift:
+        warnings.warn(drift, IntegrationWarning, stacklevel=2)
     stall = singular_stall(rollout)
     if stall:
         warnings.warn(stall, SingularityWarning, stacklevel=2)
     return rollout
+
+
+def _error(exc: BaseException, t: float) -> dict[str, object]:
+    """The agreed ``meta["error"]`` record of a failure at time ``t`` [s]."""
+    return {"type": type(exc).__name__, "message": str(exc), "t": float(t)}
 
 
 def _meta(scenario: Scenario, wall_time: float) -> dict[str, object]:

@@ -264,7 +264,7 @@ def _describe(row: dict[str, Any], scenario: Scenario, values: Mapping[str, Any]
     row["coulomb"] = float(values.get("coulomb", 0.0))
     row["duration"] = float(scenario.duration)
     row["dt"] = float(scenario.dt)
-    row["substeps"] = int(scenario.substeps)
+    row["substeps"] = scenario.substeps if isinstance(scenario.substeps, int) else 0  # 0: auto
     row["variant"] = str(values.get("variant", ""))
 
 
@@ -297,7 +297,10 @@ def run_row(payload: Mapping[str, Any], index: int) -> dict[str, Any]:
             warnings.simplefilter("ignore")  # stalls are recorded in the 'stalled' column
             rollout = simulate(scenario, plant=plant)
         row.update(rollout_metrics(rollout, prepared.spec.tolerance))
-        row["ok"] = True
+        failure = rollout.meta.get("error")  # simulate keeps the rows before a failure
+        row["ok"] = failure is None
+        if failure is not None:
+            row["error"] = f"{failure['type']}: {failure['message']} (t = {failure['t']:g} s)"
     except Exception as exc:  # a failing rollout is a result, not a crash
         row["ok"] = False
         row["error"] = f"{type(exc).__name__}: {exc}"

@@ -308,7 +308,7 @@ def measure_rollout(
         scenario=scenario.name,
         duration=float(scenario.duration),
         dt=float(scenario.dt),
-        substeps=int(scenario.substeps),
+        substeps=int(rollout.meta.get("substeps_max", 0)),  # the most per period (auto)
         control_steps=len(rollout),
         wall_times=tuple(walls),
         final_error=rollout.final_error(),

@@ -12,10 +12,12 @@ every exception.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +35,9 @@ __all__ = [
     "CaseOutcome",
     "draw_case",
     "format_summary",
+    "run_campaign",
     "run_case",
+    "summary",
 ]
 
 RANGES = {
@@ -79,8 +83,9 @@ class CaseOutcome:
         max_tau_osc: max ‖τ_osc‖ over the run [N·m].
         max_dq: max |q̇| [rad/s].
         min_sigma: min σ_min(J) over the run.
-        error: the exception's type and message, "" when none.
+        error: the failure (type, time, message; from ``meta["error"]``), "" when none.
         wall: wall time [s].
+        substeps_max: most RK4 substeps the plant used in one period.
     """
 
     seed: int
@@ -93,6 +98,7 @@ class CaseOutcome:
     min_sigma: float
     error: str
     wall: float
+    substeps_max: int = 0
 
 
 def _random_robot(rng: np.random.Generator, n: int) -> Robot:
@@ -166,7 +172,7 @@ def draw_case(
 
 
 def run_case(case: CampaignCase) -> CaseOutcome:
-    """Simulate ``case``; an exception is recorded, not raised."""
+    """Simulate ``case``; a failure (raised, or in ``meta["error"]``) is recorded, not raised."""
     n = case.scenario.robot.n
     start = time.perf_counter()
     try:
@@ -177,6 +183,10 @@ def run_case(case: CampaignCase) -> CaseOutcome:
             f"{type(exc).__name__}: {exc}", time.perf_counter() - start,
         )  # fmt: skip
     final = rollout.final_error()
+    failure = rollout.meta.get("error")
+    error = ""
+    if failure:
+        error = f"{failure['type']} at t = {failure['t']:g} s: {failure['message']}"
     return CaseOutcome(
         seed=case.seed,
         n=n,
@@ -186,9 +196,48 @@ def run_case(case: CampaignCase) -> CaseOutcome:
         max_tau_osc=float(np.max(np.linalg.norm(rollout.tau_osc, axis=1))),
         max_dq=float(np.max(np.abs(rollout.dq))),
         min_sigma=float(np.min(rollout.sigma_min)),
-        error=str(rollout.meta.get("error", "")),
+        error=error,
         wall=time.perf_counter() - start,
+        substeps_max=int(rollout.meta.get("substeps_max", 0)),
     )
+
+
+def _run_seed(seed: int) -> CaseOutcome:
+    return run_case(draw_case(seed))
+
+
+def run_campaign(cases: int, *, seed: int = 0, workers: int = 1) -> list[CaseOutcome]:
+    """Draw and run cases ``seed`` … ``seed + cases − 1``, in order.
+
+    Args:
+        cases: number of cases.
+        seed: the first case's seed.
+        workers: processes (1: in this process; more: a spawned process pool).
+    """
+    seeds = range(seed, seed + cases)
+    if workers <= 1:
+        return [_run_seed(s) for s in seeds]
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    context = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
+        return list(pool.map(_run_seed, seeds))
+
+
+def summary(outcomes: Sequence[CaseOutcome]) -> dict[str, Any]:
+    """The campaign's numbers as plain data (what ``pa-osc campaign --json`` writes)."""
+    finite = [o for o in outcomes if not o.error]
+    return {
+        "cases": len(outcomes),
+        "converged": sum(o.converged for o in outcomes),
+        "converged_share": sum(o.converged for o in outcomes) / max(len(outcomes), 1),
+        "tolerance": CONVERGED,
+        "exceptions": len(outcomes) - len(finite),
+        "worst_p1_drift": max((o.max_p1_drift for o in finite), default=math.nan),
+        "worst_tau_osc": max((o.max_tau_osc for o in finite), default=math.nan),
+        "outcomes": [dataclasses.asdict(o) for o in outcomes],
+    }
 
 
 def format_summary(outcomes: Sequence[CaseOutcome]) -> str:

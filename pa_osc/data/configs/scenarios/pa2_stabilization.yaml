@@ -12,5 +12,5 @@ task: {type: setpoint, target: [1.7, -1.2]}
 qp: {r: 1.0, mode: paper}
 duration: 20.0
 dt: 0.001
-substeps: 1
+substeps: auto                 # RK4 substeps chosen per period (p1 honest to < 1e-9)
 paper: {figure: 2, metric: final_error, bound: 2.6e-5, text: "steady-state error norm < 2.6e-5 m"}

@@ -11,5 +11,5 @@ task: {type: sinusoid, center: [-1.0, -1.5], amplitude: [0.0, 0.2], omega: pi}
 qp: {r: 50.0, mode: exact}
 duration: 20.0
 dt: 0.001
-substeps: 1
+substeps: auto                 # RK4 substeps chosen per period (p1 honest to < 1e-9)
 paper: {figure: 3, metric: max_error_last_5s, bound: 2.69e-4, text: "error bound 2.69e-4 m"}

@@ -16,5 +16,5 @@ secondary: {type: joint_range, joints: [1, 3, 4], lower: -pi, upper: pi, k0: 10,
 qp: {r: 1.5, mode: paper}
 duration: 20.0
 dt: 0.001
-substeps: 1
+substeps: auto                 # RK4 substeps chosen per period (p1 honest to < 1e-9)
 paper: {figure: 4, metric: final_error, bound: 4.64e-4, text: "steady-state error < 4.64e-4 m, joints in range"}
