@@ -31,7 +31,7 @@ GOALS = {
     "pa3_stabilization": ("final_error", 4.64e-4),
     "pa3_tracking": ("max_error_last_5s", 5.84e-4),
 }
-P1_BOUND = 1e-8  # [kg·m²/s]
+P1_BOUND = 1e-9  # [kg·m²/s]: substeps: auto keeps every reference run below it
 PA3_STAB_PAPER_MODE_BOUND = 5e-3  # [m]: the paper-mode run is still converging at 20 s
 RANGE_JOINTS = (0, 2, 3)  # joints 1, 3, 4 kept in [−π, π] by the secondary task
 
@@ -86,6 +86,8 @@ def test_momentum_of_the_passive_joint_is_conserved(
     rollout, _ = run(name)
     assert len(rollout) == scenario(name).steps + 1
     assert rollout.max_abs_p1() < P1_BOUND
+    assert rollout.meta["p1_drift_max"] < P1_BOUND  # the plant's own account
+    assert "error" not in rollout.meta
 
 
 @pytest.mark.slow
