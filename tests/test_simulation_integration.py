@@ -157,5 +157,5 @@ def test_a_sweep_may_fix_substeps_to_auto() -> None:
 
     assert fixed_value("substeps", "auto", "overrides.substeps") == AUTO
     assert fixed_value("substeps", 4, "overrides.substeps") == 4
-    with pytest.raises(ConfigError, match="overrides.substeps"):
+    with pytest.raises(ConfigError, match=r"overrides\.substeps"):
         fixed_value("substeps", "fast", "overrides.substeps")
