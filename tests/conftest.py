@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from pa_osc import Robot, Scenario
 
@@ -21,6 +22,24 @@ if TYPE_CHECKING:
     from pa_osc.config.rig import RigConfig
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
+
+# hypothesis profiles (tests/test_properties.py): "ci" by default, "long" on demand with
+# `pytest --hypothesis-profile=long`; both derandomized, so every run draws the same cases
+_HYPOTHESIS = {
+    "derandomize": True,
+    "database": None,
+    "deadline": None,
+    "print_blob": True,
+    "suppress_health_check": (HealthCheck.too_slow, HealthCheck.filter_too_much),
+}
+settings.register_profile("ci", max_examples=10, **_HYPOTHESIS)
+settings.register_profile("long", max_examples=200, **_HYPOTHESIS)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Load the "ci" hypothesis profile unless ``--hypothesis-profile`` names another."""
+    if not config.getoption("hypothesis_profile", default=None):
+        settings.load_profile("ci")
 
 
 @pytest.fixture(scope="session", autouse=True)

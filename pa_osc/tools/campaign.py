@@ -33,10 +33,13 @@ __all__ = [
     "RANGES",
     "CampaignCase",
     "CaseOutcome",
+    "LinkDraw",
     "draw_case",
     "format_summary",
+    "make_robot",
     "run_campaign",
     "run_case",
+    "sigma_at",
     "summary",
 ]
 
@@ -101,29 +104,47 @@ class CaseOutcome:
     substeps_max: int = 0
 
 
-def _random_robot(rng: np.random.Generator, n: int) -> Robot:
-    links = []
-    for _ in range(n):
-        mass = rng.uniform(*RANGES["mass"])
-        length = rng.uniform(*RANGES["length"])
-        links.append(
-            LinkParams(
-                mass=mass,
-                length=length,
-                com=length * rng.uniform(*RANGES["com"]),
-                inertia=mass * length**2 * rng.uniform(*RANGES["inertia"]),
-            )
+LinkDraw = tuple[float, float, float, float]
+"""One link as drawn: (mass [kg], length [m], COM fraction, I_zz / (m L²)), in :data:`RANGES`."""
+
+
+def make_robot(links: Sequence[LinkDraw], torque_limit: float = LOOSE_LIMIT) -> Robot:
+    """The arm of drawn links (see :data:`LinkDraw`), ``standard`` convention.
+
+    Args:
+        links: one (mass, length, COM fraction, inertia fraction) per link.
+        torque_limit: |u| bound of every motor [N·m].
+    """
+    params = tuple(
+        LinkParams(
+            mass=mass,
+            length=length,
+            com=length * com,
+            inertia=mass * length**2 * inertia,
         )
+        for mass, length, com, inertia in links
+    )
     config = RobotConfig(
-        name=f"random_{n}",
+        name=f"random_{len(params)}",
         convention="standard",
-        links=tuple(links),
-        torque_limits=(LOOSE_LIMIT,) * (n - 1),
+        links=params,
+        torque_limits=(torque_limit,) * (len(params) - 1),
     )
     return Robot.from_config(config)
 
 
-def _sigma(robot: Robot, q: np.ndarray) -> float:
+def _random_robot(rng: np.random.Generator, n: int) -> Robot:
+    links = []
+    for _ in range(n):  # the draw order of the campaign's cases: mass, length, com, inertia
+        mass = rng.uniform(*RANGES["mass"])
+        length = rng.uniform(*RANGES["length"])
+        com = rng.uniform(*RANGES["com"])
+        links.append((mass, length, com, rng.uniform(*RANGES["inertia"])))
+    return make_robot(links)
+
+
+def sigma_at(robot: Robot, q: np.ndarray) -> float:
+    """σ_min(J) of ``robot`` at joint angles ``q`` [rad] (J the constrained task Jacobian)."""
     return project(robot.terms(q, np.zeros(robot.n))).sigma_min()
 
 
@@ -151,7 +172,7 @@ def draw_case(
     for _ in range(1000):
         q0 = rng.uniform(-math.pi, math.pi, n)
         q_target = q0 + rng.uniform(-MAX_OFFSET, MAX_OFFSET, n)
-        if min(_sigma(robot, q0), _sigma(robot, q_target)) >= MIN_SIGMA * reach:
+        if min(sigma_at(robot, q0), sigma_at(robot, q_target)) >= MIN_SIGMA * reach:
             break
     else:  # pragma: no cover - a thousand ill-conditioned draws in a row
         raise RuntimeError(f"case {seed}: no well-conditioned start found")
