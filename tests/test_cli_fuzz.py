@@ -132,6 +132,14 @@ BAD: dict[str, list[Bad]] = {
         bad("sweep", "report", "{results}", "--out", "{out}.png", "--limit", "3",
             cause="are for running a spec", fix="drop them"),
     ],
+    "campaign": [
+        bad("campaign", "--cases", "0", cause="must be ≥ 1, got 0", fix="the number of cases"),
+        bad("campaign", "--workers", "two", cause="'two' is not a whole number",
+            fix="the number of processes"),
+        bad("campaign", "--seed", "-1", cause="must be ≥ 0, got -1", fix="the first case's seed"),
+        bad("campaign", "--json", "{tmp}/campaign.txt", cause="'.txt' is not one of .json",
+            fix="name the file with one of them"),
+    ],
     "paper": [
         bad("paper", "--variants", "_bogus", cause="variant '_bogus' has no case file",
             fix="the variants that exist there: '' (the paper's QP), '_exact'"),

@@ -42,7 +42,7 @@ AUTO = "auto"
 """The ``substeps`` value that lets the integrator choose per period."""
 P1_PERIOD_TOL = 2e-14
 """Largest accepted p1 jump over one control period [kg·m²/s] under ``substeps: auto``."""
-MAX_SUBSTEPS = 256
+MAX_SUBSTEPS = 64
 """Most RK4 substeps ``auto`` uses in one control period."""
 P1_DRIFT_BOUND = 1e-8
 """A run whose max |p1 − p1(0)| (friction impulse added back) exceeds this [kg·m²/s] warns."""

@@ -1,0 +1,80 @@
+"""pa_osc.tools.campaign and ``pa-osc campaign``: the summary the robustness claims rest on."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pa_osc.cli import main
+from pa_osc.tools.campaign import (
+    RANGES,
+    CaseOutcome,
+    draw_case,
+    format_summary,
+    make_robot,
+    summary,
+)
+
+
+def outcome(seed: int, **changes: object) -> CaseOutcome:
+    values: dict[str, object] = dict(
+        seed=seed, n=4, final_error=1e-9, converged=True, max_p1_drift=1e-12,
+        max_tau_osc=10.0, max_dq=1.0, min_sigma=0.3, error="", wall=1.0,
+    )  # fmt: skip
+    values.update(changes)
+    return CaseOutcome(**values)  # type: ignore[arg-type]
+
+
+def test_the_summary_counts_failures_and_takes_the_worst_of_the_finished_runs() -> None:
+    outcomes = [
+        outcome(0),
+        outcome(1, converged=False, final_error=0.1, max_p1_drift=3e-10, max_tau_osc=5e3),
+        outcome(2, converged=False, final_error=math.nan, max_tau_osc=1e9,
+                error="QPError at t = 0.5 s: did not solve"),
+    ]  # fmt: skip
+    data = summary(outcomes)
+    assert (data["cases"], data["converged"], data["exceptions"]) == (3, 1, 1)
+    assert data["worst_p1_drift"] == 3e-10 and data["worst_tau_osc"] == 5e3
+    text = format_summary(outcomes)
+    assert "cases: 3" in text and "(33.3 %)" in text and "exceptions: 1" in text
+    assert "3e-10 kg·m²/s (case 1)" in text and "QPError at t = 0.5 s" in text
+
+
+def test_a_drawn_arm_has_its_links_in_the_ranges() -> None:
+    case = draw_case(3)
+    config = case.scenario.robot.config
+    assert config is not None and 3 <= len(config.links) <= 7
+    for link in config.links:
+        assert RANGES["mass"][0] <= link.mass <= RANGES["mass"][1]
+        assert RANGES["com"][0] <= link.com / link.length <= RANGES["com"][1]
+        ratio = link.inertia / (link.mass * link.length**2)
+        assert RANGES["inertia"][0] <= ratio <= RANGES["inertia"][1]
+    drawn = [
+        (
+            link.mass,
+            link.length,
+            link.com / link.length,
+            link.inertia / (link.mass * link.length**2),
+        )
+        for link in config.links
+    ]
+    same = make_robot(drawn)
+    q = np.linspace(-1.0, 1.0, len(config.links))
+    np.testing.assert_allclose(same.ee_position(q), case.scenario.robot.ee_position(q))
+
+
+def test_the_command_prints_the_summary_and_writes_every_case(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "campaign.json"
+    code = main(["campaign", "--cases", "1", "--seed", "14", "--json", str(path)])
+    printed = capsys.readouterr().out
+    data = json.loads(path.read_text())
+    assert code == 0 and data["exceptions"] == 0
+    assert data["cases"] == 1 and data["outcomes"][0]["seed"] == 14
+    assert printed.startswith("cases: 1, converged to 1e-06 m: ")
+    assert data["converged"] == int(data["outcomes"][0]["converged"])
