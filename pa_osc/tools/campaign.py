@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -193,11 +194,16 @@ def draw_case(
 
 
 def run_case(case: CampaignCase) -> CaseOutcome:
-    """Simulate ``case``; a failure (raised, or in ``meta["error"]``) is recorded, not raised."""
+    """Simulate ``case``; a failure (raised, or in ``meta["error"]``) is recorded, not raised.
+
+    The run's warnings (drift, failure, stall) are not repeated: the outcome records them.
+    """
     n = case.scenario.robot.n
     start = time.perf_counter()
     try:
-        rollout = simulate(case.scenario)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rollout = simulate(case.scenario)
     except Exception as exc:  # the campaign records every failure
         return CaseOutcome(
             case.seed, n, math.nan, False, math.nan, math.nan, math.nan, math.nan,
