@@ -139,6 +139,7 @@ BAD: dict[str, list[Bad]] = {
         bad("campaign", "--seed", "-1", cause="must be ≥ 0, got -1", fix="the first case's seed"),
         bad("campaign", "--json", "{tmp}/campaign.txt", cause="'.txt' is not one of .json",
             fix="name the file with one of them"),
+        bad("campaign", "--cases", cause="expected one argument", fix="see `pa-osc campaign --help`"),
     ],
     "paper": [
         bad("paper", "--variants", "_bogus", cause="variant '_bogus' has no case file",
