@@ -134,7 +134,7 @@ class Integrator:
     def _balance(self, q: np.ndarray, dq: np.ndarray) -> tuple[float, float, float]:
         mass = pin.crba(self._model, self._data, q)
         row = mass[0] * dq
-        return float(row.sum()), 0.5 * float(dq @ (mass @ dq)), float(np.abs(row).sum())
+        return row.sum().item(), 0.5 * dq.dot(mass.dot(dq)).item(), np.abs(row).sum().item()
 
     def advance(
         self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, t: float
@@ -163,7 +163,7 @@ class Integrator:
                     break
             relax = jump < _RELAX * self._tolerance(scale) and n > 1
             self.substeps = n // 2 if relax else n
-        if not (np.all(np.isfinite(q1)) and np.all(np.isfinite(dq1))):
+        if not (math.isfinite(energy) and math.isfinite(p1)):  # E, p1 see every q, q̇
             raise NonFiniteStateError(
                 f"the plant's state became non-finite between t = {t:.6g} s and "
                 f"t = {t + self.dt:.6g} s under u = {np.asarray(u).tolist()} N·m with "
