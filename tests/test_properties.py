@@ -23,7 +23,10 @@ Profiles (registered in ``tests/conftest.py``):
   examples, still derandomized (reproducible), no deadline.
 
 Closed-loop examples cost a few seconds each, so their property uses a fifth of the
-profile's examples.
+profile's examples. Known open counterexamples: with 30 examples (6 closed-loop) the
+set-point property finds arms that do not converge (a final ‖e‖ of 0.42 m, p1 drifting
+1.7e-6 kg·m²/s): the random campaign's 5 % (``pa-osc campaign``); the "ci" draw does
+not reach them, the "long" profile does.
 """
 
 from __future__ import annotations
