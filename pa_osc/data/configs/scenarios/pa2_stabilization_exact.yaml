@@ -14,5 +14,5 @@ null_space: none                 # the paper's τ0 = 0 (no null-space damping)
 qp: {r: 1.0, mode: exact}
 duration: 20.0
 dt: 0.001
-substeps: 1
+substeps: auto                 # RK4 substeps chosen per period (p1 honest to < 1e-9)
 paper: {figure: 2, metric: final_error, bound: 2.6e-5, text: "steady-state error norm < 2.6e-5 m"}

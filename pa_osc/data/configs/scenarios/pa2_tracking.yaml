@@ -12,5 +12,5 @@ sigma0: 0                        # the paper's Λ = (J M̄⁻¹ Jᵀ)⁻¹: this
 qp: {r: 50.0, mode: paper}
 duration: 20.0
 dt: 0.001
-substeps: 1
+substeps: auto                 # RK4 substeps chosen per period (p1 honest to < 1e-9)
 paper: {figure: 3, metric: max_error_last_5s, bound: 2.69e-4, text: "error bound 2.69e-4 m"}

@@ -16,5 +16,5 @@ sigma0: 0                        # the paper's plain Λ = (J M̄⁻¹ Jᵀ)⁻¹
 qp: {r: 100.0, mode: paper}
 duration: 20.0
 dt: 0.001
-substeps: 1
+substeps: auto                 # RK4 substeps chosen per period (p1 honest to < 1e-9)
 paper: {figure: 4, metric: final_error, bound: 4.64e-4, text: "steady-state error < 4.64e-4 m, joints in range"}

@@ -13,5 +13,5 @@ sigma0: 0                        # the paper's plain Λ = (J M̄⁻¹ Jᵀ)⁻¹
 qp: {r: 10.0, mode: exact}
 duration: 20.0
 dt: 0.001
-substeps: 1
+substeps: auto                 # RK4 substeps chosen per period (p1 honest to < 1e-9)
 paper: {figure: 5, metric: max_error_last_5s, bound: 5.84e-4, text: "error bound 5.84e-4 m"}
