@@ -240,7 +240,7 @@ BAD: dict[str, list[Bad]] = {
         bad("simulate", "{robot}", cause="unknown key", fix="allowed keys are"),
         bad("simulate", "{binary}", cause="not valid YAML", fix="fix the syntax"),
         bad("simulate", "{failing}", "--no-progress", cause="the run failed at t = ",
-            fix="check the gains, the time step", code=1),
+            fix="lower the gains or the torque limits, or shorten dt", code=1),
         bad("simulate", "{scenario}", "--bogus", cause="unrecognized arguments: --bogus",
             fix=SEE_SIM),
     ],

@@ -120,5 +120,7 @@ def test_the_shipped_case_at_1_ms_does_not_drift(
 ) -> None:
     rollout = simulate(reference_scenario("pa2_stabilization").with_overrides(duration=1.0))
     assert momentum_drift(rollout) == ""
-    coarse = reference_scenario("pa2_stabilization").with_overrides(duration=1.0, dt=0.05)
+    coarse = reference_scenario("pa2_stabilization").with_overrides(
+        duration=1.0, dt=0.05, substeps=1
+    )
     assert "shorten dt" in momentum_drift(simulate(coarse))
