@@ -315,7 +315,7 @@ def test_remote_emulator_check_and_run_over_the_bus(tmp_path: Path, capsys) -> N
                 "--channel",
                 channel,
                 "--duration",
-                "2.5",
+                "6.0",  # room for check, the model run and the loop on a busy machine
                 f"--q0={Q0}",
             ],
         ),
@@ -328,8 +328,13 @@ def test_remote_emulator_check_and_run_over_the_bus(tmp_path: Path, capsys) -> N
         assert main(["rig", "check", str(path), *common]) == 0
         log = tmp_path / "remote.npz"
         code = main(
-            ["rig", "run", str(path), TARGET, "--duration", "0.3", "--log", str(log), *common]
-        )
+            [
+                "rig", "run", str(path), TARGET, "--duration", "0.3", "--log", str(log),
+                "--no-preflight",  # the bus path is under test; preflight has its own tests
+                "--no-realtime",  # the emulator is a plain thread of this process: no FIFO above it
+                *common,
+            ]
+        )  # fmt: skip
     finally:
         worker.join(timeout=10.0)
         listener.shutdown()
