@@ -19,7 +19,7 @@ from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.reference_laws import inverse_dynamics_bound
 from pa_osc.core.step_work import StepArrays
-from pa_osc.core.task_inverse import eigenvalue_threshold, robust_inverse
+from pa_osc.core.task_inverse import eigenvalue_threshold, inverse_2x2, robust_inverse
 from pa_osc.core.tasks import NullSpaceObjective, Reference
 from pa_osc.errors import ConfigError
 
@@ -121,7 +121,7 @@ class PDLaw(Law):
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """Eq. 15 (the reference velocity is not used: this is a stabilizer)."""
-        return self.tau_osc_arrays(_arrays_of(state, minverse=False), ref)
+        return self.tau_osc_arrays(StepArrays.of_state(state, minverse=False), ref)
 
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 15 on the step's arrays: the 2-vectors on Python floats (at small N a numpy
@@ -230,7 +230,7 @@ class InverseDynamicsLaw(Law):
 
         M⁻¹ is the terms' (:attr:`Terms.Minv <pa_osc.core.model.Terms.Minv>`).
         """
-        arrays = _arrays_of(state, minverse=True)
+        arrays = StepArrays.of_state(state, minverse=True)
         tau, JM, Lambda, truncated = self._task_force(arrays, ref)
         if self._skips_null_space(state.terms.q.shape[0], truncated):
             return tau
@@ -278,7 +278,9 @@ class InverseDynamicsLaw(Law):
         """k_n as the kernel applies it at ``state`` (0 where :meth:`_skips_null_space`)."""
         if self.secondary is None and state.terms.q.shape[0] == 3:
             # the kernel's N = 3 rule: damping alone only where Λ is truncated
-            _, _, _, truncated = self._task_force(_arrays_of(state, minverse=True), _ZERO_REF)
+            _, _, _, truncated = self._task_force(
+                StepArrays.of_state(state, minverse=True), _ZERO_REF
+            )
             return self._damping if truncated else 0.0
         return self._damping
 
@@ -328,7 +330,7 @@ class InverseDynamicsLaw(Law):
             l00, l01, l11, _ = robust_inverse(g00, 0.5 * (g01 + g10), g11, mu0)
             Lambda = (l00, l01, l01, l11)
         else:
-            Lambda = _inverse_2x2(g00, g01, g10, g11)
+            Lambda = inverse_2x2(g00, g01, g10, g11)
         l00, l01, l10, l11 = Lambda
         k = (C.dot(w).item(0) + w.dot(C).item(0) - h.item(0)) * inv_m11  # (Ȧ w − h₁)/M₁₁
         bx, by = JM.dot(h).tolist()  # Jx M⁻¹ h
@@ -386,32 +388,3 @@ class InverseDynamicsLaw(Law):
 
 
 _ZERO_REF = Reference(np.zeros(2), np.zeros(2), np.zeros(2))
-
-
-def _arrays_of(state: ProjectedState, *, minverse: bool) -> StepArrays:
-    """The step arrays of a projected state (M⁻¹ the terms' when ``minverse``)."""
-    terms = state.terms
-    xx, xy = terms.x.tolist()
-    return StepArrays(
-        terms.q,
-        terms.dq,
-        terms.M,
-        terms.C,
-        xx,
-        xy,
-        terms.Jx,
-        terms.dJx,
-        terms.Minv if minverse else None,
-        state.P,
-        state.J,
-    )
-
-
-def _inverse_2x2(a: float, b: float, c: float, d: float) -> tuple[float, float, float, float]:
-    """Inverse of [[a, b], [c, d]] as four floats; the pseudo-inverse when it is singular."""
-    det = a * d - b * c
-    scale = max(abs(a), abs(d), 1e-300)
-    if abs(det) < 1e-12 * scale * scale:
-        (a, b), (c, d) = np.linalg.pinv(np.array([[a, b], [c, d]]), rcond=1e-10).tolist()
-        return a, b, c, d
-    return d / det, -b / det, -c / det, a / det

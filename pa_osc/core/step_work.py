@@ -47,6 +47,25 @@ class StepArrays(NamedTuple):
     P: np.ndarray
     J: np.ndarray
 
+    @classmethod
+    def of_state(cls, state: ProjectedState, *, minverse: bool) -> StepArrays:
+        """The step arrays of a projected state (M⁻¹ the terms' when ``minverse``)."""
+        terms = state.terms
+        xx, xy = terms.x.tolist()
+        return cls(
+            terms.q,
+            terms.dq,
+            terms.M,
+            terms.C,
+            xx,
+            xy,
+            terms.Jx,
+            terms.dJx,
+            terms.Minv if minverse else None,
+            state.P,
+            state.J,
+        )
+
     def terms(self) -> Terms:
         """The step's :class:`~pa_osc.core.model.Terms` (arrays flagged read-only)."""
         x = np.array((self.xx, self.xy))

@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["eigenvalue_threshold", "robust_inverse"]
+__all__ = ["eigenvalue_threshold", "inverse_2x2", "robust_inverse"]
 
 
 def eigenvalue_threshold(sigma0: float, M: np.ndarray) -> float:
@@ -81,3 +81,13 @@ def _f(mu: float, mu0: float) -> float:
     if mu >= mu0:
         return 1.0 / mu
     return (2.0 * mu0 - max(mu, 0.0)) / (mu0 * mu0)
+
+
+def inverse_2x2(a: float, b: float, c: float, d: float) -> tuple[float, float, float, float]:
+    """Inverse of [[a, b], [c, d]] as four floats; the pseudo-inverse when it is singular."""
+    det = a * d - b * c
+    scale = max(abs(a), abs(d), 1e-300)
+    if abs(det) < 1e-12 * scale * scale:
+        (a, b), (c, d) = np.linalg.pinv(np.array([[a, b], [c, d]]), rcond=1e-10).tolist()
+        return a, b, c, d
+    return d / det, -b / det, -c / det, a / det
