@@ -48,8 +48,16 @@ import numpy as np
 import proxsuite
 
 from pa_osc.core.box_qp import solve_box_qp
-from pa_osc.core.qp_values import QP_MODES, STATUS_CODES, QPResult, QPSettings, TorqueQPProblem
-from pa_osc.errors import ConfigError, QPError
+from pa_osc.core.proxqp import proxqp_solver
+from pa_osc.core.qp_values import (
+    QP_MODES,
+    STATUS_CODES,
+    QPResult,
+    QPSettings,
+    TorqueQPProblem,
+    checked_limits,
+)
+from pa_osc.errors import QPError
 
 __all__ = [
     "POLISH_BAND",
@@ -75,29 +83,6 @@ REFINEMENTS = ("", "polished", "fallback")
 """How the returned u was obtained: ProxQP's alone, polished, or the box solver alone."""
 
 
-def proxqp_solver(n_active: int, settings: QPSettings) -> Any:
-    """A ProxQP dense solver for N−1 variables with box constraints and ``settings``.
-
-    The one place the torque QP's solver is configured (tolerances, iteration cap,
-    warm start from the previous result); :mod:`pa_osc.tools.bench` times the same one.
-
-    Args:
-        n_active: number of motors N−1.
-        settings: the QP settings.
-    """
-    solver = proxsuite.proxqp.dense.QP(n_active, 0, 0, True)
-    solver_settings = solver.settings
-    solver_settings.eps_abs = settings.eps_abs
-    solver_settings.eps_rel = settings.eps_rel
-    solver_settings.max_iter = int(settings.max_iter)
-    solver_settings.verbose = False
-    if settings.warm_start:
-        solver_settings.initial_guess = (
-            proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
-        )
-    return solver
-
-
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _PROXQP_REPORT: tuple[str, str, str, float, Any] = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", 1.0, 0)
 
@@ -121,7 +106,7 @@ class TorqueQP:
     ) -> None:
         self.settings = settings or QPSettings()
         self.n_active = n_active
-        self.lower, self.upper = self._check_limits(lower, upper, n_active)
+        self.lower, self.upper = checked_limits(lower, upper, n_active)
         self._solver = proxqp_solver(n_active, self.settings)
         self._initialized = False
         self._solver_lower, self._solver_upper = self.lower, self.upper
@@ -152,27 +137,6 @@ class TorqueQP:
         """The inner edges of the polish band, (lower + w, upper − w) as float lists."""
         width = POLISH_BAND * (upper - lower)
         return (lower + width).tolist(), (upper - width).tolist()
-
-    @staticmethod
-    def _check_limits(
-        lower: np.ndarray, upper: np.ndarray, n_active: int
-    ) -> tuple[np.ndarray, np.ndarray]:
-        lower = np.array(lower, dtype=float).reshape(-1)
-        upper = np.array(upper, dtype=float).reshape(-1)
-        if lower.shape != (n_active,) or upper.shape != (n_active,):
-            raise ConfigError(
-                f"torque limits need {n_active} entries each (one per motor), got "
-                f"{lower.shape[0]} and {upper.shape[0]}"
-            )
-        if np.any(lower > 0) or np.any(upper < 0) or np.any(lower >= upper):
-            raise ConfigError(
-                f"torque limits must satisfy u_min ≤ 0 ≤ u_max and u_min < u_max, got "
-                f"u_min = {lower.tolist()}, u_max = {upper.tolist()} [N·m]; "
-                "give the limits as (−|u|max, +|u|max)"
-            )
-        lower.flags.writeable = False
-        upper.flags.writeable = False
-        return lower, upper
 
     def _fill(self, P: np.ndarray, tau_osc: np.ndarray, H: np.ndarray) -> np.ndarray:
         """H of the mode into ``H`` (in place); g as a fresh array."""

@@ -13,7 +13,14 @@ import numpy as np
 
 from pa_osc.errors import ConfigError
 
-__all__ = ["QP_MODES", "STATUS_CODES", "QPResult", "QPSettings", "TorqueQPProblem"]
+__all__ = [
+    "QP_MODES",
+    "STATUS_CODES",
+    "QPResult",
+    "QPSettings",
+    "TorqueQPProblem",
+    "checked_limits",
+]
 
 QP_MODES = ("paper", "exact")
 
@@ -137,3 +144,29 @@ class QPResult:
     def realization_error(self) -> float:
         """‖P(Bu − τ_osc)‖ in [N·m]."""
         return float(np.linalg.norm(self.realized))
+
+
+def checked_limits(
+    lower: np.ndarray, upper: np.ndarray, n_active: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """(u_min, u_max) as read-only float arrays of N−1 entries, u_min ≤ 0 ≤ u_max, u_min < u_max.
+
+    Raises:
+        ConfigError: naming the entries and how to give them.
+    """
+    lower = np.array(lower, dtype=float).reshape(-1)
+    upper = np.array(upper, dtype=float).reshape(-1)
+    if lower.shape != (n_active,) or upper.shape != (n_active,):
+        raise ConfigError(
+            f"torque limits need {n_active} entries each (one per motor), got "
+            f"{lower.shape[0]} and {upper.shape[0]}"
+        )
+    if np.any(lower > 0) or np.any(upper < 0) or np.any(lower >= upper):
+        raise ConfigError(
+            f"torque limits must satisfy u_min ≤ 0 ≤ u_max and u_min < u_max, got "
+            f"u_min = {lower.tolist()}, u_max = {upper.tolist()} [N·m]; "
+            "give the limits as (−|u|max, +|u|max)"
+        )
+    lower.flags.writeable = False
+    upper.flags.writeable = False
+    return lower, upper
