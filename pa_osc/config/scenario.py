@@ -48,7 +48,6 @@ from pa_osc.config.coerce import (
     check_keys,
     expression,
     expressions,
-    integer,
     located,
     mapping,
     number,
@@ -77,7 +76,15 @@ from pa_osc.config.scenario_momentum import (
     parse_manipulability,
     velocity_with_momentum,
 )
-from pa_osc.config.scenario_sections import parse_qp, parse_secondary, parse_task, torque_box
+from pa_osc.config.scenario_sections import (
+    SUBSTEPS_AUTO,
+    check_substeps,
+    null_space_damping,
+    parse_qp,
+    parse_secondary,
+    parse_task,
+    torque_box,
+)
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import DEFAULT_SIGMA0, InverseDynamicsLaw, Law, PDLaw
 from pa_osc.core.model import RobotModel
@@ -121,23 +128,7 @@ _SCENARIO_OPTIONAL = (
     "sigma0",
 )
 
-_NULL_SPACE_FORMS = ("none",)
 _SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
-
-
-SUBSTEPS_AUTO = "auto"
-"""``substeps: auto``: the integrator chooses the RK4 substeps of every control period."""
-
-
-def check_substeps(value: Any, where: str) -> int | str:
-    """``value`` as a substep count: a whole number in 1..10⁶, or ``"auto"``."""
-    if isinstance(value, str):
-        if value.strip().lower() == SUBSTEPS_AUTO:
-            return SUBSTEPS_AUTO
-        raise FieldError(
-            where, f"got {value!r}; give a whole number ≥ 1 or auto (the integrator chooses)"
-        )
-    return integer(value, where, 1, 10**6)
 
 
 @dataclass(frozen=True)
@@ -415,7 +406,7 @@ class Scenario:
                 task=parse_task(data["task"]),
                 secondary=secondary,
                 kv=kv,
-                null_space_damping=_null_space_damping(data),
+                null_space_damping=null_space_damping(data),
                 sigma0=None if "sigma0" not in data else expression(data["sigma0"], where="sigma0"),
                 qp=parse_qp(data.get("qp") or {}),
                 torque_limits=(
@@ -430,17 +421,3 @@ class Scenario:
                 paper=dict(mapping(data.get("paper") or {}, "paper", check=False)),
                 source=source,
             )
-
-
-def _null_space_damping(data: Mapping[str, Any]) -> float | None:
-    """k_n from ``null_space_damping: <number>`` or ``null_space: none`` (= 0), or None."""
-    if "null_space" in data:
-        if "null_space_damping" in data:
-            raise FieldError(
-                "null_space", "give null_space: none or null_space_damping: <number>, not both"
-            )
-        one_of(data["null_space"], _NULL_SPACE_FORMS, "null_space")
-        return 0.0
-    if "null_space_damping" not in data:
-        return None
-    return expression(data["null_space_damping"], where="null_space_damping")

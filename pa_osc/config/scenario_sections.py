@@ -17,6 +17,7 @@ import numpy as np
 
 from pa_osc.config.coerce import (
     ANY,
+    FieldError,
     Range,
     expression,
     expressions,
@@ -34,7 +35,15 @@ from pa_osc.core.qp import QP_MODES, QPSettings
 from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task, Waypoints
 from pa_osc.errors import ConfigError
 
-__all__ = ["parse_qp", "parse_secondary", "parse_task", "torque_box"]
+__all__ = [
+    "SUBSTEPS_AUTO",
+    "check_substeps",
+    "null_space_damping",
+    "parse_qp",
+    "parse_secondary",
+    "parse_task",
+    "torque_box",
+]
 
 TASK_KEYS = {
     "setpoint": (("type", "target"), ()),
@@ -133,3 +142,35 @@ def torque_box(value: Any, count: int, where: str) -> tuple[np.ndarray, np.ndarr
         per_joint(value, count, where, TORQUE_LIMIT, first_joint=2, what="active joint")
     )
     return -limits, limits
+
+
+SUBSTEPS_AUTO = "auto"
+"""``substeps: auto``: the integrator chooses the RK4 substeps of every control period."""
+
+
+def check_substeps(value: Any, where: str) -> int | str:
+    """``value`` as a substep count: a whole number in 1..10⁶, or ``"auto"``."""
+    if isinstance(value, str):
+        if value.strip().lower() == SUBSTEPS_AUTO:
+            return SUBSTEPS_AUTO
+        raise FieldError(
+            where, f"got {value!r}; give a whole number ≥ 1 or auto (the integrator chooses)"
+        )
+    return integer(value, where, 1, 10**6)
+
+
+_NULL_SPACE_FORMS = ("none",)
+
+
+def null_space_damping(data: Mapping[str, Any]) -> float | None:
+    """k_n from ``null_space_damping: <number>`` or ``null_space: none`` (= 0), or None."""
+    if "null_space" in data:
+        if "null_space_damping" in data:
+            raise FieldError(
+                "null_space", "give null_space: none or null_space_damping: <number>, not both"
+            )
+        one_of(data["null_space"], _NULL_SPACE_FORMS, "null_space")
+        return 0.0
+    if "null_space_damping" not in data:
+        return None
+    return expression(data["null_space_damping"], where="null_space_damping")

@@ -89,7 +89,7 @@ def _vector(value: Any, length: int, where: str, rule: Range = ANY) -> list[floa
 def fixed_value(key: str, value: Any, where: str) -> float | int | str:
     """An override of ``duration``, ``dt`` [s] or ``substeps`` (a count ≥ 1 or ``auto``)."""
     if key == "substeps":
-        from pa_osc.config.scenario import check_substeps
+        from pa_osc.config.scenario_sections import check_substeps
 
         return check_substeps(value, where)
     return _number(value, where, DURATION)
