@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 import proxsuite
 
+from pa_osc.core import active_set
 from pa_osc.core.box_qp import solve_box_qp
 from pa_osc.core.proxqp import proxqp_solver
 from pa_osc.core.qp_values import (
@@ -127,10 +128,10 @@ class TorqueQP:
         self._scale_unit = h_abs * u_abs
         self._scale_threshold = (SCALE_RATIO * self._scale_unit) ** 2
         self._band = self._polish_band(self.lower, self.upper)
+        self._band_arrays = (np.array(self._band[0]), np.array(self._band[1]))
         # the last solve's (status, refinement, ProxQP status, scale, ProxQP's clipped u
         # when the polish or the fallback replaced it: None for a non-finite iterate)
         self._report: tuple[str, str, str, float, Any] = _PROXQP_REPORT
-        self._limits = (self.lower.tolist(), self.upper.tolist())
 
     @staticmethod
     def _polish_band(lower: np.ndarray, upper: np.ndarray) -> tuple[list[float], list[float]]:
@@ -227,17 +228,28 @@ class TorqueQP:
             self._solver_lower, self._solver_upper = lower, upper
         solver.solve()
         results = solver.results
-        u = np.maximum(results.x, lower)  # a fresh array, clipped in place
-        np.minimum(u, upper, out=u)
+        x = results.x  # a view into the solver's storage: copied or clipped below
         if results.info.status != _SOLVED:
+            u = np.minimum(np.maximum(x, lower), upper)
             return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
-        # the band test on Python floats (at small N cheaper than two numpy compares)
-        band = self._band if own_limits else self._polish_band(lower, upper)
+        if self._in_band(x, lower, upper, own_limits):
+            u = np.maximum(x, lower)  # a fresh array, clipped in place
+            np.minimum(u, upper, out=u)
+            return self._polish(H, g, lower, upper, u, scale)
+        self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
+        return x.copy()  # every entry inside the band, so inside the box
+
+    def _in_band(self, u: np.ndarray, lower: np.ndarray, upper: np.ndarray, own: bool) -> bool:
+        """Whether an entry of ``u`` lies within the polish band of its bound."""
+        if u.shape[0] > active_set.FLOAT_LIMIT:
+            band_lower, band_upper = self._band_arrays if own else self._polish_band(lower, upper)
+            return bool((u < band_lower).any() or (u > band_upper).any())
+        # on Python floats: at small N cheaper than two numpy compares
+        band = self._band if own else self._polish_band(lower, upper)
         for value, low, high in zip(u.tolist(), *band, strict=True):
             if value < low or value > high:
-                return self._polish(H, g, lower, upper, u, scale)
-        self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
-        return u
+                return True
+        return False
 
     def _check_finite(
         self,
@@ -306,35 +318,11 @@ class TorqueQP:
         self, H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, u: np.ndarray
     ) -> np.ndarray | None:
         """The minimizer on the active set of ``u``'s band entries if KKT holds there, else None."""
-        own = lower is self.lower and upper is self.upper
-        band_lower, band_upper = self._band if own else self._polish_band(lower, upper)
-        values = u.tolist()
-        low, high = self._limits if own else (lower.tolist(), upper.tolist())
-        sides = []
-        for i, value in enumerate(values):
-            if value < band_lower[i]:
-                values[i], side = low[i], -1
-            elif value > band_upper[i]:
-                values[i], side = high[i], 1
-            else:
-                side = 0
-            sides.append(side)
-        v = np.array(values)
-        free = [i for i, side in enumerate(sides) if side == 0]
-        if free:
-            fixed = [i for i, side in enumerate(sides) if side != 0]
-            rhs = -g[free] - H[np.ix_(free, fixed)].dot(v[fixed])
-            v[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
-        r = (H.dot(v) + g).tolist()
-        # the multipliers' scale: |g| + |H|·|u| (the own box's bound on |H|·|u| if own)
-        unit = self._scale_unit if own else float(np.abs(H).max()) * max(map(abs, low + high))
-        tol = 1e-12 * (max(map(abs, g.tolist())) + unit)
-        for i, side in enumerate(sides):
-            if (side < 0 and r[i] < -tol) or (side > 0 and r[i] > tol):
-                return None  # a bound that pulls the wrong way: not the optimum
-            if side == 0 and not low[i] <= v[i] <= high[i]:
-                return None  # a free entry outside the box
-        return v
+        if lower is self.lower and upper is self.upper:
+            return active_set.guess(H, g, (lower, upper), self._band_arrays, u, self._scale_unit)
+        width = POLISH_BAND * (upper - lower)
+        unit = float(np.abs(H).max()) * float(max(np.abs(lower).max(), np.abs(upper).max()))
+        return active_set.guess(H, g, (lower, upper), (lower + width, upper - width), u, unit)
 
     def _fallback(
         self,

@@ -1,0 +1,134 @@
+"""The exact box-QP minimizer on a guessed active set, with its KKT certificate.
+
+For the strictly convex box QP  min ½ uᵀHu + gᵀu  s.t.  lower ≤ u ≤ upper, a guess of
+the active set (each entry free, on its lower or on its upper bound) gives a candidate:
+the fixed entries on their bounds, the free ones from the reduced system
+H_ff u_f = −g_f − H_fb u_b. It is *the* minimizer exactly when the KKT conditions hold:
+the free entries lie in the box and the gradient r = H u + g pulls every fixed entry
+against its bound (r_i ≥ 0 on a lower, r_i ≤ 0 on an upper bound, to a tolerance
+relative to the data's scale). :class:`~pa_osc.core.qp.TorqueQP` reads the guess off
+ProxQP's answer (entries within the polish band of a bound are on it) and polishes
+with it.
+
+Two implementations of the same arithmetic: :func:`guess_floats` on Python floats (at
+N − 1 ≤ :data:`FLOAT_LIMIT` a numpy call on a short array costs more than the
+arithmetic) and :func:`guess_arrays` with boolean masks and one reduced solve.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["FLOAT_LIMIT", "guess", "guess_arrays", "guess_floats"]
+
+FLOAT_LIMIT = 4
+"""Up to this many motors the guess runs on Python floats, above it on arrays."""
+
+
+def guess(
+    H: np.ndarray,
+    g: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+    band: tuple[np.ndarray, np.ndarray],
+    u: np.ndarray,
+    unit: float,
+) -> np.ndarray | None:
+    """The minimizer on ``u``'s active set if KKT holds there, else None.
+
+    Args:
+        H: Hessian, (n, n), symmetric positive definite.
+        g: gradient at u = 0, (n,).
+        limits: (lower, upper) bounds, each (n,).
+        band: (lower + w, upper − w), the inner edges of the polish band, each (n,):
+            an entry of ``u`` below the first or above the second is on its bound.
+        u: ProxQP's (clipped) answer, (n,).
+        unit: the multipliers' scale |H|·|u|max; the KKT tolerance is
+            1e-12 (max|g| + unit).
+    """
+    if u.shape[0] <= FLOAT_LIMIT:
+        return guess_floats(H, g, limits, band, u, unit)
+    return guess_arrays(H, g, limits, band, u, unit)
+
+
+def guess_floats(
+    H: np.ndarray,
+    g: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+    band: tuple[np.ndarray, np.ndarray],
+    u: np.ndarray,
+    unit: float,
+) -> np.ndarray | None:
+    """:func:`guess` on Python floats (small n)."""
+    values = u.tolist()
+    low, high = limits[0].tolist(), limits[1].tolist()
+    band_lower, band_upper = band[0].tolist(), band[1].tolist()
+    sides = []
+    for i, value in enumerate(values):
+        if value < band_lower[i]:
+            values[i], side = low[i], -1
+        elif value > band_upper[i]:
+            values[i], side = high[i], 1
+        else:
+            side = 0
+        sides.append(side)
+    v = np.array(values)
+    free = [i for i, side in enumerate(sides) if side == 0]
+    if free:
+        fixed = [i for i, side in enumerate(sides) if side != 0]
+        rhs = -g[free] - H[np.ix_(free, fixed)].dot(v[fixed])
+        v[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+    r = (H.dot(v) + g).tolist()
+    tol = 1e-12 * (max(map(abs, g.tolist())) + unit)
+    for i, side in enumerate(sides):
+        if (side < 0 and r[i] < -tol) or (side > 0 and r[i] > tol):
+            return None  # a bound that pulls the wrong way: not the optimum
+        if side == 0 and not low[i] <= v[i] <= high[i]:
+            return None  # a free entry outside the box
+    return v
+
+
+def guess_arrays(
+    H: np.ndarray,
+    g: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+    band: tuple[np.ndarray, np.ndarray],
+    u: np.ndarray,
+    unit: float,
+) -> np.ndarray | None:
+    """:func:`guess` with boolean masks and one reduced solve (large n)."""
+    lower, upper = limits
+    on_lower = u < band[0]
+    on_upper = u > band[1]
+    v = np.where(on_lower, lower, u)
+    np.copyto(v, upper, where=on_upper)
+    free = np.flatnonzero(~(on_lower | on_upper)).tolist()
+    if free:
+        v[free] = 0.0
+        # H_ff v_f = −g_f − H_fb v_b, with v_f = 0 in the product
+        rhs = -g[free] - H[free].dot(v)
+        if len(free) <= 2:  # the usual case at a corner: closed form on floats
+            values = _solve_small(H, free, rhs.tolist())
+        else:
+            values = np.linalg.solve(H[np.ix_(free, free)], rhs).tolist()
+        low, high = lower.tolist(), upper.tolist()
+        for i, value in zip(free, values, strict=True):
+            if not low[i] <= value <= high[i]:
+                return None  # a free entry outside the box
+        v[free] = values
+    r = H.dot(v)
+    r += g
+    tol = 1e-12 * (max(g.max().item(), -g.min().item()) + unit)
+    if (r[on_lower] < -tol).any() or (r[on_upper] > tol).any():
+        return None  # a bound that pulls the wrong way: not the optimum
+    return v
+
+
+def _solve_small(H: np.ndarray, free: list[int], rhs: list[float]) -> list[float]:
+    """H_ff⁻¹ rhs for one or two free entries, on Python floats (H_ff is SPD)."""
+    if len(free) == 1:
+        i = free[0]
+        return [rhs[0] / H.item(i, i)]
+    i, j = free
+    a, b, d = H.item(i, i), H.item(i, j), H.item(j, j)
+    det = a * d - b * b
+    return [(d * rhs[0] - b * rhs[1]) / det, (a * rhs[1] - b * rhs[0]) / det]
