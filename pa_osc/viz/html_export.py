@@ -45,7 +45,12 @@ def _viewer_js() -> str:
 
 
 def page_html(
-    *, title: str, messages: list[bytes] | None = None, connect: bool = False, inline_js: bool
+    *,
+    title: str,
+    messages: list[bytes] | None = None,
+    connect: bool = False,
+    inline_js: bool,
+    legend: str = "",
 ) -> str:
     """An HTML page hosting the Meshcat viewer.
 
@@ -55,6 +60,7 @@ def page_html(
         connect: also connect to the Meshcat websocket of the page's own host.
         inline_js: inline the viewer bundle (True) or load ``main.min.js`` next to
             the page (False, for the live server).
+        legend: the caption's second line, HTML ('' for the PA^(N-1) legend).
     """
     payload = json.dumps([base64.b64encode(m).decode("ascii") for m in messages or []])
     script = (
@@ -82,7 +88,7 @@ def page_html(
 </head>
 <body>
 <div id="meshcat-pane"></div>
-<div id="pa-osc-caption"><b>{html.escape(title)}</b><br>{LEGEND}</div>
+<div id="pa-osc-caption"><b>{html.escape(title)}</b><br>{legend or LEGEND}</div>
 {script}
 <script id="pa-osc-commands" type="application/json">{payload}</script>
 <script>
@@ -124,7 +130,9 @@ def replay_html(
         if isinstance(rollout, ReplayScene)
         else build_replay_scene(rollout, fps=fps, speed=speed, robot=robot)
     )
-    return page_html(title=scene.title, messages=scene.messages(), inline_js=True)
+    return page_html(
+        title=scene.title, messages=scene.messages(), inline_js=True, legend=scene.legend
+    )
 
 
 def write_replay_html(

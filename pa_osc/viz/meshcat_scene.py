@@ -24,7 +24,6 @@ give play, pause, reset, a time scrubber and a time-scale slider.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -40,6 +39,8 @@ from pa_osc.viz.scene_commands import (
     require_meshcat,
     translation,
 )
+from pa_osc.viz.scene_commands import animation_clip as _clip
+from pa_osc.viz.scene_commands import animation_track as _track
 from pa_osc.viz.urdf_visuals import Visual, parse_visuals
 
 if TYPE_CHECKING:
@@ -75,12 +76,15 @@ class ReplayScene:
         duration: playback length in [s] (simulated time / speed).
         frames: number of animation keyframes.
         title: a one-line description (scenario name, N, duration).
+        legend: what the colours mean, as HTML for the page's caption ('' for the
+            PA^(N-1) legend).
     """
 
     commands: tuple[dict[str, Any], ...]
     duration: float
     frames: int
     title: str
+    legend: str = ""
 
     def messages(self) -> list[bytes]:
         """The commands msgpack-encoded, as the Meshcat websocket and HTML page expect."""
@@ -204,10 +208,18 @@ def build_replay_scene(
         robot: the arm to draw, instead of the one in the rollout's meta.
         play: start playing as soon as the viewer has the scene.
 
+    A rollout whose meta names a ``root_joint`` (any URDF on a free, planar or fixed
+    base, see :mod:`pa_osc.viz.model_replay`) is drawn with its meshes by
+    :func:`pa_osc.viz.build_model_replay_scene` instead (``robot`` must then be None).
+
     Raises:
         ConfigError: ``fps`` or ``speed`` is not positive and finite.
         RolloutError: the rollout is empty or does not say which arm it ran.
     """
+    from pa_osc.viz.model_replay import build_rollout_model_scene, is_model_rollout
+
+    if robot is None and len(rollout) > 0 and is_model_rollout(rollout):
+        return build_rollout_model_scene(rollout, fps=fps, speed=speed, play=play)
     for name, value in (("fps", fps), ("speed", speed)):
         if not (math.isfinite(value) and value > 0):
             raise ConfigError(f"replay {name} must be a positive number, got {value!r}")
@@ -285,14 +297,3 @@ def build_replay_scene(
         commands=tuple(scene.commands), duration=duration, frames=frames, title=title
     )
 
-
-def _clip(path: str, fps: float, tracks: list[dict[str, Any]]) -> dict[str, Any]:
-    return {"path": path, "clip": {"fps": float(fps), "name": "default", "tracks": tracks}}
-
-
-def _track(name: str, kind: str, frames: Sequence[float], values: Sequence[Any]) -> dict[str, Any]:
-    return {
-        "name": name,
-        "type": kind,
-        "keys": [{"time": float(f), "value": v} for f, v in zip(frames, values, strict=True)],
-    }

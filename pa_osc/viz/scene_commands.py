@@ -18,6 +18,8 @@ __all__ = [
     "ON_TOP_ORDER",
     "ROOT",
     "SceneCommands",
+    "animation_clip",
+    "animation_track",
     "draw_on_top",
     "require_meshcat",
     "rgb_int",
@@ -104,6 +106,17 @@ class SceneCommands:
         command = SetObject(line, path=self._root.append(path)).lower()
         self.commands.append(draw_on_top(command) if on_top else command)
 
+    def set_polyline(self, path: str, points: np.ndarray, color: int, width: float = 2) -> None:
+        """A polyline through ``points`` (K, 3) [m] in the world frame."""
+        from meshcat import geometry as g
+        from meshcat.commands import SetObject
+
+        vertices = np.ascontiguousarray(np.asarray(points, dtype=np.float32).T)
+        line = g.Line(
+            g.PointsGeometry(vertices), g.LineBasicMaterial(color=color, linewidth=width)
+        )
+        self.commands.append(SetObject(line, path=self._root.append(path)).lower())
+
     def set_dots(
         self, path: str, points_xy: np.ndarray, color: int, size: float, *, on_top: bool = False
     ) -> None:
@@ -159,3 +172,20 @@ def draw_on_top(command: dict[str, Any]) -> dict[str, Any]:
         material["depthWrite"] = False
     command["object"]["object"]["renderOrder"] = ON_TOP_ORDER
     return command
+
+
+def animation_clip(path: str, fps: float, tracks: list[dict[str, Any]]) -> dict[str, Any]:
+    """One object's clip in a ``set_animation`` command (``path`` absolute)."""
+    return {"path": path, "clip": {"fps": float(fps), "name": "default", "tracks": tracks}}
+
+
+def animation_track(
+    name: str, kind: str, frames: Sequence[float], values: Sequence[Any]
+) -> dict[str, Any]:
+    """A keyframe track: property ``name`` (``.position``…) of three.js type ``kind``,
+    ``values`` at ``frames`` [frames]."""
+    return {
+        "name": name,
+        "type": kind,
+        "keys": [{"time": float(f), "value": v} for f, v in zip(frames, values, strict=True)],
+    }

@@ -83,7 +83,9 @@ class ReplayServer:
         import tornado.websocket
 
         server = self
-        page = page_html(title=self._scene.title, connect=True, inline_js=False)
+        page = page_html(
+            title=self._scene.title, connect=True, inline_js=False, legend=self._scene.legend
+        )
 
         class Page(tornado.web.RequestHandler):
             def get(self) -> None:
