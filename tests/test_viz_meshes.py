@@ -7,10 +7,6 @@ and OBJ meshes written here for scale, origin and colour; the real-browser check
 
 from __future__ import annotations
 
-import importlib.metadata
-import io
-import math
-import os
 import re
 from pathlib import Path
 from typing import Any
@@ -30,45 +26,13 @@ from pa_osc.simulation.rollout import Rollout
 from pa_osc.viz import (
     build_model_replay_scene,
     build_replay_scene,
-    replay_html,
     replay_inputs,
     write_replay_html,
 )
 from pa_osc.viz.mesh_visuals import default_package_dirs, load_robot_visuals
 from pa_osc.viz.scene_commands import ROOT
 
-ROBOTS = {
-    "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
-    "panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
-}
-
-
-def erd_urdf(name: str) -> Path:
-    """A URDF shipped by the example-robot-data wheel (skip when it is missing)."""
-    relative = ROBOTS[name][0]
-    try:
-        files = importlib.metadata.files("example-robot-data") or []
-    except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install -e '.[dev]')")
-    for file in files:
-        if str(file).endswith(relative):
-            return Path(str(file.locate()))
-    pytest.skip(f"example-robot-data ships no {relative}")
-
-
-def drifting_q(model: Any, t: np.ndarray, root: str) -> np.ndarray:
-    """The base drifting and turning, each joint swinging at its own rate."""
-    q = np.zeros((len(t), model.nq))
-    start = {"free": 7, "planar": 4, "fixed": 0}[root]
-    rates = 0.4 + 0.3 * np.arange(model.nq - start)
-    for k, tk in enumerate(t):
-        if root == "free":
-            turn = pin.rpy.rpyToMatrix(0.3 * tk, -0.2 * tk, 0.5 * tk)
-            q[k, :7] = pin.SE3ToXYZQUAT(pin.SE3(turn, np.array([0.2, -0.1, 0.05]) * tk))
-        elif root == "planar":
-            q[k, :4] = [0.15 * tk, -0.1 * tk, math.cos(0.6 * tk), math.sin(0.6 * tk)]
-        q[k, start:] = 0.8 * np.sin(rates * tk + 0.3)
-    return q
+from erd_robots import ROBOTS, drifting_q, erd_urdf
 
 
 def animation_of(scene: Any) -> dict[str, dict[str, list[Any]]]:
@@ -83,8 +47,10 @@ def animation_of(scene: Any) -> dict[str, dict[str, list[Any]]]:
 def reference_placements(urdf: Path, root: str, q: np.ndarray) -> tuple[Any, list[list[Any]]]:
     """oMg of every visual at each row of q, by Pinocchio from the URDF file itself."""
     joint = {"free": pin.JointModelFreeFlyer(), "planar": pin.JointModelPlanar()}.get(root)
-    model = pin.buildModelFromUrdf(str(urdf)) if joint is None else pin.buildModelFromUrdf(
-        str(urdf), joint
+    model = (
+        pin.buildModelFromUrdf(str(urdf))
+        if joint is None
+        else pin.buildModelFromUrdf(str(urdf), joint)
     )
     dirs = [str(d) for d in default_package_dirs()]
     geometry = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL, package_dirs=dirs)
@@ -139,9 +105,14 @@ def test_animated_poses_are_pinocchios_geometry_placements(free_replay: Any) -> 
             track = tracks[f"{ROOT}/visuals/{obj.name}"]
             x, y, z, w = track[".quaternion"][k]
             rotation = pin.Quaternion(w, x, y, z).toRotationMatrix()
-            np.testing.assert_allclose(track[".position"][k], reference[k][i].translation, atol=1e-9)
+            np.testing.assert_allclose(
+                track[".position"][k], reference[k][i].translation, atol=1e-9
+            )
             np.testing.assert_allclose(rotation, reference[k][i].rotation, atol=1e-9)
-            moved = max(moved, float(np.linalg.norm(reference[k][i].translation - reference[0][i].translation)))
+            moved = max(
+                moved,
+                float(np.linalg.norm(reference[k][i].translation - reference[0][i].translation)),
+            )
     assert moved > 0.2  # the base drifted: the check covers a moving base
 
 
@@ -274,10 +245,10 @@ def test_q_that_does_not_fit_the_model_is_refused(tmp_path: Path) -> None:
     bad[:, 6] = 3.0  # a quaternion of norm 3
     with pytest.raises(ConfigError, match="row 0 is not a valid configuration"):
         build_model_replay_scene(urdf, [], [0.0, 1.0], bad, root_joint="free")
-    with pytest.raises(ConfigError, match="'tip' is not a frame.*arm"):
+    with pytest.raises(ConfigError, match=r"'tip' is not a frame.*arm"):
         good = np.tile([0, 0, 0, 0, 0, 0, 1, 0.0], (2, 1))
         build_model_replay_scene(urdf, [], [0.0, 1.0], good, root_joint="free", ee_frame="tip")
-    with pytest.raises(ConfigError, match="more than fits.*give fps"):
+    with pytest.raises(ConfigError, match=r"more than fits.*give fps"):
         build_model_replay_scene(urdf, [], [0.0, 3000.0], good, root_joint="free", fps=10.0)
     with pytest.raises(ConfigError, match="root_joint 'spherical'"):
         build_model_replay_scene(urdf, [], [0.0, 1.0], good, root_joint="spherical")
@@ -321,81 +292,7 @@ def test_replay_inputs_refuses_an_unknown_root_joint() -> None:
     urdf = erd_urdf("ur5")
     t = np.zeros(1)
     rollout = model_rollout(urdf, t, np.zeros((1, 13)), 12, root_joint="wobbly")
-    with pytest.raises(RolloutError, match="root_joint 'wobbly' is not one of planar, free, fixed; record"):
+    with pytest.raises(
+        RolloutError, match="root_joint 'wobbly' is not one of planar, free, fixed; record"
+    ):
         replay_inputs(rollout)
-
-
-# ------------------------------------------------------------------- real browser
-COUNT_MESHES = """(function () {
-  var n = 0, vertices = 0;
-  viewer.scene_tree.find(['meshcat', 'pa_osc', 'visuals']).object.traverse(function (o) {
-    if (o.isMesh && o.visible) { n++; vertices += o.geometry.attributes.position.count; }
-  });
-  return [n, vertices];
-})()"""
-
-
-@pytest.mark.browser
-@pytest.mark.slow
-@pytest.mark.parametrize("name", ["ur5", "panda"])
-def test_chromium_renders_the_meshes_offline(name: str, tmp_path: Path) -> None:
-    from PIL import Image
-
-    from browser import Browser, find_chromium
-
-    executable = find_chromium()
-    if executable is None:
-        if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
-            pytest.fail("CI is set but Chromium is missing: install the Debian package chromium")
-        pytest.skip("Chromium is not installed (apt-get install chromium)")
-    urdf = erd_urdf(name)
-    model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
-    t = np.linspace(0.0, 2.0, 61)
-    scene = build_model_replay_scene(
-        urdf, None, t, drifting_q(model, t, "free"), root_joint="free", ee_frame=ROBOTS[name][1]
-    )
-    page = tmp_path / f"{name}.html"
-    page.write_text(replay_html(scene), encoding="utf-8")
-    with Browser(executable, width=800, height=600) as browser:
-        browser.navigate(page.resolve().as_uri())
-        assert browser.poll(lambda: browser.evaluate("viewer.animator.actions.length") > 0)
-        browser.evaluate("viewer.animator.pause(); viewer.animator.seek(1.0); 0")
-        meshes, vertices = browser.evaluate(COUNT_MESHES)
-        parts = sum(1 for p in scene.paths() if "/visuals/" in p)
-        assert meshes == parts and vertices > 10_000
-
-        def shot() -> np.ndarray:
-            png = browser.screenshot()
-            if os.environ.get("PA_OSC_SCREENSHOT_DIR"):
-                target = Path(os.environ["PA_OSC_SCREENSHOT_DIR"])
-                target.mkdir(parents=True, exist_ok=True)
-                (target / f"replay_{name}_meshes.png").write_bytes(png)
-            return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
-
-        def show(visible: bool) -> None:
-            browser.evaluate(
-                "viewer.scene_tree.find(['meshcat', 'pa_osc', 'visuals']).object.visible = "
-                f"{str(visible).lower()}; viewer.set_dirty(); 0"
-            )
-
-        show(False)
-        shots = [shot()]
-
-        def settled() -> bool:  # two screenshots alike: the page without the robot is drawn
-            shots.append(shot())
-            return bool(np.array_equal(shots[-1], shots[-2]))
-
-        assert browser.poll(settled, timeout=30.0)
-        without = shots[-1]
-        show(True)
-        robot = np.zeros(without.shape[:2], dtype=bool)
-
-        def drawn() -> bool:
-            nonlocal robot
-            robot = np.abs(shot() - without).sum(axis=2) > 40
-            return int(robot.sum()) > 2000
-
-        assert browser.poll(drawn, timeout=30.0), f"{robot.sum()} pixels; {browser.errors}"
-        ys, xs = np.nonzero(robot)
-        assert xs.max() - xs.min() > 40 and ys.max() - ys.min() > 80  # an arm, not a dot
-        assert browser.errors == []

@@ -40,7 +40,9 @@ __all__ = [
 ROOT_JOINTS = ("planar", "free", "fixed")
 """Root joints a model replay knows: Pinocchio's planar joint (q: x, y, cos θ, sin θ),
 its free flyer (q: x, y, z, qx, qy, qz, qw) or none (``"fixed"`` or None)."""
-MESH_INSTALL_HINT = "reading mesh files needs trimesh (and pycollada for .dae): pip install 'pa_osc[viz]'"
+MESH_INSTALL_HINT = (
+    "reading mesh files needs trimesh (and pycollada for .dae): pip install 'pa_osc[viz]'"
+)
 _GREY = (0.8, 0.8, 0.8, 1.0)
 
 
@@ -220,7 +222,7 @@ def read_mesh(path: Path, scale: Sequence[float] = (1.0, 1.0, 1.0)) -> list[Mesh
     except ImportError as exc:  # pragma: no cover - exercised only without the extra
         raise ImportError(MESH_INSTALL_HINT) from exc
     try:
-        scene = trimesh.load(str(path), force="scene")
+        scene: Any = trimesh.load(str(path), force="scene")
         meshes = [m for m in scene.dump() if isinstance(m, trimesh.Trimesh) and len(m.faces)]
     except ImportError as exc:  # pragma: no cover - pycollada missing
         raise ImportError(MESH_INSTALL_HINT) from exc
@@ -253,7 +255,8 @@ def _face_colours(mesh: Any) -> list[tuple[tuple[float, ...], np.ndarray]]:
     visual = getattr(mesh, "visual", None)
     kind = getattr(visual, "kind", None)
     if kind == "face" or kind == "vertex":
-        colours = np.asarray(visual.face_colors, dtype=float)[:, :4] / 255.0  # type: ignore[union-attr]
+        face_colors: Any = visual.face_colors  # type: ignore[union-attr]
+        colours = np.asarray(face_colors, dtype=np.float64)[:, :4] / 255.0
         keys, inverse = np.unique(np.round(colours, 3), axis=0, return_inverse=True)
         return [(tuple(map(float, k)), inverse.reshape(-1) == i) for i, k in enumerate(keys)]
     material = getattr(visual, "material", None)
@@ -337,7 +340,9 @@ def load_robot_visuals(
         mesh_path = by_path.get(str(mesh_path.resolve()), mesh_path)
         parts = read_mesh(mesh_path, [float(s) for s in obj.meshScale])
         if rgba is not None:  # the URDF's material wins over the file's colours
-            parts = [MeshPart(p.vertices, p.faces, (rgba[0], rgba[1], rgba[2], rgba[3])) for p in parts]
+            parts = [
+                MeshPart(p.vertices, p.faces, (rgba[0], rgba[1], rgba[2], rgba[3])) for p in parts
+            ]
             parts = [_merge(parts)]
         visuals.append(VisualParts(str(obj.name), index, link, tuple(parts), str(mesh_path)))
     name = None if root is None else root_joint
@@ -349,4 +354,3 @@ def _merge(parts: list[MeshPart]) -> MeshPart:
     vertices = np.vstack([p.vertices for p in parts])
     faces = np.vstack([p.faces + o for p, o in zip(parts, offsets, strict=True)]).astype(np.uint32)
     return MeshPart(vertices, faces, parts[0].rgba)
-

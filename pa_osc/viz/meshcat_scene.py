@@ -296,4 +296,3 @@ def build_replay_scene(
     return ReplayScene(
         commands=tuple(scene.commands), duration=duration, frames=frames, title=title
     )
-

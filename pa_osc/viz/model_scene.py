@@ -34,8 +34,8 @@ import numpy as np
 
 from pa_osc.errors import ConfigError
 from pa_osc.viz.budget import HTML_BASE_BYTES, MAX_FRAMES, MAX_HTML_BYTES, replay_frames
-from pa_osc.viz.meshcat_scene import FIELD_OF_VIEW_DEG, MAX_TRACE_CHUNKS, TRACE_RGB, ReplayScene
 from pa_osc.viz.mesh_visuals import MeshPart, RobotVisuals, ShapePart, load_robot_visuals
+from pa_osc.viz.meshcat_scene import FIELD_OF_VIEW_DEG, MAX_TRACE_CHUNKS, TRACE_RGB, ReplayScene
 from pa_osc.viz.scene_commands import (
     ROOT,
     SceneCommands,
@@ -161,8 +161,7 @@ def _frame_id(model: Any, ee_frame: str) -> int:
     if not model.existFrame(ee_frame):
         names = [str(f.name) for f in model.frames if f.name != "universe"]
         raise ConfigError(
-            f"ee_frame {ee_frame!r} is not a frame of this URDF; its frames are "
-            f"{', '.join(names)}"
+            f"ee_frame {ee_frame!r} is not a frame of this URDF; its frames are {', '.join(names)}"
         )
     return int(model.getFrameId(ee_frame))
 

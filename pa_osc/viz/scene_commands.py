@@ -112,9 +112,7 @@ class SceneCommands:
         from meshcat.commands import SetObject
 
         vertices = np.ascontiguousarray(np.asarray(points, dtype=np.float32).T)
-        line = g.Line(
-            g.PointsGeometry(vertices), g.LineBasicMaterial(color=color, linewidth=width)
-        )
+        line = g.Line(g.PointsGeometry(vertices), g.LineBasicMaterial(color=color, linewidth=width))
         self.commands.append(SetObject(line, path=self._root.append(path)).lower())
 
     def set_dots(
