@@ -182,8 +182,8 @@ def resolve_mesh(
     where = ", ".join(str(d) for d in package_dirs) or "none given"
     raise ConfigError(
         f"mesh file {filename!r} not found (looked in {', '.join(map(str, searched)) or '-'}; "
-        f"package dirs: {where}); pass package_dirs= the folder that holds the package "
-        "(for example-robot-data: pa_osc.viz.mesh_visuals.default_package_dirs())"
+        f"package dirs: {where}); give the folder that holds the package as package_dirs= "
+        "(a rollout: meta 'package_dirs'); example-robot-data's is found when installed"
     )
 
 
