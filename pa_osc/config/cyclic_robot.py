@@ -1,0 +1,201 @@
+"""Robot configs for cyclic robots: any URDF on a fixed, planar or free-flying base.
+
+Schema (``configs/robots/*.yaml``; a file with a ``base`` key is a cyclic robot)::
+
+    name: space_ur5
+    description: free text
+    urdf: space_planar3.urdf          # relative to this file, or:
+    example_robot_data: ur5           # ur5 | panda (the optional extra `robots`)
+    base: free                        # fixed | planar | free
+    passive_joints: []                # URDF joints without a motor (base: fixed needs one)
+    ee_frame: tool0                   # default: ee, tool0, or the last frame
+    task_dim: 3                       # 2 (x, y) or 3; default 2 for planar, else 3
+    base_body:                        # the satellite, added to the URDF's root body
+      mass: 200.0                     # [kg]
+      inertia: [20, 20, 20]           # [kg·m²]: a number, 3 principal moments or 3×3
+      com: [0, 0, 0]                  # [m] in the root frame (optional)
+    torque_limit: 10.0                # optional override [N·m], one or one per motor
+
+Floating bases (``planar``, ``free``) fly with gravity off. :func:`load_cyclic_robot`
+returns a :class:`~pa_osc.core.cyclic_model.CyclicRobotModel`.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pa_osc.config.coerce import (
+    check_keys,
+    located,
+    mapping,
+    number,
+    one_of,
+    per_joint,
+    text,
+)
+from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.rules import MASS, TORQUE_LIMIT
+from pa_osc.core.cyclic_checks import BASES
+from pa_osc.core.cyclic_model import CyclicRobotModel
+from pa_osc.errors import ConfigError, ModelError
+
+__all__ = [
+    "EXAMPLE_ROBOTS",
+    "example_robot_urdf",
+    "is_cyclic_robot_file",
+    "load_cyclic_robot",
+    "cyclic_robot_from_mapping",
+]
+
+EXAMPLE_ROBOTS = {
+    "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
+    "panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
+}
+"""example-robot-data robots by name: (URDF path under ``robots/``, default ee frame)."""
+
+_REQUIRED = ("name", "base")
+_OPTIONAL = (
+    "description",
+    "urdf",
+    "example_robot_data",
+    "passive_joints",
+    "ee_frame",
+    "task_dim",
+    "base_body",
+    "torque_limit",
+)
+
+
+def _example_robot_data_share() -> Path:
+    """The ``share`` folder holding ``example-robot-data/robots`` (package:// root)."""
+    try:
+        import example_robot_data  # the Python package of older releases
+
+        return Path(example_robot_data.getModelPath("ur_description/urdf/ur5_robot.urdf")).parent
+    except (ImportError, AttributeError, ValueError, OSError):
+        pass
+    from importlib import metadata
+
+    try:
+        dist = metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        raise ConfigError(
+            "example_robot_data: the package example-robot-data is not installed; "
+            "install the optional extra: pip install 'pa_osc[robots]'"
+        ) from None
+    share = Path(str(dist.locate_file("cmeel.prefix/share")))
+    if not (share / "example-robot-data" / "robots").is_dir():
+        raise ConfigError(
+            f"example_robot_data: no robots folder under {share}; reinstall "
+            "example-robot-data (pip install --force-reinstall example-robot-data)"
+        )
+    return share
+
+
+def example_robot_urdf(name: str) -> tuple[Path, Path, str]:
+    """(URDF file, package folder for ``package://`` meshes, default ee frame) of ``name``.
+
+    Raises:
+        ConfigError: an unknown name, or example-robot-data missing (with the install hint).
+    """
+    if name not in EXAMPLE_ROBOTS:
+        raise ConfigError(
+            f"example_robot_data: {name!r} is not one of {', '.join(EXAMPLE_ROBOTS)}; give one"
+        )
+    share = _example_robot_data_share()
+    relative, ee = EXAMPLE_ROBOTS[name]
+    path = share / "example-robot-data" / "robots" / relative
+    if not path.is_file():
+        raise ConfigError(f"example_robot_data: {path} is missing; reinstall example-robot-data")
+    return path, share, ee
+
+
+def is_cyclic_robot_file(path: str | os.PathLike[str]) -> bool:
+    """True for a robot YAML with a ``base`` key (a cyclic robot), False for a PA^(N-1) one."""
+    path = Path(path)
+    if path.suffix.lower() not in (".yaml", ".yml") or not path.is_file():
+        return False
+    return "base" in load_yaml_mapping(path)
+
+
+def _base_body(value: Any) -> dict[str, Any]:
+    body = mapping(value, "base_body", required=("mass",), optional=("inertia", "com"))
+    with located("", "base_body"):
+        mass = number(body["mass"], "mass", MASS)
+        inertia = body.get("inertia", 1.0)
+        com = body.get("com")
+        for key, item in (("inertia", inertia), ("com", com)):
+            if item is not None and not np.all(np.isfinite(np.asarray(item, dtype=float))):
+                raise ConfigError(f"{key}: must be finite numbers, got {item!r}")
+    return {"base_mass": mass, "base_inertia": inertia, "base_com": com}
+
+
+def cyclic_robot_from_mapping(
+    data: Mapping[str, Any], *, base_dir: Path | None = None, source: str = "robot"
+) -> CyclicRobotModel:
+    """Validate a parsed cyclic robot config and load its model (see the module docstring).
+
+    Raises:
+        ConfigError: a bad key or value (naming the file and key).
+        ModelError: the URDF/base/passive-joint combination is refused (cause and fix).
+    """
+    check_keys(data, required=_REQUIRED, optional=_OPTIONAL, where=source)
+    with located(source):
+        text(data["name"], "name", empty=False)
+        base = one_of(data["base"], BASES, "base")
+        if ("urdf" in data) == ("example_robot_data" in data):
+            raise ConfigError("give exactly one of 'urdf' (a file) or 'example_robot_data' (a name)")
+        package_dirs: list[str] = []
+        ee_frame = data.get("ee_frame")
+        if "urdf" in data:
+            path = Path(str(data["urdf"]))
+            if not path.is_absolute() and base_dir is not None:
+                path = base_dir / path
+            package_dirs.append(str(path.parent))
+        else:
+            path, share, default_ee = example_robot_urdf(str(data["example_robot_data"]))
+            package_dirs.append(str(share))
+            ee_frame = ee_frame or default_ee
+        try:
+            urdf = path.read_text()
+        except OSError as exc:
+            raise ConfigError(f"urdf: cannot read {path} ({exc.strerror}); check the path") from exc
+        passive = data.get("passive_joints") or []
+        if not isinstance(passive, Sequence) or isinstance(passive, str):
+            raise ConfigError(f"passive_joints: expected a list of joint names, got {passive!r}")
+        body = _base_body(data["base_body"]) if "base_body" in data else {}
+        task_dim = data.get("task_dim")
+        if task_dim is not None and task_dim not in (2, 3):
+            raise ConfigError(f"task_dim: must be 2 or 3, got {task_dim!r}")
+    try:
+        robot = CyclicRobotModel(
+            urdf,
+            base=base,
+            passive_joints=[str(p) for p in passive],
+            ee_frame=None if ee_frame is None else str(ee_frame),
+            task_dim=task_dim,
+            source=source,
+            urdf_path=str(path),
+            package_dirs=package_dirs,
+            **body,
+        )
+    except ModelError as exc:
+        raise ModelError(str(exc) if source in str(exc) else f"{source}: {exc}") from None
+    if "torque_limit" in data:
+        with located(source):
+            limits = np.array(
+                per_joint(data["torque_limit"], len(robot.actuated), "torque_limit", TORQUE_LIMIT)
+            )
+        robot.torque_limits = (-limits, limits)
+    return robot
+
+
+def load_cyclic_robot(path: str | os.PathLike[str]) -> CyclicRobotModel:
+    """Load a cyclic robot config file (see the module docstring)."""
+    path = Path(path)
+    return cyclic_robot_from_mapping(load_yaml_mapping(path), base_dir=path.parent, source=str(path))
