@@ -178,14 +178,16 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     import numpy as np
 
+    from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
     from pa_osc.config.reference import resolve
-    from pa_osc.config.scenario import Scenario
     from pa_osc.errors import PaOscError
     from pa_osc.simulation.diagnosis import divergence, failure, momentum_drift
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
     check_outputs(args)
-    scenario = Scenario.from_yaml(resolve(args.scenario, "scenarios"))
+    scenario = load_scenario(resolve(args.scenario, "scenarios"))
+    if isinstance(scenario, CyclicScenario):
+        return _run_cyclic(scenario, args)
     overrides: dict[str, Any] = {}
     if args.duration is not None:
         overrides["duration"] = args.duration
@@ -230,6 +232,66 @@ def run_simulate(args: argparse.Namespace) -> int:
 
         return run_viz_from_args(rollout, args)
     return 0
+
+
+def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
+    """``simulate`` for a floating-base (cyclic) scenario: summary and --out only."""
+    import sys
+
+    from pa_osc.errors import ConfigError
+    from pa_osc.simulation.diagnosis import failure
+    from pa_osc.simulation.simulate import simulate
+
+    wanted = [flag for flag in ("plot", "html", "viz") if getattr(args, flag, None)]
+    if wanted:
+        raise ConfigError(
+            f"--{wanted[0]}: figures and replays of floating-base scenarios are not supported "
+            "yet; save the rollout with --out"
+        )
+    overrides: dict[str, Any] = {}
+    if args.duration is not None:
+        overrides["duration"] = args.duration
+    if args.mode is not None:
+        overrides["mode"] = args.mode
+    if overrides:
+        scenario = scenario.with_overrides(**overrides)
+    check_memory(scenario)
+    rollout = simulate(scenario)
+    for line in cyclic_summary_lines(rollout):
+        print(line)
+    if args.out is not None:
+        _save(rollout, args.out)
+    failed = failure(rollout)
+    if failed:
+        print(f"pa-osc simulate: error: {failed}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cyclic_summary_lines(rollout: Any) -> list[str]:
+    """The printed summary of a floating-base (cyclic) rollout."""
+    import numpy as np
+
+    meta = rollout.meta
+    limits = meta.get("torque_limits") or [[], []]
+    ratio = float(np.max(rollout.max_abs_u() / np.asarray(limits[1]))) if len(rollout) else 0.0
+    momentum = float(np.abs(rollout.extra["centroidal_momentum"]).max())
+    pose = rollout.extra["base_pose"]
+    drift = float(np.linalg.norm(pose[-1, :3] - pose[0, :3]))
+    steady = rollout.max_error_over_last(min(2.0, float(rollout.t[-1]) / 4))
+    return [
+        f"scenario {meta.get('scenario')}: {len(rollout) - 1} steps of {meta.get('dt')} s, "
+        f"base {meta.get('base')} (k = {meta.get('k')}), law {meta.get('law')}, "
+        f"QP {meta.get('qp_mode')}",
+        f"  error: start {rollout.err[0]:.3e} m, final {rollout.final_error():.3e} m, "
+        f"max over the last quarter (≤ 2 s) {steady:.3e} m",
+        f"  max |u|/limit {ratio:.3f}; saturated "
+        f"{100.0 * float(np.mean(np.any(rollout.saturated, axis=1))):.1f}% of steps",
+        f"  max |S M v| {rollout.max_abs_p1():.2e}; max |centroidal momentum| "
+        f"(Pinocchio) {momentum:.2e}; base moved {drift:.3g} m",
+        f"  control step: median {1e6 * float(np.median(rollout.step_time)):.0f} µs; "
+        f"wall time {meta.get('wall_time', 0.0):.2f} s",
+    ]
 
 
 def _save(rollout: Any, path: Path) -> None:

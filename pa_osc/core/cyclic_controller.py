@@ -71,6 +71,8 @@ class CyclicDiagnostics:
     """The numbers of one control step.
 
     Attributes:
+        t: time [s].
+        u: motor torques [N·m], (m,).
         tau_osc: the law's force [N·m], (nv,).
         x: end-effector position [m], (d,).
         x_des: reference position [m], (d,).
@@ -84,6 +86,8 @@ class CyclicDiagnostics:
         state: the projected state.
     """
 
+    t: float
+    u: np.ndarray
     tau_osc: np.ndarray
     x: np.ndarray
     x_des: np.ndarray
@@ -136,6 +140,8 @@ class CyclicController:
         u = self.qp.solve_u(state.P, tau)
         iterations, status, saturated = self.qp.last_report(u)
         self._last = CyclicDiagnostics(
+            t,
+            u,
             tau,
             state.x,
             np.asarray(ref.x),

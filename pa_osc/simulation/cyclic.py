@@ -100,7 +100,7 @@ def simulate_cyclic(
     Args:
         scenario: the case.
         plant: the true plant; default the scenario's robot.
-        on_step: called with ``(t, CyclicDiagnostics)`` after every control step.
+        on_step: called with the :class:`CyclicDiagnostics` of every control step.
 
     Returns:
         The rollout (see the module docstring for its channels, extras and meta). A
@@ -126,7 +126,7 @@ def simulate_cyclic(
             break
         _record(rows, t, q, v, u, d, robot)
         if on_step is not None:
-            on_step(t, d)
+            on_step(d)
         if k < steps:
             try:
                 q, v = plant.step(q, v, u, scenario.dt, scenario.substeps)

@@ -5,15 +5,17 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pa_osc.core.model import RobotModel
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 if TYPE_CHECKING:
+    from pa_osc.config.cyclic_scenario import CyclicScenario
     from pa_osc.config.scenario import Scenario
     from pa_osc.core.controller import ControlStep
 
@@ -34,11 +36,11 @@ class SimulationFailedWarning(UserWarning):
 
 
 def simulate(
-    scenario: Scenario,
+    scenario: Scenario | CyclicScenario,
     *,
     plant: Plant | None = None,
     progress: bool = False,
-    on_step: Callable[[ControlStep], None] | None = None,
+    on_step: Callable[[ControlStep], None] | Callable[[Any], None] | None = None,
 ) -> Rollout:
     """Run ``scenario`` in closed loop against the original dynamics (eq. 2).
 
@@ -67,10 +69,19 @@ def simulate(
         progress: show a progress bar (tqdm) on the terminal.
         on_step: called with every :class:`ControlStep` (its exceptions propagate).
 
+    A :class:`~pa_osc.config.cyclic_scenario.CyclicScenario` (a floating base or named
+    passive joints) runs in :func:`~pa_osc.simulation.cyclic.simulate_cyclic` instead
+    (``on_step`` then receives its
+    :class:`~pa_osc.core.cyclic_controller.CyclicDiagnostics`; ``plant`` must be None).
+
     Returns:
         The rollout, one row per control step from t = 0 to t = duration (or to the
         failure).
     """
+    if not isinstance(scenario.robot, RobotModel):
+        from pa_osc.simulation.cyclic import simulate_cyclic
+
+        return simulate_cyclic(scenario, on_step=on_step)  # type: ignore[arg-type]
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
     controller.reset()
