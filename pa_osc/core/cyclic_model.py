@@ -108,6 +108,7 @@ class CyclicRobotModel:
             root = ET.fromstring(urdf)
         except ET.ParseError as exc:
             raise ModelError(f"{source}: not well-formed XML ({exc}); fix the URDF text") from exc
+        check_passive_dynamics(root, passive_joints, source)
         try:
             if base == "fixed":
                 self.model = pin.buildModelFromXML(urdf)
@@ -152,7 +153,6 @@ class CyclicRobotModel:
         self.actuated = tuple(i for i in range(self.nv) if i not in set(passive))
         self.k = len(self.passive)
         self.data = model.createData()
-        check_passive_dynamics(root, passive_joints, source)
         self._check_inertia()
         check_cyclic(model, self.data, self.passive, self.passive_names, source)
         check_unforced(model, self.data, self.passive, self.passive_names, source)
