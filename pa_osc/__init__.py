@@ -4,8 +4,11 @@ The modelling layer (:class:`Robot`, :func:`project`) follows Chu et al., ICRA 2
 with the corrections recorded in docs/mathematics.md. Nothing heavy runs at import time.
 """
 
+from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.robot import Robot, RobotConfig
 from pa_osc.config.scenario import Scenario
+from pa_osc.core.cyclic_model import CyclicRobotModel
+from pa_osc.core.cyclic_projection import CyclicProjectedState, project_cyclic
 from pa_osc.core.model import Terms
 from pa_osc.core.projection import ProjectedState, project
 from pa_osc.errors import ConfigError, ModelError, PaOscError, QPError, RolloutError, TargetError
@@ -15,6 +18,9 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError",
+    "CyclicProjectedState",
+    "CyclicRobotModel",
+    "CyclicScenario",
     "ModelError",
     "PaOscError",
     "Plant",
@@ -27,6 +33,8 @@ __all__ = [
     "Scenario",
     "TargetError",
     "Terms",
+    "load_scenario",
     "project",
+    "project_cyclic",
     "simulate",
 ]

@@ -36,14 +36,23 @@ def case(name: str, dt: float) -> CyclicScenario:
     if name == "planar_circle":
         robot = planar_space_robot()
         q0 = robot.neutral([0.3, 1.2, 0.9])
-        task = point_circle(robot.ee_position(q0) + [-0.2, -0.15], 0.2, 2.0)
+        task = point_circle(robot.ee_position(q0) + np.array([-0.2, -0.15]), 0.2, 2.0)
     else:
         robot = ur5_space_robot()
         q0 = robot.neutral([0.0, -1.2, 1.5, -1.0, -1.5, 0.0])
-        task = PointTarget(robot.ee_position(q0) + [0.1, -0.1, 0.1])
+        task = PointTarget(robot.ee_position(q0) + np.array([0.1, -0.1, 0.1]))
     limit = np.full(len(robot.actuated), LOOSE)
     return CyclicScenario(
-        name, robot, q0, "id", KP, KD, task, 2.0, dt, qp=QPSettings(mode="exact"),
+        name,
+        robot,
+        q0,
+        "id",
+        KP,
+        KD,
+        task,
+        2.0,
+        dt,
+        qp=QPSettings(mode="exact"),
         torque_limits=(-limit, limit),
     )
 
@@ -84,7 +93,9 @@ def test_the_shipped_scenarios_track_with_zero_momentum(name: str, tmp_path: Pat
     assert run.dq.shape == (scenario.steps + 1, robot.nv)
     assert run.x.shape[1] == robot.task_dim
     # Pinocchio's centroidal momentum, recomputed from the stored states
-    momentum = np.array([robot.centroidal_momentum(q, v) for q, v in zip(run.q, run.dq, strict=True)])
+    momentum = np.array(
+        [robot.centroidal_momentum(q, v) for q, v in zip(run.q, run.dq, strict=True)]
+    )
     assert np.abs(momentum).max() < 1e-8
     np.testing.assert_allclose(run.extra["centroidal_momentum"], momentum, rtol=0, atol=1e-14)
     assert run.p1.max() < 1e-8  # ‖S M v‖
@@ -103,17 +114,39 @@ def test_the_shipped_scenarios_track_with_zero_momentum(name: str, tmp_path: Pat
 def test_the_cli_simulates_a_space_scenario(tmp_path: Path) -> None:
     out = tmp_path / "run.npz"
     done = subprocess.run(
-        [sys.executable, "-c", "import sys; from pa_osc.cli import main; sys.exit(main())",
-         "simulate", "space_planar_track", "--duration", "1", "--out", str(out)],
-        capture_output=True, text=True, cwd=ROOT, check=False,
+        [
+            sys.executable,
+            "-c",
+            "import sys; from pa_osc.cli import main; sys.exit(main())",
+            "simulate",
+            "space_planar_track",
+            "--duration",
+            "1",
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
     )
     assert done.returncode == 0, done.stderr
     assert "base planar (k = 3)" in done.stdout and "centroidal momentum" in done.stdout
     assert Rollout.load(out).meta["base"] == "planar"
     refused = subprocess.run(
-        [sys.executable, "-c", "import sys; from pa_osc.cli import main; sys.exit(main())",
-         "simulate", "space_planar_track", "--plot", str(tmp_path / "f.png")],
-        capture_output=True, text=True, cwd=ROOT, check=False,
+        [
+            sys.executable,
+            "-c",
+            "import sys; from pa_osc.cli import main; sys.exit(main())",
+            "simulate",
+            "space_planar_track",
+            "--plot",
+            str(tmp_path / "f.png"),
+        ],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        check=False,
     )
     assert refused.returncode == 2 and "--out" in refused.stderr
     assert "Traceback" not in refused.stderr

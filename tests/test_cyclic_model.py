@@ -57,7 +57,11 @@ def _with_dynamics(urdf: str, joint: str, attributes: str) -> str:
         ),
         ({"base": "planar"}, PLANAR, ["has no mass", "base_body"]),
         ({"base": "free", "passive_joints": ["elbow"]}, PLANAR, ["no joint 'elbow'", "joint1"]),
-        ({"base": "fixed", "passive_joints": ["joint1"], "base_mass": 5.0}, PLANAR, ["fixed base", "planar or free"]),
+        (
+            {"base": "fixed", "passive_joints": ["joint1"], "base_mass": 5.0},
+            PLANAR,
+            ["fixed base", "planar or free"],
+        ),
         ({"base": "planar", "base_mass": -1.0}, PLANAR, ["mass must be > 0"]),
         ({"base": "planar", "base_mass": 1.0, "base_inertia": [1, -1, 1]}, PLANAR, ["positive"]),
         ({"base": "planar", "base_mass": 1.0, "ee_frame": "hand"}, PLANAR, ["no frame 'hand'"]),
@@ -119,9 +123,12 @@ def test_robot_from_urdf_keeps_returning_the_pa_robot_for_a_fixed_base(tmp_path)
     pa = Robot.uniform(3)
     path = tmp_path / "pa2.urdf"
     path.write_text(pa.urdf)
-    for robot in (Robot.from_urdf(path), Robot.from_urdf(path, base="fixed", passive_joints=["joint1"])):
+    for robot in (
+        Robot.from_urdf(path),
+        Robot.from_urdf(path, base="fixed", passive_joints=["joint1"]),
+    ):
         assert type(robot) is Robot and robot.passive_joint == "joint1"
-    with pytest.raises(ModelError, match="horizontal|gravity|plane"):
+    with pytest.raises(ModelError, match=r"horizontal|gravity|plane"):
         Robot.from_urdf(_vertical(pa.urdf))  # the PA checks, unchanged
 
 

@@ -32,7 +32,9 @@ def test_the_task_jacobian_is_the_generalized_jacobian(base: str, seed: int) -> 
     admissible = np.concatenate([-np.linalg.solve(H_b, H_bm @ joint_rates), joint_rates])
     assert np.abs(state.A @ admissible).max() < 1e-12 * np.abs(M).max()
     scale = np.abs(J_star @ joint_rates).max()
-    np.testing.assert_allclose(state.J @ admissible, J_star @ joint_rates, rtol=0, atol=1e-10 * max(1, scale))
+    np.testing.assert_allclose(
+        state.J @ admissible, J_star @ joint_rates, rtol=0, atol=1e-10 * max(1, scale)
+    )
     np.testing.assert_allclose(state.J @ v, J_star @ (state.P @ v)[k:], rtol=0, atol=1e-10)
 
 

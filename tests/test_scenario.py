@@ -12,13 +12,19 @@ import pytest
 import yaml
 
 from pa_osc import ConfigError, Robot, Scenario
+from pa_osc.config.cyclic_scenario import is_cyclic_scenario_file
 from pa_osc.config.scenario import parse_angle
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
 from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = sorted((ROOT / "configs/scenarios").glob("*.yaml"))
+# the PA^(N-1) scenarios; the floating-base ones (a cyclic robot) are in test_cyclic_*.py
+SCENARIOS = sorted(
+    path
+    for path in (ROOT / "configs/scenarios").glob("*.yaml")
+    if not is_cyclic_scenario_file(path)
+)
 PA3_STAB = ROOT / "configs/scenarios/pa3_stabilization.yaml"
 PA2_TRACK = ROOT / "configs/scenarios/pa2_tracking.yaml"
 

@@ -46,10 +46,10 @@ from pa_osc.errors import ConfigError, ModelError
 
 __all__ = [
     "EXAMPLE_ROBOTS",
+    "cyclic_robot_from_mapping",
     "example_robot_urdf",
     "is_cyclic_robot_file",
     "load_cyclic_robot",
-    "cyclic_robot_from_mapping",
 ]
 
 EXAMPLE_ROBOTS = {
@@ -149,7 +149,9 @@ def cyclic_robot_from_mapping(
         text(data["name"], "name", empty=False)
         base = one_of(data["base"], BASES, "base")
         if ("urdf" in data) == ("example_robot_data" in data):
-            raise ConfigError("give exactly one of 'urdf' (a file) or 'example_robot_data' (a name)")
+            raise ConfigError(
+                "give exactly one of 'urdf' (a file) or 'example_robot_data' (a name)"
+            )
         package_dirs: list[str] = []
         ee_frame = data.get("ee_frame")
         if "urdf" in data:
@@ -198,4 +200,6 @@ def cyclic_robot_from_mapping(
 def load_cyclic_robot(path: str | os.PathLike[str]) -> CyclicRobotModel:
     """Load a cyclic robot config file (see the module docstring)."""
     path = Path(path)
-    return cyclic_robot_from_mapping(load_yaml_mapping(path), base_dir=path.parent, source=str(path))
+    return cyclic_robot_from_mapping(
+        load_yaml_mapping(path), base_dir=path.parent, source=str(path)
+    )

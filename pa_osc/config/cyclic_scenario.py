@@ -149,7 +149,9 @@ class CyclicScenario:
                 )
             object.__setattr__(self, "substeps", integer(self.substeps, "substeps", 1, 10**4))
             limits = self.torque_limits or robot.torque_limits
-            object.__setattr__(self, "torque_limits", (np.asarray(limits[0]), np.asarray(limits[1])))
+            object.__setattr__(
+                self, "torque_limits", (np.asarray(limits[0]), np.asarray(limits[1]))
+            )
             self.make_law()  # checks the gains, k_n and σ₀
 
     @property
@@ -189,7 +191,9 @@ class CyclicScenario:
             limits = None
             if "torque_limit" in data:
                 box = np.array(
-                    per_joint(data["torque_limit"], len(robot.actuated), "torque_limit", TORQUE_LIMIT)
+                    per_joint(
+                        data["torque_limit"], len(robot.actuated), "torque_limit", TORQUE_LIMIT
+                    )
                 )
                 limits = (-box, box)
             return cls(
@@ -248,7 +252,11 @@ def parse_point_task(data: Any, where: str = "task") -> Task:
             return point_circle(center, radius, omega, (axes[0], axes[1]))
         amplitude = np.array(vector(expressions(data["amplitude"], "amplitude"), "amplitude"))
         phase = data.get("phase", 0.0)
-        phase = expressions(phase, "phase") if isinstance(phase, list) else expression(phase, where="phase")
+        phase = (
+            expressions(phase, "phase")
+            if isinstance(phase, list)
+            else expression(phase, where="phase")
+        )
         return PointSinusoid(center, amplitude, omega, np.asarray(phase, dtype=float))
 
 

@@ -38,7 +38,9 @@ _SAMPLES = 6
 _SPRING_ATTRIBUTES = ("damping", "friction", "spring_stiffness", "spring_reference", "stiffness")
 
 
-def random_configurations(model: pin.Model, count: int = _SAMPLES, seed: int = 0) -> list[np.ndarray]:
+def random_configurations(
+    model: pin.Model, count: int = _SAMPLES, seed: int = 0
+) -> list[np.ndarray]:
     """``count`` seeded configurations: the neutral one moved by random velocities in [−π, π].
 
     Unlike ``pinocchio.randomConfiguration`` this needs no finite position limits
@@ -72,7 +74,7 @@ def check_passive_dynamics(root: ET.Element, passive_joints: Sequence[str], sour
                     nonzero = True
                 if nonzero:
                     raise ModelError(
-                        f"{source}: passive joint {name!r} has <dynamics {key}=\"{value}\">: "
+                        f'{source}: passive joint {name!r} has <dynamics {key}="{value}">: '
                         "a force on a passive coordinate changes its momentum, which the "
                         f"projection holds at zero; remove {key} from the joint (or set it "
                         "to 0), or make the joint actuated"

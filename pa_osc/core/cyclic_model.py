@@ -213,7 +213,9 @@ class CyclicRobotModel:
     def _set_actuation(self) -> None:
         m = len(self.actuated)
         if m == 0:
-            raise ModelError(f"{self.source}: no actuated coordinate is left; name fewer passive_joints")
+            raise ModelError(
+                f"{self.source}: no actuated coordinate is left; name fewer passive_joints"
+            )
         B = np.zeros((self.nv, m))
         B[list(self.actuated), range(m)] = 1.0
         S = np.zeros((self.k, self.nv))
@@ -350,6 +352,4 @@ class CyclicRobotModel:
         )
 
     def __repr__(self) -> str:
-        return (
-            f"CyclicRobotModel(name={self.name!r}, base={self.base!r}, nv={self.nv}, k={self.k})"
-        )
+        return f"CyclicRobotModel(name={self.name!r}, base={self.base!r}, nv={self.nv}, k={self.k})"

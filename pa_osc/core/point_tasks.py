@@ -97,7 +97,10 @@ class PointSinusoid(Task):
 
 
 def point_circle(
-    center: Sequence[float], radius: float, omega: float, axes: tuple[int, int] = (0, 1)
+    center: Sequence[float] | np.ndarray,
+    radius: float,
+    omega: float,
+    axes: tuple[int, int] = (0, 1),
 ) -> PointSinusoid:
     """A circle of ``radius`` [m] about ``center`` in the plane of two world ``axes``.
 

@@ -1,5 +1,6 @@
 """Plant simulation (ABA + RK4), closed-loop runs and the Rollout record."""
 
+from pa_osc.simulation.cyclic import CyclicPlant, simulate_cyclic
 from pa_osc.simulation.integration import (
     AUTO,
     IntegrationReport,
@@ -19,6 +20,7 @@ from pa_osc.simulation.simulate import (
 __all__ = [
     "AUTO",
     "CHANNELS",
+    "CyclicPlant",
     "Friction",
     "IntegrationReport",
     "IntegrationWarning",
@@ -30,5 +32,6 @@ __all__ = [
     "SimulationFailedWarning",
     "SingularityWarning",
     "simulate",
+    "simulate_cyclic",
     "singular_stall",
 ]

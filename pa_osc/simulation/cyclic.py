@@ -83,8 +83,7 @@ class CyclicPlant:
             v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
         if not (np.isfinite(q).all() and np.isfinite(v).all()):
             raise NonFiniteStateError(
-                "the plant's state became non-finite over a control period; reduce dt or "
-                "the gains"
+                "the plant's state became non-finite over a control period; reduce dt or the gains"
             )
         return q, v
 
@@ -145,10 +144,24 @@ def simulate_cyclic(
     return _freeze(rows, robot, meta)
 
 
-_ROW_NAMES = (
-    "t q dq u tau_osc x x_des err p1 sigma_min qp_iters qp_status saturated step_time "
-    "base_pose centroidal_momentum"
-).split()
+_ROW_NAMES = [
+    "t",
+    "q",
+    "dq",
+    "u",
+    "tau_osc",
+    "x",
+    "x_des",
+    "err",
+    "p1",
+    "sigma_min",
+    "qp_iters",
+    "qp_status",
+    "saturated",
+    "step_time",
+    "base_pose",
+    "centroidal_momentum",
+]
 
 
 def _record(
@@ -237,7 +250,9 @@ def _meta(scenario: CyclicScenario, wall_time: float) -> dict[str, Any]:
         "duration": scenario.duration,
         "task": type(scenario.task).__name__,
         "setpoint": bool(scenario.task.is_setpoint),
-        "torque_limits": [np.asarray(b).tolist() for b in scenario.torque_limits],
+        "torque_limits": [
+            np.asarray(b).tolist() for b in scenario.torque_limits or robot.torque_limits
+        ],
         "wall_time": wall_time,
         "convention": "",
     }

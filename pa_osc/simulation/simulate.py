@@ -81,7 +81,7 @@ def simulate(
     if not isinstance(scenario.robot, RobotModel):
         from pa_osc.simulation.cyclic import simulate_cyclic
 
-        return simulate_cyclic(scenario, on_step=on_step)  # type: ignore[arg-type]
+        return simulate_cyclic(scenario, on_step=on_step)
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
     controller.reset()
