@@ -3,7 +3,7 @@
 :class:`SelectionTorqueQP` is :class:`~pa_osc.core.qp.TorqueQP` (ProxQP, polish, box
 fallback, scaling) for any B that selects the actuated velocity coordinates: H = BᵀPB
 (+ I and the weight 2r in ``"paper"`` mode), g = −BᵀPτ. P is an orthogonal projector, so
-|H| ≤ 1 in exact mode as TorqueQP assumes.
+no entry of H exceeds 1 in magnitude in exact mode, as TorqueQP assumes.
 """
 
 from __future__ import annotations
