@@ -150,3 +150,19 @@ def test_the_cli_simulates_a_space_scenario(tmp_path: Path) -> None:
     )
     assert refused.returncode == 2 and "--out" in refused.stderr
     assert "Traceback" not in refused.stderr
+
+
+def test_simulate_html_replays_the_floating_base_with_the_model_scene(tmp_path: Path) -> None:
+    from pa_osc.cli import main
+    from pa_osc.viz import replay_inputs
+
+    out, html = tmp_path / "run.npz", tmp_path / "run.html"
+    args = ["simulate", "space_planar_track", "--duration", "1", "--out", str(out)]
+    code = main([*args, "--html", str(html)])
+    assert code == 0
+    rollout = Rollout.load(out)
+    inputs = replay_inputs(rollout)  # the keys the mesh replay reads, from the rollout
+    assert inputs.root_joint == "planar" and inputs.q.shape == (len(rollout), rollout.meta["nq"])
+    page = html.read_text()
+    assert "on a planar floating" in page  # the model replay, not the PA^(N-1) one
+    assert 'src="http' not in page and 'href="http' not in page  # self-contained

@@ -235,18 +235,18 @@ def run_simulate(args: argparse.Namespace) -> int:
 
 
 def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
-    """``simulate`` for a floating-base (cyclic) scenario: summary and --out only."""
+    """``simulate`` for a floating-base (cyclic) scenario: summary, --out, --plot, replays."""
     import sys
 
     from pa_osc.errors import ConfigError
     from pa_osc.simulation.diagnosis import failure
     from pa_osc.simulation.simulate import simulate
 
-    wanted = [flag for flag in ("plot", "html", "viz") if getattr(args, flag, None)]
-    if wanted:
+    if args.plot is not None:
         raise ConfigError(
-            f"--{wanted[0]}: figures and replays of floating-base scenarios are not supported "
-            "yet; save the rollout with --out"
+            "--plot: the figure is drawn for PA^(N-1) arms only; for a floating-base "
+            "scenario use --html (the replay with meshes and the end-effector trace) or "
+            "save the rollout with --out"
         )
     overrides: dict[str, Any] = {}
     if args.duration is not None:
@@ -256,6 +256,10 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
     if overrides:
         scenario = scenario.with_overrides(**overrides)
     check_memory(scenario)
+    if getattr(args, "html", None) or getattr(args, "viz", False):
+        from pa_osc.cli.viz_args import check_frames
+
+        check_frames(scenario.duration, scenario.robot.nq, args)
     rollout = simulate(scenario)
     for line in cyclic_summary_lines(rollout):
         print(line)
@@ -265,6 +269,10 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
     if failed:
         print(f"pa-osc simulate: error: {failed}", file=sys.stderr)
         return 1
+    if hasattr(args, "viz"):
+        from pa_osc.cli.viz_args import run_viz_from_args
+
+        return run_viz_from_args(rollout, args)
     return 0
 
 

@@ -236,6 +236,7 @@ def _meta(scenario: CyclicScenario, wall_time: float) -> dict[str, Any]:
         "package_dirs": list(robot.package_dirs),
         "ee_frame": robot.ee_frame,
         "base": robot.base,
+        "root_joint": robot.base,  # what the mesh replay (pa_osc.viz.replay_inputs) reads
         "nq": robot.nq,
         "nv": robot.nv,
         "k": robot.k,
