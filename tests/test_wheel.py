@@ -152,8 +152,9 @@ def test_the_wheel_carries_the_template_and_the_reference_configs(wheel: Path) -
     assert "pa_osc/data/urdf/pa_arm.urdf.xacro" in names
     assert "pa_osc/py.typed" in names
     for kind in ("robots", "scenarios", "rigs", "sweeps"):
-        shipped = {p.name for p in (ROOT / "pa_osc" / "data" / "configs" / kind).glob("*.yaml")}
-        assert shipped
+        folder = ROOT / "pa_osc" / "data" / "configs" / kind
+        shipped = {p.name for p in folder.iterdir() if p.suffix in (".yaml", ".urdf")}
+        assert any(name.endswith(".yaml") for name in shipped)
         prefix = f"pa_osc/data/configs/{kind}/"
         in_wheel = {n.removeprefix(prefix) for n in names if n.startswith(prefix)}
         assert in_wheel == shipped, kind
