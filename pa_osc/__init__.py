@@ -4,6 +4,7 @@ The modelling layer (:class:`Robot`, :func:`project`) follows Chu et al., ICRA 2
 with the corrections recorded in docs/mathematics.md. Nothing heavy runs at import time.
 """
 
+from pa_osc.config.friction import JointFriction
 from pa_osc.config.robot import Robot, RobotConfig
 from pa_osc.config.scenario import Scenario
 from pa_osc.core.model import Terms
@@ -15,6 +16,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError",
+    "JointFriction",
     "ModelError",
     "PaOscError",
     "Plant",

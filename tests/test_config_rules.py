@@ -289,6 +289,27 @@ ROBOT_CASES: list[tuple[str, dict[str, Any], tuple[str, ...]]] = [
     ("name number", robot_data(name=5), ("name: ", "expected a non-empty text")),
     ("convention", robot_data(convention="x_up"), ("convention: 'x_up' is not one of",)),
     ("links not a list", robot_data(links={"a": 1}), ("links: expected a list",)),
+    ("friction < 0", robot_data(friction={"viscous": -1}), ("friction.viscous[0]: ", "≥ 0")),
+    (
+        "friction one bad",
+        robot_data(friction={"coulomb": [0.1, -0.1, 0.1]}),
+        ("friction.coulomb[1]: ", "≥ 0", "friction coefficient"),
+    ),
+    (
+        "friction count",
+        robot_data(friction={"coulomb": [0.1, 0.1]}),
+        ("friction.coulomb: ", "exactly 3 (one per joint, base to tip", "got 2"),
+    ),
+    ("friction string", robot_data(friction={"viscous": "0.1"}), ("viscous[0]: ", "a string")),
+    ("friction bool", robot_data(friction={"coulomb": True}), ("coulomb[0]: ", "a boolean")),
+    ("friction 1e300", robot_data(friction={"viscous": 1e300}), ("viscous[0]: ", "≤ 1e+06")),
+    ("friction nan", robot_data(friction={"viscous": math.nan}), ("viscous[0]: ", "finite")),
+    (
+        "friction unknown key",
+        robot_data(friction={"stiction": 0.1}),
+        ("friction: unknown key 'stiction'", "viscous, coulomb"),
+    ),
+    ("friction number", robot_data(friction=0.1), ("friction: expected a mapping",)),
 ]
 
 
@@ -321,6 +342,68 @@ def test_link_constructor_and_yaml_give_the_same_problem(key: str, value: Any) -
     assert direct.value.problem == loaded.value.problem
     assert direct.value.path == key and loaded.value.path == f"links[1].{key}"
     assert str(loaded.value).startswith(f"r.yaml: links[1].{key}: ")
+
+
+def test_robot_friction_constructor_and_yaml_give_the_same_rule() -> None:
+    from pa_osc.config.friction import JointFriction
+
+    with pytest.raises(FieldError) as direct:
+        robot_config(friction=JointFriction((0.0, -1.0, 0.0), (0.0,) * 3))
+    with pytest.raises(FieldError) as loaded:
+        RobotConfig.from_mapping(
+            robot_data(friction={"viscous": [0.0, -1.0, 0.0]}), source="r.yaml"
+        )
+    assert direct.value.problem == loaded.value.problem
+    assert loaded.value.path == "friction.viscous[1]"
+    refused(
+        lambda: robot_config(friction=JointFriction.zero(4)),
+        "friction: ",
+        "with 3 joints (one per link)",
+    )
+    refused(lambda: robot_config(friction={"viscous": 0.1}), "friction: ", "JointFriction")
+    assert robot_config().friction == JointFriction.zero(3)
+    one = RobotConfig.from_mapping(robot_data(friction={"coulomb": 0.02}))
+    assert one.friction == JointFriction((0.0,) * 3, (0.02,) * 3)
+
+
+def test_robot_friction_is_one_rule_for_robot_and_rig(tmp_path: Path) -> None:
+    robot = tmp_path / "robot.yaml"
+    robot.write_text(yaml.safe_dump(robot_data(friction={"coulomb": [0.1, -1, 0.1]})))
+    from_robot = refused(lambda: RobotConfig.from_yaml(robot), "friction.coulomb[1]: ")
+    rig = tmp_path / "rig.yaml"
+    rig.write_text(yaml.safe_dump(change(rig_data(), "emulator.friction.coulomb", [0.1, -1, 0.1])))
+    from_rig = refused(lambda: load_rig(rig), "emulator.friction.coulomb[1]: ")
+    assert from_robot.split("coulomb[1]: ")[1] == from_rig.split("coulomb[1]: ")[1]
+    short = tmp_path / "short.yaml"
+    short.write_text(yaml.safe_dump(change(rig_data(), "emulator.friction.viscous", [0.1, 0.1])))
+    refused(lambda: load_rig(short), "emulator.friction.viscous: ", "exactly 3")
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {},
+        {"friction": {"viscous": [0.001, 0.002, 0.003], "coulomb": 0.005}},
+        {"reduction": [2.0, 3.0], "description": "measured", "torque_limit": [0.3, 0.1]},
+        {"convention": "y_ccw", "width": 0.02, "friction": {"viscous": 0.01}},
+    ],
+)
+def test_robot_config_round_trip(tmp_path: Path, changes: dict[str, Any]) -> None:
+    config = RobotConfig.from_mapping(robot_data(**changes), source="r.yaml")
+    assert RobotConfig.from_mapping(config.to_mapping()) == config
+    path = config.to_yaml(tmp_path / "out" / "robot.yaml", header="identified\nfrom logs")
+    text = path.read_text()
+    assert text.startswith("# identified\n# from logs\n")
+    again = RobotConfig.from_yaml(path)
+    assert again == config
+    assert again.friction == config.friction
+    assert ("friction" in text) == ("friction" in changes)
+
+
+def test_shipped_robot_configs_round_trip() -> None:
+    for path in sorted(ROBOTS.glob("*.yaml")):
+        config = RobotConfig.from_yaml(path)
+        assert RobotConfig.from_mapping(config.to_mapping()) == config, path
 
 
 def test_robot_constructor_and_yaml_give_the_same_reduction_rule() -> None:
@@ -598,6 +681,7 @@ def test_sweep_payload_is_validated_again_on_the_worker(tmp_path: Path) -> None:
     "name",
     [
         "coerce",
+        "friction",
         "rules",
         "io",
         "robot",

@@ -26,6 +26,7 @@ MODULES = [
     "pa_osc.core.controller",
     "pa_osc.config.io",
     "pa_osc.config.robot",
+    "pa_osc.config.friction",
     "pa_osc.config.urdf",
     "pa_osc.config.scenario",
     "pa_osc.config.rig",

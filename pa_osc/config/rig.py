@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from pa_osc.config.coerce import FieldError, Range, check_keys, located, mapping, number, one_of
+from pa_osc.config.friction import FRICTION_KEYS, JointFriction
 from pa_osc.config.io import load_yaml_mapping
 from pa_osc.config.rig_config import RigConfig
 from pa_osc.config.rig_specs import (
@@ -114,7 +115,7 @@ _EMULATOR_KEYS = (
     "bus_voltage",
     "q0",
 )
-_FRICTION_KEYS = ("viscous", "coulomb", "smoothing")
+_FRICTION_KEYS = (*FRICTION_KEYS, "smoothing")
 _PREFLIGHT_KEYS = ("tolerance", "id_kp", "id_kd", "settle", "safety_factor")
 _SYMMETRIC_LIMIT = Range(0.0, ANGLE.high, low_open=True, unit="rad", fix="give |q| ≤ v with v > 0")
 
@@ -230,10 +231,12 @@ def _emulator(raw: Any, n: int, src: str) -> EmulatorSpec:
     data = mapping(raw if raw is not None else {}, where, optional=_EMULATOR_KEYS)
     friction = mapping(data.get("friction", {}), f"{where}.friction", optional=_FRICTION_KEYS)
     defaults = {key: value for key, value in data.items() if key not in ("friction", "q0")}
+    with located(src, "emulator.friction"):
+        coefficients = JointFriction.from_mapping(friction, n, f"{where}.friction")
     with located(src, "emulator"):
         return EmulatorSpec(
-            viscous=_broadcast(friction.get("viscous", 0.0), n),
-            coulomb=_broadcast(friction.get("coulomb", 0.0), n),
+            viscous=coefficients.viscous,
+            coulomb=coefficients.coulomb,
             **({"friction_smoothing": friction["smoothing"]} if "smoothing" in friction else {}),
             **defaults,
             q0=data.get("q0", [0.0] * n),

@@ -21,6 +21,7 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
+from pa_osc.config.friction import JointFriction
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
 from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES
@@ -51,7 +52,6 @@ DIRECTIONS = (1, -1)
 _TORQUE_CONSTANT = Range(0.0, 1e3, low_open=True, unit="N·m/A", fix="give k_t = 60 / (2π KV)")
 _CURRENT = Range(0.0, 1e4, low_open=True, unit="A", fix="give the largest |I| to command")
 _SPEED_LIMIT = Range(0.0, 1e6, low_open=True, unit="rad/s")
-_FRICTION = Range(0.0, 1e6, fix="give a friction coefficient ≥ 0")
 _LATENCY = Range(0.0, 1.0, unit="s", fix="give a delay in [0, 1] s")
 _PERIOD = Range(0.0, 1.0, low_open=True, unit="s", fix="give a period in (0, 1] s")
 _TIMEOUT = Range(0.0, 1e3, low_open=True, unit="s")
@@ -271,10 +271,11 @@ class EmulatorSpec:
 
     def __post_init__(self) -> None:
         with located("emulator"):
-            viscous = vector(self.viscous, "friction.viscous", _FRICTION)
-            n = len(viscous)
-            _set(self, "viscous", viscous)
-            _set(self, "coulomb", vector(self.coulomb, "friction.coulomb", _FRICTION, length=n))
+            with located("", "friction"):
+                friction = JointFriction(self.viscous, self.coulomb)
+            n = friction.n
+            _set(self, "viscous", friction.viscous)
+            _set(self, "coulomb", friction.coulomb)
             smoothing = number(self.friction_smoothing, "friction.smoothing", _SMOOTHING)
             _set(self, "friction_smoothing", smoothing)
             for name, rule in (
@@ -290,6 +291,11 @@ class EmulatorSpec:
             if q0 and len(q0) != n:
                 raise FieldError("q0", f"give {n} joint angles [rad], one per joint, got {len(q0)}")
             _set(self, "q0", q0)
+
+    @property
+    def friction(self) -> JointFriction:
+        """The twin's viscous and Coulomb friction per joint."""
+        return JointFriction(self.viscous, self.coulomb)
 
     def without_friction(self) -> EmulatorSpec:
         """The same twin with every friction coefficient set to zero."""

@@ -10,7 +10,15 @@ A robot config (``configs/robots/*.yaml``) names a PA^(N-1) arm::
 
 Optional keys: ``reduction`` (one number or one per active joint, default 1),
 ``position_limit`` [rad] (default 100), ``velocity_limit`` [rad/s] (default 100),
-``width`` [m] of the drawn links (default 0.05), ``description`` (free text).
+``width`` [m] of the drawn links (default 0.05), ``description`` (free text), and
+``friction`` per joint, base to tip (default none; :mod:`pa_osc.config.friction`)::
+
+    friction:
+      viscous: [0.001, 0.001, 0.001]   # [N·m·s/rad], N values or one number for all
+      coulomb: [0.005, 0.005, 0.005]   # [N·m], N values or one number for all
+
+:meth:`RobotConfig.to_mapping` and :meth:`RobotConfig.to_yaml` write a config back in the
+form the loader reads.
 
 :class:`Robot` is :class:`pa_osc.core.model.RobotModel` (URDF text in, Pinocchio model
 out) with the loaders that read files: :meth:`Robot.from_config` renders a config
@@ -38,7 +46,8 @@ from pa_osc.config.coerce import (
     per_joint,
     text,
 )
-from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.friction import FRICTION_KEYS, JointFriction
+from pa_osc.config.io import atomic_write_text, load_yaml_mapping
 from pa_osc.config.rules import (
     INERTIA,
     LENGTH,
@@ -92,7 +101,14 @@ class LinkParams:
 
 
 _ROBOT_REQUIRED = ("name", "convention", "torque_limit", "links")
-_ROBOT_OPTIONAL = ("reduction", "position_limit", "velocity_limit", "width", "description")
+_ROBOT_OPTIONAL = (
+    "reduction",
+    "position_limit",
+    "velocity_limit",
+    "width",
+    "description",
+    "friction",
+)
 _LINK_KEYS = ("mass", "length", "com", "inertia")
 
 _POSITION_LIMIT = Range(0.0, 1e6, low_open=True, unit="rad")
@@ -121,6 +137,8 @@ class RobotConfig:
         width: drawn link thickness in [m], > 0.
         description: free text.
         source: the file the config came from, if any.
+        friction: viscous and Coulomb friction per joint (the passive joint first), the
+            model's; None (the default) means none, stored as :meth:`JointFriction.zero`.
     """
 
     name: str
@@ -133,6 +151,7 @@ class RobotConfig:
     width: float = 0.05
     description: str = ""
     source: str = field(default="", compare=False)
+    friction: JointFriction | None = None
 
     def __post_init__(self) -> None:
         with located(self.source or "robot config"):
@@ -169,6 +188,14 @@ class RobotConfig:
             ):
                 object.__setattr__(self, name, number(getattr(self, name), name, rule))
             text(self.description, "description")
+            friction = JointFriction.zero(len(links)) if self.friction is None else self.friction
+            if not isinstance(friction, JointFriction) or friction.n != len(links):
+                raise FieldError(
+                    "friction",
+                    f"expected a JointFriction with {len(links)} joints (one per link), "
+                    f"got {self.friction!r}",
+                )
+            object.__setattr__(self, "friction", friction)
 
     @property
     def n(self) -> int:
@@ -211,6 +238,12 @@ class RobotConfig:
             mapping(raw, f"{source}: links[{i}]", required=_LINK_KEYS)
             with located(source, f"links[{i}]"):
                 links.append(LinkParams(**raw))
+        friction = None
+        if "friction" in data:
+            where = f"{source}: friction"
+            mapping(data["friction"], where, optional=FRICTION_KEYS)
+            with located(source, "friction"):
+                friction = JointFriction.from_mapping(data["friction"], len(links), where)
         with located(source):
             return cls(
                 name=data["name"],
@@ -223,12 +256,55 @@ class RobotConfig:
                 width=data.get("width", 0.05),
                 description=data.get("description", ""),
                 source=source,
+                friction=friction,
             )
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> RobotConfig:
         """Load and validate ``configs/robots/*.yaml``."""
         return cls.from_mapping(load_yaml_mapping(path), source=str(path))
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The YAML mapping :meth:`from_mapping` reads back to an equal config.
+
+        ``friction`` is written only when some coefficient is non-zero (absent means none).
+        """
+        data: dict[str, Any] = {
+            "name": self.name,
+            "convention": self.convention,
+            "torque_limit": list(self.torque_limits),
+            "reduction": list(self.reductions),
+            "position_limit": self.position_limit,
+            "velocity_limit": self.velocity_limit,
+            "width": self.width,
+        }
+        if self.description:
+            data["description"] = self.description
+        data["links"] = [
+            {"mass": lk.mass, "length": lk.length, "com": lk.com, "inertia": lk.inertia}
+            for lk in self.links
+        ]
+        assert self.friction is not None  # set in __post_init__
+        if not self.friction.is_zero():
+            data["friction"] = self.friction.to_mapping()
+        return data
+
+    def to_yaml(self, path: str | os.PathLike[str], *, header: str = "") -> Path:
+        """Write the config to ``path`` atomically (check the path first: ``check_output``).
+
+        Args:
+            path: the ``.yaml`` file.
+            header: comment lines put on top (each prefixed with ``# ``), e.g. where the
+                numbers came from.
+
+        Returns:
+            The path written.
+        """
+        import yaml
+
+        comment = "".join(f"# {line}".rstrip() + "\n" for line in header.splitlines())
+        body = yaml.safe_dump(self.to_mapping(), sort_keys=False, allow_unicode=True)
+        return atomic_write_text(path, comment + body)
 
     def xacro_params(self) -> dict[str, Any]:
         """The parameter mapping the xacro template reads (``params:=FILE``)."""

@@ -19,6 +19,8 @@ reduction              (0, 1e4]                        —
 gains Kp, Kd, k0, kv   entries in [−1e6, 1e6],         N/m, N·s/m
                        diagonals ≥ 0
 QP weight r            (0, 1e8]                        —
+joint friction         [0, 1e6]                        N·m·s/rad (viscous),
+                                                       N·m (Coulomb)
 angles                 [−1e4, 1e4]                     rad
 velocities             [−1e6, 1e6]                     rad/s
 durations              (0, 1e6]                        s
@@ -40,6 +42,7 @@ from pa_osc.errors import ConfigError
 __all__ = [
     "ANGLE",
     "DURATION",
+    "FRICTION",
     "GAIN",
     "GAIN_ENTRY",
     "INERTIA",
@@ -96,6 +99,8 @@ QP_WEIGHT = Range(0.0, 1e8, low_open=True, fix="give the QP weight r > 0")
 ANGLE = Range(-1e4, 1e4, unit="rad")
 VELOCITY = Range(-1e6, 1e6, unit="rad/s")
 DURATION = Range(0.0, 1e6, low_open=True, unit="s", fix="give a time > 0 in [s]")
+FRICTION = Range(0.0, 1e6, fix="give a friction coefficient ≥ 0")
+"""A viscous [N·m·s/rad] or Coulomb [N·m] joint friction coefficient (robot and rig configs)."""
 
 
 def com_range(length: float) -> Range:
