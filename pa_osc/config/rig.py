@@ -24,6 +24,18 @@ Layout (every key is checked; an unknown key is refused with the allowed ones)::
     controller: {kp: [45, 60], kd: [30, 30], r: 1.0, qp_mode: paper}
     emulator: {...}                 # see :class:`EmulatorSpec`
 
+The twin's true plant (``emulator.plant``) may differ from the controller's model
+(``robot``)::
+
+    emulator:
+      plant: ../robots/pa2_rig_true.yaml   # a robot config: same joints, other parameters
+      friction: {smoothing: 0.02}          # viscous/coulomb here win over the plant's
+
+Without ``plant`` the twin simulates ``robot`` itself. The twin's friction is, key by key,
+``emulator.friction.viscous`` / ``.coulomb`` when given, else the ``friction:`` of the
+twin's robot config (the plant's, or the robot's without a plant), else zero. The model's
+friction (preflight, feed-forward) is :meth:`RigConfig.model_friction`.
+
 :func:`load_rig` reads a file, loads the robot it names and maps each section to its
 spec (:mod:`pa_osc.config.rig_specs`). The specs check their values, and
 :class:`RigConfig` (:mod:`pa_osc.config.rig_config`) cross-checks them against the
@@ -106,6 +118,7 @@ _CONTROLLER_KEYS = (
     "momentum",
 )
 _EMULATOR_KEYS = (
+    "plant",
     "friction",
     "encoder_latency",
     "command_latency",
@@ -226,17 +239,48 @@ def _broadcast(value: Any, n: int) -> Any:
     return value if isinstance(value, (list, tuple)) else [value] * n
 
 
-def _emulator(raw: Any, n: int, src: str) -> EmulatorSpec:
+def _plant(raw: Any, robot: Robot, base: Path, src: str) -> Robot | None:
+    """The twin's true plant (``emulator.plant``, a robot config), or None for the robot."""
+    if not isinstance(raw, Mapping) or "plant" not in raw:
+        return None
+    value = raw["plant"]
+    if not isinstance(value, str) or not value:
+        raise ConfigError(
+            f"{src}: emulator.plant: expected the path of a robot config YAML (relative to "
+            f"the rig config), got {value!r}"
+        )
+    path = Path(value)
+    if not path.is_absolute():
+        path = base / path
+    try:
+        plant = Robot.from_config(path)
+    except (ConfigError, ModelError) as exc:
+        raise ConfigError(f"{src}: emulator.plant = {value!r}: {exc}") from exc
+    if plant.joint_names != robot.joint_names or plant.passive_joint != robot.passive_joint:
+        raise ConfigError(
+            f"{src}: emulator.plant = {value!r} has joints {', '.join(plant.joint_names)} "
+            f"(passive {plant.passive_joint}), the robot has {', '.join(robot.joint_names)} "
+            f"(passive {robot.passive_joint}); the twin's plant must be the same arm with "
+            "other parameters"
+        )
+    return plant
+
+
+def _emulator(raw: Any, twin: Robot, src: str) -> EmulatorSpec:
+    """The emulator section; friction per key from ``emulator.friction``, else ``twin``'s."""
     where = f"{src}: emulator"
     data = mapping(raw if raw is not None else {}, where, optional=_EMULATOR_KEYS)
     friction = mapping(data.get("friction", {}), f"{where}.friction", optional=_FRICTION_KEYS)
-    defaults = {key: value for key, value in data.items() if key not in ("friction", "q0")}
+    defaults = {k: v for k, v in data.items() if k not in ("friction", "q0", "plant")}
+    n = twin.n
     with located(src, "emulator.friction"):
-        coefficients = JointFriction.from_mapping(friction, n, f"{where}.friction")
+        given = JointFriction.from_mapping(friction, n, f"{where}.friction")
+    own = twin.config.friction if twin.config is not None else None
+    own = own or JointFriction.zero(n)
     with located(src, "emulator"):
         return EmulatorSpec(
-            viscous=coefficients.viscous,
-            coulomb=coefficients.coulomb,
+            viscous=given.viscous if "viscous" in friction else own.viscous,
+            coulomb=given.coulomb if "coulomb" in friction else own.coulomb,
             **({"friction_smoothing": friction["smoothing"]} if "smoothing" in friction else {}),
             **defaults,
             q0=data.get("q0", [0.0] * n),
@@ -259,7 +303,8 @@ def rig_from_mapping(
         data.get("bus") or {}, f"{src}: bus", optional=("interface", "channel", "bitrate")
     )
     safety = _safety(data["safety"], robot, src)
-    emulator = _emulator(data.get("emulator"), robot.n, src)
+    plant = _plant(data.get("emulator"), robot, base or Path.cwd(), src)
+    emulator = _emulator(data.get("emulator"), plant or robot, src)
     with located(src, "controller"):
         controller = dict(controller)
         if "null_space" in controller:
@@ -295,6 +340,7 @@ def rig_from_mapping(
             spi_speed_hz=spi.get("speed_hz", 1_000_000),
             source=src,
             preflight=preflight,
+            plant=plant,
         )
 
 

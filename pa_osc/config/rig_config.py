@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pa_osc.config.coerce import FieldError, Range, integer, located, number, text
+from pa_osc.config.friction import JointFriction
 from pa_osc.config.rig_specs import (
     BusSpec,
     ControllerSpec,
@@ -53,6 +54,8 @@ class RigConfig:
         spi_speed_hz: SPI clock in [Hz] (AS5047D: ≤ 10 MHz).
         source: the file it came from.
         preflight: what the model run before every run must show (tolerance, ID gains).
+        plant: the twin's true plant when it differs from ``robot`` (``emulator.plant``),
+            else None; same joints as ``robot``. See :attr:`twin_robot`.
     """
 
     robot: Robot = field(compare=False, repr=False)
@@ -68,6 +71,7 @@ class RigConfig:
     spi_speed_hz: int = 1_000_000
     source: str = ""
     preflight: PreflightSpec = field(default_factory=PreflightSpec)
+    plant: Robot | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         with located(self.source or "rig config"):
@@ -113,6 +117,16 @@ class RigConfig:
                 f"{staleness} s, so every motor would look stale; shorten the period or "
                 "lengthen the timeout",
             )
+        if self.plant is not None and (
+            not isinstance(self.plant, RobotModel)
+            or self.plant.joint_names != self.robot.joint_names
+            or self.plant.passive_joint != self.robot.passive_joint
+        ):
+            raise FieldError(
+                "emulator.plant",
+                "the twin's plant must be a Robot with the robot's joints "
+                f"({', '.join(self.robot.joint_names)}), got {self.plant!r}",
+            )
         integer(self.spi_bus, "spi.bus", 0, 255)
         integer(self.spi_speed_hz, "spi.speed_hz", 1, 10**7)
         text(self.source, "source")
@@ -121,6 +135,25 @@ class RigConfig:
     def n(self) -> int:
         """Number of joints N."""
         return len(self.joints)
+
+    @property
+    def twin_robot(self) -> Robot:
+        """The arm the twin simulates: ``emulator.plant`` if given, else ``robot``."""
+        return self.plant if self.plant is not None else self.robot
+
+    def model_friction(self) -> JointFriction:
+        """The controller's friction estimate per joint (preflight model, feed-forward).
+
+        The robot config's ``friction:``; a rig whose robot config gives none (all zero)
+        and whose twin is the robot itself (no ``emulator.plant``) falls back to
+        ``emulator.friction``, the twin's, as before robot configs had friction.
+        """
+        config = self.robot.config
+        own = config.friction if config is not None else None
+        own = own or JointFriction.zero(self.n)
+        if not own.is_zero() or self.plant is not None:
+            return own
+        return self.emulator.friction
 
     @property
     def period(self) -> float:

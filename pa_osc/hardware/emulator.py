@@ -1,7 +1,10 @@
 """The emulated rig: a twin of the PA² rig that answers on the CAN bus as its VESCs do.
 
 :class:`RigTwin` runs the true plant (:class:`pa_osc.simulation.Plant`, ABA + RK4, with
-viscous + Coulomb joint friction) and plays one VESC node per motor:
+viscous + Coulomb joint friction) and plays one VESC node per motor. The true plant is the
+rig config's ``emulator.plant`` when given (a robot config with other link parameters
+than the controller's model, :attr:`~pa_osc.config.rig.RigConfig.twin_robot`), else the
+robot itself; :meth:`RigTwin.truth_meta` is what the twin's logs record of it.
 
 * ``SET_CURRENT`` → after ``command_latency`` the joint torque becomes
   ``k_t · I · direction · reduction`` with ``I`` clipped at the motor's current limit; with
@@ -105,7 +108,7 @@ class RigTwin:
             coulomb=self.spec.coulomb,
             smoothing=self.spec.friction_smoothing,
         )
-        self.plant = Plant(config.robot, friction)
+        self.plant = Plant(config.twin_robot, friction)
         start = q0 if q0 is not None else (self.spec.q0 or np.zeros(config.n))
         self.q = np.array(start, dtype=float)
         if self.q.shape != (config.n,):
@@ -154,6 +157,43 @@ class RigTwin:
                 if target == "all" or target == can_id:
                     node.silent_from = when
 
+    def truth_meta(self) -> dict[str, Any]:
+        """What the twin really is, for the log's metadata (key ``twin``; JSON-ready).
+
+        ``robot``: the true plant as a robot config mapping with the twin's friction
+        (None for a URDF plant); ``links``: each link's mass [kg], COM along the link [m]
+        and inertia about the COM [kg·m²], read from the Pinocchio model; ``friction``:
+        the twin's viscous [N·m·s/rad], Coulomb [N·m] and smoothing [rad/s] per joint;
+        ``plant``: where the true plant came from.
+        """
+        robot = self.plant.robot
+        friction = {
+            "viscous": list(self.spec.viscous),
+            "coulomb": list(self.spec.coulomb),
+            "smoothing": self.spec.friction_smoothing,
+        }
+        config = robot.config
+        mapping = None
+        if config is not None:
+            mapping = {**config.to_mapping(), "friction": self.spec.friction.to_mapping()}
+        links = [
+            {
+                "mass": float(inertia.mass),
+                "com": float(inertia.lever[0]),
+                "inertia": float(inertia.inertia[2, 2]),
+            }
+            for inertia in robot.model.inertias[1:]
+        ]
+        return {
+            "twin": {
+                "plant": robot.source or robot.name,
+                "differs_from_model": self.config.plant is not None,
+                "robot": mapping,
+                "links": links,
+                "friction": friction,
+            }
+        }
+
     # ---------------------------------------------------------------- sampling
     def _quantize(self, q: np.ndarray) -> np.ndarray:
         return np.array(
@@ -170,7 +210,7 @@ class RigTwin:
     def ee_position(self) -> np.ndarray:
         """The true end-effector position in [m] (not what the encoders say)."""
         with self._lock:
-            return self.config.robot.ee_position(self.q)
+            return self.plant.robot.ee_position(self.q)
 
     def motor_currents(self) -> np.ndarray:
         """Currents [A] the nodes apply now, joints 2..N."""

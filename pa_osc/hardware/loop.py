@@ -85,6 +85,9 @@ class RigRunner:
         out: where progress lines go (default ``print``).
         helper_threads: returns the native ids of threads the loop depends on (the
             emulated rig's sampling thread), raised with the loop to real-time priority.
+        truth_meta: what the emulated rig really is (its true plant and friction,
+            :meth:`~pa_osc.hardware.emulator.RigTwin.truth_meta`), put in every log's
+            metadata; None on the real rig.
     """
 
     def __init__(
@@ -97,8 +100,10 @@ class RigRunner:
         truth: Callable[[], np.ndarray] | None = None,
         out: Callable[[str], None] | None = None,
         helper_threads: Callable[[], Sequence[int]] | None = None,
+        truth_meta: dict[str, Any] | None = None,
     ) -> None:
         self.config = config
+        self.truth_meta = truth_meta
         self.helper_threads = helper_threads
         self.bus = bus
         self.encoders = encoders
@@ -179,6 +184,7 @@ class RigRunner:
         """
         config = self.config
         n = config.n
+        meta = {**(self.truth_meta or {}), **(meta or {})}
         steps = check_duration(config, duration, truth=self.truth is not None)
         if task is None and law == "pd":
             controller = self.make_controller(target)

@@ -1,7 +1,7 @@
 """Preflight on the model: the requested run, simulated before any current flows.
 
 :func:`simulate_run` plays a rig run on the rig's model — its envelope (positions and
-velocities), its torque box, its loop rate, its gains, the twin's friction estimate and
+velocities), its torque box, its loop rate, its gains, the model's friction estimate and
 the loop's velocity filter — from the measured start, with the controller's lean step
 (:meth:`~pa_osc.core.controller.OperationalSpaceController.torques`) and the plant's RK4
 (:class:`~pa_osc.simulation.Plant`). It stops at the first violation and says which joint
@@ -107,8 +107,9 @@ def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> Operationa
 
 
 def _friction(config: RigConfig) -> Friction:
-    spec = config.emulator
-    return Friction(spec.viscous, spec.coulomb, spec.friction_smoothing)
+    """The model's friction estimate (:meth:`RigConfig.model_friction`), smoothed as the twin's."""
+    model = config.model_friction()
+    return Friction(model.viscous, model.coulomb, config.emulator.friction_smoothing)
 
 
 def simulate_run(
@@ -131,7 +132,9 @@ def simulate_run(
         duration: run length in [s].
         law: ``pd`` or ``id``.
         record: keep the simulated run as a :class:`Rollout` (for ``rig plan``).
-        friction: include the friction estimate (the twin's ``emulator.friction``).
+        friction: include the model's friction estimate
+            (:meth:`~pa_osc.config.rig.RigConfig.model_friction`: the robot config's
+            ``friction:``, else the twin's ``emulator.friction`` when the twin is the model).
         substeps: RK4 steps per control period (default 1: on the PA² rig one RK4 step per
             2 ms period ends within 0.03 mm of four, the twin's ``physics_dt``, at half
             the cost).

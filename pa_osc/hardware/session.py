@@ -156,6 +156,7 @@ def _open_emulated(
         truth=lambda: twin.q.copy(),
         out=out,
         helper_threads=twin.thread_ids,
+        truth_meta=twin.truth_meta(),
     )
     return RigSession(config, runner, clock, bus, encoders, twin, twin_raw, channel)
 
