@@ -9,6 +9,8 @@
   [--html H]`` — the preflight alone, the planned run drawn.
 * ``pa-osc rig recover LOG.npz.partial [--out LOG.npz]`` — the rows a crashed run had
   flushed to its journal, as a log.
+* ``pa-osc rig excite RIG.yaml --duration S --log excite.npz [--emulate]`` — an
+  identification run (:mod:`pa_osc.cli.rig_excite`).
 
 Exit codes: 0 clean, 1 fault (motors stopped, log saved), 2 refused before anything was
 commanded (bad arguments or config, unwritable log, failed pre-flight check), 3 refused
@@ -35,6 +37,8 @@ from pa_osc.cli.rig_args import (
     seconds,
     silence,
 )
+from pa_osc.cli.rig_emulate import emulate_command  # `rig emulate`; it lived here
+from pa_osc.cli.rig_excite import register as register_excite
 from pa_osc.errors import ConfigError
 
 
@@ -131,6 +135,7 @@ def register(subparsers: Any) -> None:
     recover.add_argument("journal", type=Path, help="the journal (LOG.npz.partial)")
     recover.add_argument("--out", type=Path, help="the log to write (default: LOG.npz)")
     recover.set_defaults(func=recover_command)
+    register_excite(rig_sub)
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -240,6 +245,11 @@ def run_command(args: argparse.Namespace) -> int:
         from pa_osc.cli.rig_preflight import tracking_line
 
         print(tracking_line(result.rollout))
+    return report_end(result, "run")
+
+
+def report_end(result: Any, what: str) -> int:
+    """Print the warnings and the fault of a finished rig ``what`` (run, excite); its exit code."""
     if result.log_note:
         print(f"WARNING: {result.log_note}", file=sys.stderr)
     if result.zero_failures:
@@ -250,8 +260,8 @@ def run_command(args: argparse.Namespace) -> int:
     if result.fault is not None:
         fault = result.fault
         print(
-            f"pa-osc rig run: FAULT ({fault.kind}) at {fault.device}: {fault}; zero current was "
-            "sent to every motor",
+            f"pa-osc rig {what}: FAULT ({fault.kind}) at {fault.device}: {fault}; zero current "
+            "was sent to every motor",
             file=sys.stderr,
         )
     return result.exit_code
@@ -323,71 +333,28 @@ def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
 def _preflight(session: Any, config: Any, task: Any, duration: float, law: str) -> Any:
     """Read the start from the encoders (nothing is commanded) and plan the run from it."""
     from pa_osc.cli.rig_preflight import preflight
+
+    plan = preflight(config, start_pose(session, config), task, duration, law)
+    catch_up(session, plan.elapsed)
+    return plan
+
+
+def start_pose(session: Any, config: Any) -> Any:
+    """The joint angles [rad] the encoders read now (nothing is commanded)."""
     from pa_osc.hardware.mapping import TurnTracker
 
     session.bus.poll()  # the newest samples
     reading = session.encoders.read()
-    q0 = TurnTracker([j.encoder for j in config.joints]).angles(reading.counts)
-    plan = preflight(config, q0, task, duration, law)
+    return TurnTracker([j.encoder for j in config.joints]).angles(reading.counts)
+
+
+def catch_up(session: Any, elapsed: float) -> None:
+    """After ``elapsed`` [s] of model runs: let a threaded twin catch up, read fresh frames."""
     if not session.clock.stepped:
         # the model run held the interpreter: a twin in this process (a thread) has to
         # catch up with the wall clock before the loop starts, or the loop starts late
-        session.clock.wait_until(session.clock.now() + min(0.5, plan.elapsed))
+        session.clock.wait_until(session.clock.now() + min(0.5, elapsed))
     session.bus.poll()  # what arrived while the model ran: the loop starts on fresh frames
-    return plan
-
-
-def emulate_command(args: argparse.Namespace) -> int:
-    """``pa-osc rig emulate``: the twin on a bus until Ctrl-C or --duration."""
-    import numpy as np
-
-    from pa_osc.hardware.clock import WallClock
-    from pa_osc.hardware.emulator import RigTwin
-    from pa_osc.hardware.runner import default_channel
-    from pa_osc.hardware.safety import StopSignal
-    from pa_osc.hardware.signals import stop_on_signals
-    from pa_osc.hardware.transport import open_bus
-
-    config = _load(args)
-    interface = args.bus or config.bus.interface
-    channel = args.channel or (
-        config.bus.channel if interface == config.bus.interface else default_channel(interface)
-    )
-    emulator = config.emulator.without_friction() if args.no_friction else None
-    if args.q0 is not None and len(args.q0) != config.n:
-        raise ConfigError(f"--q0 needs {config.n} joint angles, got {len(args.q0)}")
-    bus = open_bus(interface, channel)
-    clock = WallClock()
-    twin = RigTwin(
-        config,
-        bus,
-        emulator=emulator,
-        q0=None if args.q0 is None else np.asarray(args.q0),
-        t0=clock.now(),
-        publish_encoders=True,
-    )
-    ids = ", ".join(str(m.can_id) for m in config.motors)
-    print(
-        f"emulated rig on {interface}:{channel}: VESC ids {ids}, encoders as EMU_ENCODER "
-        "frames (read them with `pa-osc rig run --remote-emulator`); Ctrl-C stops"
-    )
-    with stop_on_signals():
-        twin.start(clock)
-        try:
-            end = None if args.duration is None else clock.now() + args.duration
-            while end is None or clock.now() < end:
-                clock.wait_until(
-                    min(clock.now() + 1.0, end) if end is not None else clock.now() + 1.0
-                )
-                q = ", ".join(f"{v:+.3f}" for v in twin.q)
-                currents = ", ".join(f"{c:+.2f}" for c in twin.motor_currents())
-                print(f"t={clock.now():7.2f} s q=[{q}] rad currents=[{currents}] A", flush=True)
-        except StopSignal as stop:
-            print(f"emulated rig stopped ({stop})")
-        finally:
-            twin.stop()
-            bus.shutdown()
-    return 0
 
 
 def recover_command(args: argparse.Namespace) -> int:

@@ -157,6 +157,7 @@ class RigRunner:
         fallback_dir: str | None = None,
         task: Any = None,
         law: str = "pd",
+        controller: Any = None,
     ) -> RunResult:
         """Stabilize the end effector at ``target`` (x, y) [m] for ``duration`` [s].
 
@@ -174,6 +175,11 @@ class RigRunner:
                 the end (default the system's temporary directory).
             task: a reference to follow instead of the set-point (``target`` is then its
                 final point); ``law``: ``pd`` (eq. 15) or ``id`` (eq. 20).
+            controller: a controller to run instead of the law's (``reset()``,
+                ``step(t, q, dq)`` returning the fields of a ControlStep the log records):
+                the excitation's joint-space PD (:mod:`pa_osc.hardware.excitation`),
+                or a friction feed-forward around the law's; ``target`` is then only
+                logged.
 
         Returns:
             A :class:`RunResult`; a fault is reported there, after zero current was sent.
@@ -186,10 +192,11 @@ class RigRunner:
         n = config.n
         meta = {**(self.truth_meta or {}), **(meta or {})}
         steps = check_duration(config, duration, truth=self.truth is not None)
-        if task is None and law == "pd":
-            controller = self.make_controller(target)
-        else:
-            controller = self.make_controller(target, task, law)
+        if controller is None:
+            if task is None and law == "pd":
+                controller = self.make_controller(target)
+            else:
+                controller = self.make_controller(target, task, law)
         controller.reset()
         buffer = ChunkedBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))
         path = Path(log_path) if log_path is not None else None

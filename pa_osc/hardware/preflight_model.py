@@ -122,6 +122,7 @@ def simulate_run(
     record: bool = False,
     friction: bool = True,
     substeps: int = 1,
+    controller: Any = None,
 ) -> Verdict:
     """Simulate a rig run on the model and judge it (see the module docstring).
 
@@ -138,6 +139,10 @@ def simulate_run(
         substeps: RK4 steps per control period (default 1: on the PA² rig one RK4 step per
             2 ms period ends within 0.03 mm of four, the twin's ``physics_dt``, at half
             the cost).
+        controller: a controller to simulate instead of the law's (``reset``,
+            ``torques(t, q, dq)``, ``diagnostics()``): the excitation's joint-space PD
+            (:class:`~pa_osc.hardware.excitation.JointPD`); ``task`` is then what the end
+            of the run is judged against.
 
     A run shorter than ``preflight.settle`` is not refused for its final error (it cannot
     have settled, nor stalled), only for leaving the envelope or a failing QP.
@@ -150,7 +155,8 @@ def simulate_run(
     dt = config.period
     steps = max(1, round(duration / dt))
     plant = Plant(config.robot, _friction(config) if friction else None)
-    controller = rig_controller(config, task, law)
+    if controller is None:
+        controller = rig_controller(config, task, law)
     controller.reset()
     lower = np.array(config.safety.position_lower)
     upper = np.array(config.safety.position_upper)
