@@ -22,6 +22,7 @@ Layout (every key is checked; an unknown key is refused with the allowed ones)::
       velocity_limit: {joint1: 20.0, joint2: 20.0, joint3: 20.0} # [rad/s]
       max_torque: {joint2: 0.3, joint3: 0.1}                     # [N·m]
     controller: {kp: [45, 60], kd: [30, 30], r: 1.0, qp_mode: paper}
+                # friction_compensation: true adds the model's friction (feed-forward)
     emulator: {...}                 # see :class:`EmulatorSpec`
 
 The twin's true plant (``emulator.plant``) may differ from the controller's model
@@ -116,6 +117,7 @@ _CONTROLLER_KEYS = (
     "null_space",
     "sigma0",
     "momentum",
+    "friction_compensation",
 )
 _EMULATOR_KEYS = (
     "plant",

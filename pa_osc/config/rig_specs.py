@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 from pa_osc.config.coerce import (
     FieldError,
     Range,
+    flag,
     integer,
     located,
     number,
@@ -214,6 +215,10 @@ class ControllerSpec:
             default); like ``null_space_damping``, no effect on the PD law.
         momentum: the law's momentum mode: ``"measured"`` (p1 = A q̇ from the filtered
             velocity, the default), ``"zero"`` (the paper's p1 = 0) or p1 [kg·m²/s].
+        friction_compensation: add the model's friction
+            (:meth:`~pa_osc.config.rig.RigConfig.model_friction`) on the active joints to
+            the QP's torques, clipped to the box
+            (:class:`~pa_osc.simulation.compensation.FrictionFeedForward`); off by default.
     """
 
     kp: tuple[float, float] = (45.0, 60.0)
@@ -223,9 +228,11 @@ class ControllerSpec:
     null_space_damping: float | None = None
     sigma0: float | None = None
     momentum: str | float = "measured"
+    friction_compensation: bool = False
 
     def __post_init__(self) -> None:
         with located("controller"):
+            flag(self.friction_compensation, "friction_compensation")
             kp = vector(self.kp, "kp", GAIN, length=2)
             kd = vector(self.kd, "kd", GAIN, length=2)
             _set(self, "kp", (kp[0], kp[1]))

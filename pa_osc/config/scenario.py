@@ -48,6 +48,7 @@ from pa_osc.config.coerce import (
     check_keys,
     expression,
     expressions,
+    flag,
     located,
     mapping,
     number,
@@ -126,6 +127,7 @@ _SCENARIO_OPTIONAL = (
     "null_space_damping",
     "null_space",
     "sigma0",
+    "friction_compensation",
 )
 
 _SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
@@ -168,6 +170,8 @@ class Scenario:
         description: free text.
         paper: the paper's published figures for this case (free-form mapping).
         source: file the scenario came from.
+        friction_compensation: add the robot config's ``friction:`` on the active joints
+            to the QP's torques (:func:`pa_osc.simulation.simulate`); off by default.
     """
 
     name: str
@@ -192,6 +196,7 @@ class Scenario:
     source: str = ""
     momentum: float | None = None
     law_momentum: str | float = "measured"
+    friction_compensation: bool = False
 
     def __post_init__(self) -> None:
         with located(self.source or self.name or "scenario"):
@@ -212,6 +217,7 @@ class Scenario:
         with located("", "law_momentum"):
             object.__setattr__(self, "law_momentum", check_momentum_mode(self.law_momentum))
         one_of(self.law, LAWS, "law")
+        flag(self.friction_compensation, "friction_compensation")
         object.__setattr__(self, "kp", check_gain(self.kp, "gains.kp"))
         object.__setattr__(self, "kd", check_gain(self.kd, "gains.kd"))
         if not isinstance(self.task, Task):
@@ -420,4 +426,5 @@ class Scenario:
                 description=data.get("description", ""),
                 paper=dict(mapping(data.get("paper") or {}, "paper", check=False)),
                 source=source,
+                friction_compensation=data.get("friction_compensation", False),
             )

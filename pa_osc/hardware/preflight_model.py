@@ -26,6 +26,7 @@ from pa_osc.core.tasks import Task
 from pa_osc.errors import PaOscError
 from pa_osc.hardware.mapping import VelocityFilter
 from pa_osc.simulation import Friction, Plant
+from pa_osc.simulation.compensation import COMPENSATION_SMOOTHING, FrictionFeedForward
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 __all__ = ["LAWS", "SINGULAR_SIGMA", "Verdict", "make_law", "rig_controller", "simulate_run"]
@@ -94,16 +95,27 @@ def make_law(config: RigConfig, law: str) -> Law:
     raise PaOscError(f"unknown law {law!r}; give one of {', '.join(LAWS)}")
 
 
-def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> OperationalSpaceController:
-    """The controller a rig run uses: the law, the task, the QP, the envelope's torque box."""
+def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> Any:
+    """The controller a rig run uses: the law, the task, the QP, the envelope's torque box.
+
+    An :class:`~pa_osc.core.controller.OperationalSpaceController`; with
+    ``controller.friction_compensation`` it is wrapped in a
+    :class:`~pa_osc.simulation.compensation.FrictionFeedForward` of the model's friction
+    (so the preflight simulates the compensated run the rig makes).
+    """
     spec = config.controller
-    return OperationalSpaceController(
+    controller = OperationalSpaceController(
         config.robot,
         law=make_law(config, law),
         task=task,
         qp=QPSettings(r=spec.r, mode=spec.qp_mode),
         torque_limits=config.torque_limits(),
     )
+    if not spec.friction_compensation:
+        return controller
+    model = config.model_friction()
+    friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
+    return FrictionFeedForward(controller, friction, config.torque_limits())
 
 
 def _friction(config: RigConfig) -> Friction:

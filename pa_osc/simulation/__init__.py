@@ -1,5 +1,6 @@
 """Plant simulation (ABA + RK4), closed-loop runs and the Rollout record."""
 
+from pa_osc.simulation.compensation import FrictionFeedForward
 from pa_osc.simulation.integration import (
     AUTO,
     IntegrationReport,
@@ -20,6 +21,7 @@ __all__ = [
     "AUTO",
     "CHANNELS",
     "Friction",
+    "FrictionFeedForward",
     "IntegrationReport",
     "IntegrationWarning",
     "Integrator",

@@ -5,12 +5,12 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
-from pa_osc.simulation.plant import Plant
+from pa_osc.simulation.plant import Friction, Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 if TYPE_CHECKING:
@@ -67,12 +67,19 @@ def simulate(
         progress: show a progress bar (tqdm) on the terminal.
         on_step: called with every :class:`ControlStep` (its exceptions propagate).
 
+    With ``scenario.friction_compensation`` the robot config's ``friction:`` on the
+    active joints is added to the QP's torques and the sum clipped to the torque box
+    (:class:`~pa_osc.simulation.compensation.FrictionFeedForward`); the controller itself
+    is unchanged.
+
     Returns:
         The rollout, one row per control step from t = 0 to t = duration (or to the
         failure).
     """
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
+    if scenario.friction_compensation:
+        controller = _compensated(scenario, controller)
     controller.reset()
     steps = scenario.steps
     dt = scenario.dt
@@ -156,6 +163,18 @@ def simulate(
     if stall:
         warnings.warn(stall, SingularityWarning, stacklevel=2)
     return rollout
+
+
+def _compensated(scenario: Scenario, controller: Any) -> Any:
+    """``controller`` with the robot config's friction fed forward on the active joints."""
+    from pa_osc.simulation.compensation import COMPENSATION_SMOOTHING, FrictionFeedForward
+
+    config = scenario.robot.config
+    model = config.friction if config is not None else None
+    if model is None:  # a URDF robot: no friction: key, nothing to compensate
+        return controller
+    friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
+    return FrictionFeedForward(controller, friction, controller.torque_limits)
 
 
 def _error(exc: BaseException, t: float) -> dict[str, object]:
