@@ -294,7 +294,7 @@ class RobotConfig:
 
         Args:
             path: the ``.yaml`` file.
-            header: comment lines put on top (each prefixed with ``# ``), e.g. where the
+            header: comment lines put on top (each as a YAML comment), e.g. where the
                 numbers came from.
 
         Returns:
