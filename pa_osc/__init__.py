@@ -5,6 +5,7 @@ with the corrections recorded in docs/mathematics.md. Nothing heavy runs at impo
 """
 
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
+from pa_osc.config.friction import JointFriction
 from pa_osc.config.robot import Robot, RobotConfig
 from pa_osc.config.scenario import Scenario
 from pa_osc.core.cyclic_model import CyclicRobotModel
@@ -21,6 +22,7 @@ __all__ = [
     "CyclicProjectedState",
     "CyclicRobotModel",
     "CyclicScenario",
+    "JointFriction",
     "ModelError",
     "PaOscError",
     "Plant",

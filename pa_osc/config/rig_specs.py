@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 from pa_osc.config.coerce import (
     FieldError,
     Range,
+    flag,
     integer,
     located,
     number,
@@ -21,6 +22,7 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
+from pa_osc.config.friction import JointFriction
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
 from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES
@@ -51,7 +53,6 @@ DIRECTIONS = (1, -1)
 _TORQUE_CONSTANT = Range(0.0, 1e3, low_open=True, unit="N·m/A", fix="give k_t = 60 / (2π KV)")
 _CURRENT = Range(0.0, 1e4, low_open=True, unit="A", fix="give the largest |I| to command")
 _SPEED_LIMIT = Range(0.0, 1e6, low_open=True, unit="rad/s")
-_FRICTION = Range(0.0, 1e6, fix="give a friction coefficient ≥ 0")
 _LATENCY = Range(0.0, 1.0, unit="s", fix="give a delay in [0, 1] s")
 _PERIOD = Range(0.0, 1.0, low_open=True, unit="s", fix="give a period in (0, 1] s")
 _TIMEOUT = Range(0.0, 1e3, low_open=True, unit="s")
@@ -214,6 +215,10 @@ class ControllerSpec:
             default); like ``null_space_damping``, no effect on the PD law.
         momentum: the law's momentum mode: ``"measured"`` (p1 = A q̇ from the filtered
             velocity, the default), ``"zero"`` (the paper's p1 = 0) or p1 [kg·m²/s].
+        friction_compensation: add the model's friction
+            (:meth:`~pa_osc.config.rig.RigConfig.model_friction`) on the active joints to
+            the QP's torques, clipped to the box
+            (:class:`~pa_osc.simulation.compensation.FrictionFeedForward`); off by default.
     """
 
     kp: tuple[float, float] = (45.0, 60.0)
@@ -223,9 +228,11 @@ class ControllerSpec:
     null_space_damping: float | None = None
     sigma0: float | None = None
     momentum: str | float = "measured"
+    friction_compensation: bool = False
 
     def __post_init__(self) -> None:
         with located("controller"):
+            flag(self.friction_compensation, "friction_compensation")
             kp = vector(self.kp, "kp", GAIN, length=2)
             kd = vector(self.kd, "kd", GAIN, length=2)
             _set(self, "kp", (kp[0], kp[1]))
@@ -271,10 +278,11 @@ class EmulatorSpec:
 
     def __post_init__(self) -> None:
         with located("emulator"):
-            viscous = vector(self.viscous, "friction.viscous", _FRICTION)
-            n = len(viscous)
-            _set(self, "viscous", viscous)
-            _set(self, "coulomb", vector(self.coulomb, "friction.coulomb", _FRICTION, length=n))
+            with located("", "friction"):
+                friction = JointFriction(self.viscous, self.coulomb)
+            n = friction.n
+            _set(self, "viscous", friction.viscous)
+            _set(self, "coulomb", friction.coulomb)
             smoothing = number(self.friction_smoothing, "friction.smoothing", _SMOOTHING)
             _set(self, "friction_smoothing", smoothing)
             for name, rule in (
@@ -290,6 +298,11 @@ class EmulatorSpec:
             if q0 and len(q0) != n:
                 raise FieldError("q0", f"give {n} joint angles [rad], one per joint, got {len(q0)}")
             _set(self, "q0", q0)
+
+    @property
+    def friction(self) -> JointFriction:
+        """The twin's viscous and Coulomb friction per joint."""
+        return JointFriction(self.viscous, self.coulomb)
 
     def without_friction(self) -> EmulatorSpec:
         """The same twin with every friction coefficient set to zero."""

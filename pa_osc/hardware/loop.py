@@ -85,6 +85,9 @@ class RigRunner:
         out: where progress lines go (default ``print``).
         helper_threads: returns the native ids of threads the loop depends on (the
             emulated rig's sampling thread), raised with the loop to real-time priority.
+        truth_meta: what the emulated rig really is (its true plant and friction,
+            :meth:`~pa_osc.hardware.emulator.RigTwin.truth_meta`), put in every log's
+            metadata; None on the real rig.
     """
 
     def __init__(
@@ -97,8 +100,10 @@ class RigRunner:
         truth: Callable[[], np.ndarray] | None = None,
         out: Callable[[str], None] | None = None,
         helper_threads: Callable[[], Sequence[int]] | None = None,
+        truth_meta: dict[str, Any] | None = None,
     ) -> None:
         self.config = config
+        self.truth_meta = truth_meta
         self.helper_threads = helper_threads
         self.bus = bus
         self.encoders = encoders
@@ -152,6 +157,7 @@ class RigRunner:
         fallback_dir: str | None = None,
         task: Any = None,
         law: str = "pd",
+        controller: Any = None,
     ) -> RunResult:
         """Stabilize the end effector at ``target`` (x, y) [m] for ``duration`` [s].
 
@@ -169,6 +175,11 @@ class RigRunner:
                 the end (default the system's temporary directory).
             task: a reference to follow instead of the set-point (``target`` is then its
                 final point); ``law``: ``pd`` (eq. 15) or ``id`` (eq. 20).
+            controller: a controller to run instead of the law's (``reset()``,
+                ``step(t, q, dq)`` returning the fields of a ControlStep the log records):
+                the excitation's joint-space PD (:mod:`pa_osc.hardware.excitation`),
+                or a friction feed-forward around the law's; ``target`` is then only
+                logged.
 
         Returns:
             A :class:`RunResult`; a fault is reported there, after zero current was sent.
@@ -179,11 +190,13 @@ class RigRunner:
         """
         config = self.config
         n = config.n
+        meta = {**(self.truth_meta or {}), **(meta or {})}
         steps = check_duration(config, duration, truth=self.truth is not None)
-        if task is None and law == "pd":
-            controller = self.make_controller(target)
-        else:
-            controller = self.make_controller(target, task, law)
+        if controller is None:
+            if task is None and law == "pd":
+                controller = self.make_controller(target)
+            else:
+                controller = self.make_controller(target, task, law)
         controller.reset()
         buffer = ChunkedBuffer(steps, n, extra=extra_shapes(n, truth=self.truth is not None))
         path = Path(log_path) if log_path is not None else None

@@ -1,7 +1,7 @@
 """Preflight on the model: the requested run, simulated before any current flows.
 
 :func:`simulate_run` plays a rig run on the rig's model — its envelope (positions and
-velocities), its torque box, its loop rate, its gains, the twin's friction estimate and
+velocities), its torque box, its loop rate, its gains, the model's friction estimate and
 the loop's velocity filter — from the measured start, with the controller's lean step
 (:meth:`~pa_osc.core.controller.OperationalSpaceController.torques`) and the plant's RK4
 (:class:`~pa_osc.simulation.Plant`). It stops at the first violation and says which joint
@@ -26,6 +26,7 @@ from pa_osc.core.tasks import Task
 from pa_osc.errors import PaOscError
 from pa_osc.hardware.mapping import VelocityFilter
 from pa_osc.simulation import Friction, Plant
+from pa_osc.simulation.compensation import COMPENSATION_SMOOTHING, FrictionFeedForward
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 __all__ = ["LAWS", "SINGULAR_SIGMA", "Verdict", "make_law", "rig_controller", "simulate_run"]
@@ -94,21 +95,33 @@ def make_law(config: RigConfig, law: str) -> Law:
     raise PaOscError(f"unknown law {law!r}; give one of {', '.join(LAWS)}")
 
 
-def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> OperationalSpaceController:
-    """The controller a rig run uses: the law, the task, the QP, the envelope's torque box."""
+def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> Any:
+    """The controller a rig run uses: the law, the task, the QP, the envelope's torque box.
+
+    An :class:`~pa_osc.core.controller.OperationalSpaceController`; with
+    ``controller.friction_compensation`` it is wrapped in a
+    :class:`~pa_osc.simulation.compensation.FrictionFeedForward` of the model's friction
+    (so the preflight simulates the compensated run the rig makes).
+    """
     spec = config.controller
-    return OperationalSpaceController(
+    controller = OperationalSpaceController(
         config.robot,
         law=make_law(config, law),
         task=task,
         qp=QPSettings(r=spec.r, mode=spec.qp_mode),
         torque_limits=config.torque_limits(),
     )
+    if not spec.friction_compensation:
+        return controller
+    model = config.model_friction()
+    friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
+    return FrictionFeedForward(controller, friction, config.torque_limits())
 
 
 def _friction(config: RigConfig) -> Friction:
-    spec = config.emulator
-    return Friction(spec.viscous, spec.coulomb, spec.friction_smoothing)
+    """The model's friction estimate (:meth:`RigConfig.model_friction`), smoothed as the twin's."""
+    model = config.model_friction()
+    return Friction(model.viscous, model.coulomb, config.emulator.friction_smoothing)
 
 
 def simulate_run(
@@ -121,6 +134,7 @@ def simulate_run(
     record: bool = False,
     friction: bool = True,
     substeps: int = 1,
+    controller: Any = None,
 ) -> Verdict:
     """Simulate a rig run on the model and judge it (see the module docstring).
 
@@ -131,10 +145,16 @@ def simulate_run(
         duration: run length in [s].
         law: ``pd`` or ``id``.
         record: keep the simulated run as a :class:`Rollout` (for ``rig plan``).
-        friction: include the friction estimate (the twin's ``emulator.friction``).
+        friction: include the model's friction estimate
+            (:meth:`~pa_osc.config.rig.RigConfig.model_friction`: the robot config's
+            ``friction:``, else the twin's ``emulator.friction`` when the twin is the model).
         substeps: RK4 steps per control period (default 1: on the PA² rig one RK4 step per
             2 ms period ends within 0.03 mm of four, the twin's ``physics_dt``, at half
             the cost).
+        controller: a controller to simulate instead of the law's (``reset``,
+            ``torques(t, q, dq)``, ``diagnostics()``): the excitation's joint-space PD
+            (:class:`~pa_osc.hardware.excitation.JointPD`); ``task`` is then what the end
+            of the run is judged against.
 
     A run shorter than ``preflight.settle`` is not refused for its final error (it cannot
     have settled, nor stalled), only for leaving the envelope or a failing QP.
@@ -147,7 +167,8 @@ def simulate_run(
     dt = config.period
     steps = max(1, round(duration / dt))
     plant = Plant(config.robot, _friction(config) if friction else None)
-    controller = rig_controller(config, task, law)
+    if controller is None:
+        controller = rig_controller(config, task, law)
     controller.reset()
     lower = np.array(config.safety.position_lower)
     upper = np.array(config.safety.position_upper)

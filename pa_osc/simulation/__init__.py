@@ -1,5 +1,6 @@
 """Plant simulation (ABA + RK4), closed-loop runs and the Rollout record."""
 
+from pa_osc.simulation.compensation import FrictionFeedForward
 from pa_osc.simulation.cyclic import CyclicPlant, simulate_cyclic
 from pa_osc.simulation.integration import (
     AUTO,
@@ -22,6 +23,7 @@ __all__ = [
     "CHANNELS",
     "CyclicPlant",
     "Friction",
+    "FrictionFeedForward",
     "IntegrationReport",
     "IntegrationWarning",
     "Integrator",

@@ -11,7 +11,7 @@ import numpy as np
 
 from pa_osc.core.model import RobotModel
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
-from pa_osc.simulation.plant import Plant
+from pa_osc.simulation.plant import Friction, Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 if TYPE_CHECKING:
@@ -63,16 +63,20 @@ def simulate(
     :data:`~pa_osc.simulation.integration.P1_DRIFT_BOUND` warns
     (:class:`~pa_osc.simulation.integration.IntegrationWarning`).
 
+    A :class:`~pa_osc.config.cyclic_scenario.CyclicScenario` (a floating base or named
+    passive joints) runs in :func:`~pa_osc.simulation.cyclic.simulate_cyclic` instead
+    (``on_step`` then receives its
+    :class:`~pa_osc.core.cyclic_controller.CyclicDiagnostics`; ``plant`` must be None).
+    With ``scenario.friction_compensation`` the robot config's ``friction:`` on the
+    active joints is added to the QP's torques and the sum clipped to the torque box
+    (:class:`~pa_osc.simulation.compensation.FrictionFeedForward`); the controller itself
+    is unchanged.
+
     Args:
         scenario: the case to run.
         plant: the true plant; default the scenario's robot without friction.
         progress: show a progress bar (tqdm) on the terminal.
         on_step: called with every :class:`ControlStep` (its exceptions propagate).
-
-    A :class:`~pa_osc.config.cyclic_scenario.CyclicScenario` (a floating base or named
-    passive joints) runs in :func:`~pa_osc.simulation.cyclic.simulate_cyclic` instead
-    (``on_step`` then receives its
-    :class:`~pa_osc.core.cyclic_controller.CyclicDiagnostics`; ``plant`` must be None).
 
     Returns:
         The rollout, one row per control step from t = 0 to t = duration (or to the
@@ -84,6 +88,8 @@ def simulate(
         return simulate_cyclic(scenario, on_step=on_step)
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
+    if scenario.friction_compensation:
+        controller = _compensated(scenario, controller)
     controller.reset()
     steps = scenario.steps
     dt = scenario.dt
@@ -167,6 +173,18 @@ def simulate(
     if stall:
         warnings.warn(stall, SingularityWarning, stacklevel=2)
     return rollout
+
+
+def _compensated(scenario: Scenario, controller: Any) -> Any:
+    """``controller`` with the robot config's friction fed forward on the active joints."""
+    from pa_osc.simulation.compensation import COMPENSATION_SMOOTHING, FrictionFeedForward
+
+    config = scenario.robot.config
+    model = config.friction if config is not None else None
+    if model is None:  # a URDF robot: no friction: key, nothing to compensate
+        return controller
+    friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
+    return FrictionFeedForward(controller, friction, controller.torque_limits)
 
 
 def _error(exc: BaseException, t: float) -> dict[str, object]:
