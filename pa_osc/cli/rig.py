@@ -131,6 +131,9 @@ def register(subparsers: Any) -> None:
     recover.add_argument("journal", type=Path, help="the journal (LOG.npz.partial)")
     recover.add_argument("--out", type=Path, help="the log to write (default: LOG.npz)")
     recover.set_defaults(func=recover_command)
+    from pa_osc.cli.rig_identify import register_identify  # pa-osc rig identify (issue 16)
+
+    register_identify(rig_sub)
 
 
 def _plan(args: argparse.Namespace) -> int:

@@ -1,0 +1,165 @@
+"""``pa-osc rig identify LOG.npz [LOG.npz …] --rig RIG.yaml -o identified.yaml``.
+
+Estimates the arm's base dynamic parameters and its joint friction from rig logs (the
+excitation of ``pa-osc rig excite``, or any run that moved every joint), prints the fit
+and writes a robot config with physically consistent link parameters and the friction.
+Exit 0 when written, 2 on every refused input (a missing or foreign file, a log of
+another arm, too little excitation, an unwritable output). See docs/identification.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+from typing import Any
+
+from pa_osc.errors import ConfigError
+
+__all__ = ["identify_command", "register_identify"]
+
+# the library's defaults, repeated so that `pa-osc --help` does not load SciPy (a test
+# checks that they agree with pa_osc.identification's)
+DEFAULT_CUTOFF = 20.0  # filtering.DEFAULT_CUTOFF [Hz]
+MAX_CONDITION = 1000.0  # fit.MAX_CONDITION
+DEFAULT_BOUND = 0.5  # physical.DEFAULT_BOUND
+
+
+def _positive(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a number ≥ 0, got {text!r}")
+    return value
+
+
+def register_identify(rig_sub: Any) -> None:
+    """Add ``identify`` to the ``pa-osc rig`` actions."""
+    parser = rig_sub.add_parser(
+        "identify",
+        help="identify the arm's dynamics and friction from rig logs",
+        description="Least squares on the base parameters of Pinocchio's joint-torque "
+        "regressor plus viscous and Coulomb friction per joint (the passive joint's zero "
+        "torque included); velocities and accelerations by a zero-phase Butterworth "
+        "low-pass and central differences. Prints the fit and writes a robot config with "
+        "the fitted masses, COMs and inertias (lengths kept) and the friction.",
+    )
+    parser.add_argument("logs", type=Path, nargs="+", metavar="LOG", help="rig logs (.npz)")
+    parser.add_argument("--rig", type=Path, required=True, help="the rig config the logs ran")
+    parser.add_argument(
+        "-o", "--out", type=Path, required=True, help="the identified robot config (.yaml)"
+    )
+    parser.add_argument(
+        "--cutoff",
+        type=_positive,
+        default=DEFAULT_CUTOFF,
+        help=f"zero-phase low-pass cutoff [Hz] (default {DEFAULT_CUTOFF:g})",
+    )
+    parser.add_argument(
+        "--current",
+        choices=("cmd", "meas"),
+        default="cmd",
+        help="commanded (1 mA steps) or VESC-reported (0.1 A steps) currents (default cmd)",
+    )
+    parser.add_argument(
+        "--delay",
+        type=_non_negative,
+        default=0.0,
+        help="latency [s] from an angle sample to its torque (default 0)",
+    )
+    parser.add_argument(
+        "--coulomb-smoothing",
+        type=_non_negative,
+        help="v_s [rad/s] of the Coulomb model c·tanh(q̇/v_s), 0 for sign "
+        "(default: the rig config's emulator.friction.smoothing)",
+    )
+    parser.add_argument(
+        "--max-condition",
+        type=_positive,
+        default=MAX_CONDITION,
+        help=f"refuse logs whose base regressor is worse conditioned (default {MAX_CONDITION:g})",
+    )
+    parser.add_argument(
+        "--bound",
+        type=_positive,
+        default=DEFAULT_BOUND,
+        help="fitted masses and inertias within ±BOUND of the rig's estimate, COMs within "
+        f"±BOUND·length (default {DEFAULT_BOUND:g})",
+    )
+    parser.set_defaults(func=identify_command)
+
+
+def identify_command(args: argparse.Namespace) -> int:
+    """``pa-osc rig identify``: fit, print, write the robot config."""
+    from pa_osc.config.outputs import check_output, write_with_fallback
+    from pa_osc.config.rig import load_rig
+    from pa_osc.identification import logs as rig_logs
+    from pa_osc.identification.fit import identify
+    from pa_osc.identification.physical import fit_links
+    from pa_osc.identification.report import config_text, fit_lines, physical_lines
+
+    out = check_output(args.out, what="-o", suffixes=(".yaml", ".yml"))
+    config = load_rig(args.rig)
+    estimate = config.robot.config
+    if estimate is None:
+        raise ConfigError(
+            f"{args.rig}: its robot is a URDF, not a robot config; identification writes a "
+            "robot config, so give the rig a `robot: ROBOT.yaml`"
+        )
+    if not 0 < args.bound < 1:
+        raise ConfigError(f"--bound {args.bound:g} must lie in (0, 1), e.g. 0.5 for ±50 %")
+    smoothing = (
+        config.emulator.friction_smoothing
+        if args.coulomb_smoothing is None
+        else args.coulomb_smoothing
+    )
+    model = config.robot.model
+    parts, truths = [], []
+    for path in args.logs:
+        log = rig_logs.read_rig_log(path, args.current)
+        rig_logs.check_robot(log, model, str(args.rig))
+        parts.append(
+            rig_logs.samples(
+                log, config.motors, cutoff=args.cutoff, smoothing=smoothing, delay=args.delay
+            )
+        )
+        truths.append(rig_logs.truth_parameters(log.meta))
+    data = rig_logs.stack(parts)
+    result = identify(
+        model,
+        data.q,
+        data.dq,
+        data.ddq,
+        data.tau,
+        smoothing=smoothing,
+        max_condition=args.max_condition,
+        sign=data.sign,
+    )
+    truth = truths[0] if truths[0] is not None and all(
+        t is not None and (t == truths[0]).all() for t in truths
+    ) else None
+    base_truth = result.base.of(truth) if truth is not None else None
+    for line in fit_lines(result, base_truth):
+        print(line)
+    fit = fit_links(result.base, result.estimate, estimate.links, bound=args.bound)
+    for line in physical_lines(fit):
+        print(line)
+    text = config_text(estimate, fit, result, [str(p) for p in args.logs])
+    written = write_with_fallback(out, text.encode())
+    if written.fell_back:
+        print(f"could not write {out} ({written.error}); wrote {written.path} instead")
+    else:
+        print(f"wrote {written.path}")
+    return 0

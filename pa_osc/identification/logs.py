@@ -1,0 +1,216 @@
+"""Rig logs as identification data: angles, motor currents → joint torques, the truth.
+
+A rig log is read as the plain ``.npz`` file it is (the format of
+:mod:`pa_osc.simulation.rollout`, the channels of :mod:`pa_osc.hardware.rig_log`): ``t``,
+``q``, ``extra/current_cmd`` and ``extra/current_meas`` [A] and the ``meta`` JSON with
+the arm's URDF. Motor current I becomes joint torque ``direction · reduction · k_t · I``
+(the rig config's motors, the inverse of what the runner commands).
+
+Timing: the command of row k is held from ``t_k + delay`` to ``t_{k+1} + delay`` (zero
+order hold; ``delay`` the latency from the angle sample to the torque, 0 by default). The
+torque at the sample times is the held signal's linear interpolation between the middles
+of its steps, then it passes the angles' zero-phase filter (:mod:`.filtering`), as does
+the Coulomb column.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+import zlib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from pa_osc.config.rig_specs import MotorSpec
+from pa_osc.errors import ConfigError, RolloutError
+from pa_osc.identification.filtering import differentiate, lowpass, wide_velocity
+from pa_osc.identification.regressor import coulomb_sign, dynamic_parameters
+
+__all__ = [
+    "CURRENTS",
+    "RigLog",
+    "Samples",
+    "check_robot",
+    "joint_torques",
+    "read_rig_log",
+    "samples",
+    "stack",
+    "truth_parameters",
+]
+
+CURRENTS = ("cmd", "meas")
+"""``cmd``: the commanded currents (``extra/current_cmd``, clipped, 1 mA resolution);
+``meas``: the VESCs' reported ones (``extra/current_meas``, 0.1 A resolution)."""
+
+
+@dataclass(frozen=True)
+class RigLog:
+    """The parts of a rig log identification reads.
+
+    Attributes:
+        path: the file.
+        t: times [s], (T,); ``q`` joint angles [rad], (T, N).
+        current: motor currents [A] of joints 2..N, (T, N−1).
+        meta: the log's metadata.
+    """
+
+    path: Path
+    t: np.ndarray
+    q: np.ndarray
+    current: np.ndarray
+    meta: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Samples:
+    """States and torques for the regression: (T, N) each, τ zero on the passive joint.
+
+    ``sign`` holds the Coulomb columns' values: the low-passed tanh(q̇ / v_s) of a
+    wide-band velocity (see :mod:`.filtering`, parallel filtering).
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    tau: np.ndarray
+    sign: np.ndarray
+
+
+def _not_a_log(path: Path, why: str) -> RolloutError:
+    return RolloutError(
+        f"{path}: {why}; give a log written by `pa-osc rig run --log` or `pa-osc rig excite`"
+    )
+
+
+def read_rig_log(path: str | Path, current: str = "cmd") -> RigLog:
+    """Read a rig log's angles, currents and metadata (rows up to the first non-finite).
+
+    Args:
+        path: the ``.npz`` log.
+        current: which currents, one of :data:`CURRENTS`.
+
+    Raises:
+        RolloutError: the file is missing, not an ``.npz`` rig log, or holds no
+            commanded torque (a dry run).
+    """
+    path = Path(path)
+    if current not in CURRENTS:
+        raise ConfigError(f"current must be one of {', '.join(CURRENTS)}, got {current!r}")
+    if not path.is_file():
+        raise _not_a_log(path, "no such file" if not path.exists() else "not a file")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            files = set(data.files)
+            if "meta" not in files:
+                raise _not_a_log(path, "no 'meta' entry, not a pa_osc log")
+            meta = json.loads(str(data["meta"][()]))
+            key = f"extra/current_{current}"
+            missing = [k for k in ("t", "q", key) if k not in files]
+            if missing:
+                raise _not_a_log(path, f"no {', '.join(missing)} channel, not a rig log")
+            t, q, amps = (np.asarray(data[k], dtype=float) for k in ("t", "q", key))
+    except RolloutError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        raise _not_a_log(path, f"cannot read it as an .npz archive ({type(exc).__name__})") from exc
+    if not isinstance(meta, dict) or meta.get("source") != "rig":
+        raise _not_a_log(path, "its metadata does not say source: rig")
+    if meta.get("dry_run"):
+        raise _not_a_log(path, "a dry run (nothing was commanded, so no torque to fit)")
+    if q.ndim != 2 or t.shape != (q.shape[0],) or amps.shape != (q.shape[0], q.shape[1] - 1):
+        raise _not_a_log(path, f"channels of inconsistent shapes t {t.shape}, q {q.shape}")
+    bad = ~(np.isfinite(q).all(axis=1) & np.isfinite(amps).all(axis=1) & np.isfinite(t))
+    rows = int(np.argmax(bad)) if bad.any() else t.size
+    return RigLog(path, t[:rows], q[:rows], amps[:rows], meta)
+
+
+def check_robot(log: RigLog, model: pin.Model, rig: str) -> None:
+    """Refuse a log recorded on an arm with other kinematics than ``model``'s.
+
+    Raises:
+        ConfigError: naming both arms' joint counts and link lengths.
+    """
+    try:
+        logged = pin.buildModelFromXML(str(log.meta.get("robot_urdf", "")))
+    except Exception as exc:  # Pinocchio raises RuntimeError, ValueError, ...
+        raise _not_a_log(log.path, "its metadata holds no readable robot_urdf") from exc
+    mine, theirs = _geometry(model), _geometry(logged)
+    if mine.shape != theirs.shape or not np.allclose(mine, theirs, atol=1e-9):
+        raise ConfigError(
+            f"{log.path} was recorded on another arm ({logged.nv} joints, joint placements "
+            f"{np.round(theirs, 4).tolist()}) than the robot of {rig} ({model.nv} joints, "
+            f"{np.round(mine, 4).tolist()}); give the rig config the log was recorded with"
+        )
+
+
+def _geometry(model: pin.Model) -> np.ndarray:
+    rows = []
+    for j in range(1, model.njoints):
+        placement = model.jointPlacements[j]
+        rows.append(np.concatenate([placement.translation, placement.rotation.reshape(-1)]))
+    return np.array(rows)
+
+
+def joint_torques(current: np.ndarray, motors: Sequence[MotorSpec]) -> np.ndarray:
+    """Joint torques [N·m], (T, N), zero on the passive joint, from currents (T, N−1) [A]."""
+    gains = np.array([m.direction * m.reduction * m.torque_constant for m in motors])
+    current = np.asarray(current, dtype=float)
+    return np.hstack([np.zeros((current.shape[0], 1)), current * gains])
+
+
+def samples(
+    log: RigLog,
+    motors: Sequence[MotorSpec],
+    *,
+    cutoff: float,
+    smoothing: float,
+    delay: float = 0.0,
+) -> Samples:
+    """The filtered states and aligned torques of one log (see the module docstring).
+
+    Args:
+        log: the log.
+        motors: the rig's motors, joints 2..N.
+        cutoff: the zero-phase low-pass cutoff in [Hz].
+        smoothing: v_s in [rad/s] of the Coulomb model tanh(q̇ / v_s) (0: sign).
+        delay: latency in [s] from an angle sample to its torque.
+    """
+    held = joint_torques(log.current, motors)
+    steps = np.diff(log.t)
+    middles = log.t + delay + np.append(steps, steps[-1] if steps.size else 0.0) / 2
+    at_samples = np.column_stack(
+        [np.interp(log.t, middles, held[:, j]) for j in range(held.shape[1])]
+    )
+    motion = differentiate(log.t, log.q, cutoff)
+    tau = lowpass(log.t, at_samples, cutoff)[motion.keep]
+    tau[:, 0] = 0.0
+    sign = coulomb_sign(wide_velocity(log.t, log.q, cutoff), smoothing)
+    sign = lowpass(log.t, sign, cutoff)[motion.keep]
+    return Samples(motion.q, motion.dq, motion.ddq, tau, sign)
+
+
+def stack(parts: Sequence[Samples]) -> Samples:
+    """The samples of several logs, one after the other."""
+    names = ("q", "dq", "ddq", "tau", "sign")
+    return Samples(*(np.vstack([getattr(p, k) for p in parts]) for k in names))
+
+
+def truth_parameters(meta: Mapping[str, Any]) -> np.ndarray | None:
+    """The true full parameters θ (12 N) a twin's log records, or None.
+
+    Read from ``meta["truth"]``: ``robot_urdf`` (the true plant's URDF text) and
+    ``friction`` (``viscous``, ``coulomb``, one per joint).
+    """
+    truth = meta.get("truth")
+    if not isinstance(truth, Mapping) or not isinstance(truth.get("robot_urdf"), str):
+        return None
+    model = pin.buildModelFromXML(truth["robot_urdf"])
+    friction = truth.get("friction") or {}
+    return dynamic_parameters(
+        model, friction.get("viscous", ()), friction.get("coulomb", ())
+    )

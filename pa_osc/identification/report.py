@@ -1,0 +1,124 @@
+"""The identification's printed report and the identified robot config's YAML text."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+
+import numpy as np
+
+from pa_osc.config.robot import RobotConfig
+from pa_osc.identification.fit import Identification
+from pa_osc.identification.physical import PhysicalFit
+
+__all__ = ["config_text", "fit_lines", "physical_lines"]
+
+_UNITS = {"Izz": "kg·m²", "mx": "kg·m", "my": "kg·m", "fv": "N·m·s/rad", "fc": "N·m"}
+
+
+def _unit(name: str) -> str:
+    return _UNITS.get(name.split("_")[0], "")
+
+
+def fit_lines(result: Identification, truth: np.ndarray | None = None) -> list[str]:
+    """The fit as lines of text: residuals, condition, β̂ ± σ (and the errors vs ``truth``)."""
+    n = result.base.n
+    lines = [
+        f"{result.samples} samples, {result.base.rank} base parameters, condition number "
+        f"{result.condition:.3g}",
+        "residual torque RMS per joint [N·m]: "
+        + ", ".join(f"{v:.3g}" for v in result.residual_rms)
+        + "  (measured RMS: "
+        + ", ".join(f"{v:.3g}" for v in result.torque_rms)
+        + ")",
+        "base parameters (estimate ± std"
+        + (", error vs truth)" if truth is not None else ")")
+        + ":",
+    ]
+    errors = result.errors(truth) if truth is not None else None
+    for k, (name, expr) in enumerate(zip(result.names, result.base.expressions(), strict=True)):
+        value, std = result.estimate[k], result.std[k]
+        line = f"  {name:8s} {value: .6g} ± {std:.2g} {_unit(name)}"
+        if errors is not None and truth is not None:
+            if np.isfinite(errors[k]):
+                line += f"   error {100 * errors[k]:+.3g} %"
+            else:
+                line += f"   true 0, off by {value - truth[k]:.2g}"
+        if " " in expr:
+            line += f"   [{expr}]"
+        lines.append(line)
+    if n and truth is not None and errors is not None:
+        finite = np.abs(errors[np.isfinite(errors)])
+        rows = result.base.friction_rows
+        inertial = np.setdiff1d(np.arange(result.base.rank), rows)
+        worst_inertial = np.nanmax(np.abs(errors[inertial])) if inertial.size else 0.0
+        worst_friction = np.nanmax(np.abs(errors[rows])) if rows.size else 0.0
+        lines.append(
+            f"largest error vs truth: {100 * float(np.max(finite)):.3g} % (inertial "
+            f"{100 * worst_inertial:.3g} %, friction {100 * worst_friction:.3g} %)"
+        )
+    return lines
+
+
+def physical_lines(fit: PhysicalFit) -> list[str]:
+    """The fitted link parameters and how well they match the base parameters."""
+    lines = ["link parameters (mass [kg], COM [m], inertia about the COM [kg·m²]):"]
+    for i, link in enumerate(fit.links, start=1):
+        lines.append(
+            f"  link {i}: mass {link.mass:.5g}, length {link.length:g} (kept), com "
+            f"{link.com:.5g}, inertia {link.inertia:.5g}"
+        )
+    lines.append(
+        f"largest mismatch of their base parameters: {100 * fit.max_mismatch:.3g} %"
+        + (f"; on a bound: {', '.join(fit.at_bound)}" if fit.at_bound else "")
+    )
+    return lines
+
+
+def _list(values: Sequence[float]) -> str:
+    return "[" + ", ".join(f"{float(v):.8g}" for v in values) + "]"
+
+
+def config_text(
+    estimate: RobotConfig,
+    fit: PhysicalFit,
+    result: Identification,
+    sources: Sequence[str],
+) -> str:
+    """The identified robot config: the estimate's keys, the fitted links, the friction.
+
+    Negative friction estimates (noise around zero) are written as 0.
+    """
+    viscous = np.maximum(result.viscous, 0.0)
+    coulomb = np.maximum(result.coulomb, 0.0)
+    rms = ", ".join(f"{v:.3g}" for v in result.residual_rms)
+    description = (
+        f"Identified by pa-osc rig identify from {', '.join(sources)}: residual torque RMS "
+        f"{rms} N·m, condition number {result.condition:.3g}."
+    )
+    lines = [
+        f"# Identified from {', '.join(sources)} by `pa-osc rig identify`, starting from",
+        f"# {estimate.source or estimate.name} (lengths kept). Largest mismatch between these",
+        f"# links' base parameters and the identified ones: {100 * fit.max_mismatch:.3g} %.",
+        f"# Coulomb friction model: c · tanh(q̇ / {result.smoothing:g} rad/s).",
+        f"name: {estimate.name}_identified",
+        f"convention: {estimate.convention}",
+        f"torque_limit: {_list(estimate.torque_limits)}      # [N·m]",
+        f"reduction: {_list(estimate.reductions)}",
+        f"position_limit: {estimate.position_limit:.8g}   # [rad]",
+        f"velocity_limit: {estimate.velocity_limit:.8g}   # [rad/s]",
+        f"width: {estimate.width:.8g}   # [m]",
+        f"description: {json.dumps(description, ensure_ascii=False)}",
+        "links:             # mass [kg], length [m], com [m], inertia about the COM [kg·m²]",
+    ]
+    for link in fit.links:
+        lines.append(
+            f"  - {{mass: {link.mass:.8g}, length: {link.length:.8g}, com: {link.com:.8g}, "
+            f"inertia: {link.inertia:.8g}}}"
+        )
+    lines += [
+        "friction:          # per joint, base to tip",
+        f"  viscous: {_list(viscous)}    # N·m·s/rad",
+        f"  coulomb: {_list(coulomb)}    # N·m",
+    ]
+    return "\n".join(lines) + "\n"
