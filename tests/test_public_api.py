@@ -33,6 +33,7 @@ MODULES = [
     "pa_osc.config.sweep",
     "pa_osc.config.reference",
     "pa_osc.simulation",
+    "pa_osc.identification",
     "pa_osc.viz",
     "pa_osc.hardware",
     "pa_osc.sweep",

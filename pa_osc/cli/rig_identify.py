@@ -126,6 +126,7 @@ def identify_command(args: argparse.Namespace) -> int:
         else args.coulomb_smoothing
     )
     model = config.robot.model
+    lengths = [link.length for link in estimate.links]
     parts, truths = [], []
     for path in args.logs:
         log = rig_logs.read_rig_log(path, args.current)
@@ -135,7 +136,7 @@ def identify_command(args: argparse.Namespace) -> int:
                 log, config.motors, cutoff=args.cutoff, smoothing=smoothing, delay=args.delay
             )
         )
-        truths.append(rig_logs.truth_parameters(log.meta))
+        truths.append(rig_logs.truth_parameters(log.meta, lengths))
     data = rig_logs.stack(parts)
     result = identify(
         model,
@@ -147,9 +148,11 @@ def identify_command(args: argparse.Namespace) -> int:
         max_condition=args.max_condition,
         sign=data.sign,
     )
-    truth = truths[0] if truths[0] is not None and all(
-        t is not None and (t == truths[0]).all() for t in truths
-    ) else None
+    truth = (
+        truths[0]
+        if truths[0] is not None and all(t is not None and (t == truths[0]).all() for t in truths)
+        else None
+    )
     base_truth = result.base.of(truth) if truth is not None else None
     for line in fit_lines(result, base_truth):
         print(line)

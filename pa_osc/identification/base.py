@@ -4,9 +4,12 @@ Many of the 12 N full parameters never reach the joint torques of a planar horiz
 arm (m·c_z, I_xx, …, the mass and first moment of link 1) and others only in fixed
 combinations (the mass of link i+1 enters through L_i² m_{i+1} in I_zz of link i). The
 base parameters are a largest set of independent combinations: with W the regressor
-stacked over random states, a QR decomposition with column pivoting of W (columns scaled
-to unit norm) gives its rank r and r independent columns W_b; the other columns W_d are
-W_b K_d (K_d by least squares, exact up to rounding), so::
+stacked over random states and its columns scaled to unit norm, a QR decomposition
+(Gram–Schmidt) that takes the columns in a preferred order (:data:`PREFERENCE`: friction,
+then the inertias about the joints, the first moments, …, the masses last) keeps a
+column when it is independent of those kept (remainder above :data:`RANK_TOLERANCE`).
+That gives the rank r and r independent columns W_b; the other columns W_d are W_b K_d
+(K_d by least squares, exact up to rounding), so::
 
     W θ = W_b (θ_b + K_d θ_d) = W_b β,        β = K θ
 
@@ -22,14 +25,14 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-import scipy.linalg
 
-from pa_osc.identification.regressor import parameter_names, regressor
+from pa_osc.identification.regressor import INERTIAL_NAMES, parameter_names, regressor
 
-__all__ = ["RANK_TOLERANCE", "BaseParameters", "base_parameters"]
+__all__ = ["PREFERENCE", "RANK_TOLERANCE", "BaseParameters", "base_parameters"]
 
 RANK_TOLERANCE = 1e-8
-"""A pivot |R_kk| below this fraction of the largest one ends the rank (unit-norm columns)."""
+"""A unit-norm column whose remainder, orthogonal to the columns kept, is below this is
+dependent on them."""
 
 
 @dataclass(frozen=True)
@@ -97,6 +100,17 @@ class BaseParameters:
         return W[:, self.independent]
 
 
+PREFERENCE = ("Izz", "mx", "my", "Iyy", "Ixx", "Ixy", "Ixz", "Iyz", "mz", "m")
+"""The order in which the inertial columns are offered as base columns (friction first):
+the inertias about the joints and the first moments are kept, the masses lumped into them."""
+
+
+def _preferred_order(n: int) -> list[int]:
+    friction = list(range(10 * n, 12 * n))
+    inertial = [10 * link + INERTIAL_NAMES.index(kind) for kind in PREFERENCE for link in range(n)]
+    return friction + inertial
+
+
 def base_parameters(
     model: pin.Model,
     *,
@@ -111,8 +125,7 @@ def base_parameters(
         model: the arm's Pinocchio model (its kinematics decide the structure).
         smoothing: v_s in [rad/s] of the Coulomb columns (0: sign).
         samples: random states stacked; 60 gives 60 N rows, far more than 12 N columns.
-        seed: the states' random seed (the result does not depend on it, only the
-            choice of independent columns could).
+        seed: the states' random seed (the result does not depend on it).
         tolerance: rank threshold, see :data:`RANK_TOLERANCE`.
     """
     n = model.nv
@@ -122,11 +135,20 @@ def base_parameters(
     ddq = rng.normal(0.0, 5.0, (samples, n))
     W = regressor(model, q, dq, ddq, smoothing=smoothing)
     norms = np.linalg.norm(W, axis=0)
-    scale = np.where(norms > 0, norms, 1.0)
-    _, R, pivots = scipy.linalg.qr(W / scale, mode="economic", pivoting=True)
-    diagonal = np.abs(np.diag(R))
-    rank = int(np.count_nonzero(diagonal > tolerance * diagonal[0]))
-    independent = np.sort(pivots[:rank])
+    basis = np.zeros((W.shape[0], 0))
+    chosen = []
+    for j in _preferred_order(n):
+        if norms[j] == 0:
+            continue
+        column = W[:, j] / norms[j]
+        for _ in range(2):  # Gram-Schmidt twice: orthogonal to rounding
+            column = column - basis @ (basis.T @ column)
+        remainder = float(np.linalg.norm(column))
+        if remainder > tolerance:
+            basis = np.column_stack([basis, column / remainder])
+            chosen.append(j)
+    independent = np.array(sorted(chosen), dtype=int)
+    rank = independent.size
     dependent = np.setdiff1d(np.arange(W.shape[1]), independent)
     K = np.zeros((rank, W.shape[1]))
     K[np.arange(rank), independent] = 1.0

@@ -27,9 +27,11 @@ import numpy as np
 import pinocchio as pin
 
 from pa_osc.config.rig_specs import MotorSpec
+from pa_osc.config.robot import LinkParams
 from pa_osc.errors import ConfigError, RolloutError
 from pa_osc.identification.filtering import differentiate, lowpass, wide_velocity
-from pa_osc.identification.regressor import coulomb_sign, dynamic_parameters
+from pa_osc.identification.physical import link_parameters
+from pa_osc.identification.regressor import coulomb_sign
 
 __all__ = [
     "CURRENTS",
@@ -200,17 +202,25 @@ def stack(parts: Sequence[Samples]) -> Samples:
     return Samples(*(np.vstack([getattr(p, k) for p in parts]) for k in names))
 
 
-def truth_parameters(meta: Mapping[str, Any]) -> np.ndarray | None:
-    """The true full parameters θ (12 N) a twin's log records, or None.
+def truth_parameters(meta: Mapping[str, Any], lengths: Sequence[float]) -> np.ndarray | None:
+    """The true full parameters θ (12 N) an emulated twin's log records, or None.
 
-    Read from ``meta["truth"]``: ``robot_urdf`` (the true plant's URDF text) and
-    ``friction`` (``viscous``, ``coulomb``, one per joint).
+    Read from ``meta["twin"]`` (:meth:`pa_osc.hardware.emulator.RigTwin.truth_meta`):
+    ``links`` (each link's mass [kg], COM [m] and inertia about the COM [kg·m²]) with the
+    given link ``lengths`` [m], and ``friction`` (``viscous``, ``coulomb`` per joint).
     """
-    truth = meta.get("truth")
-    if not isinstance(truth, Mapping) or not isinstance(truth.get("robot_urdf"), str):
+    twin = meta.get("twin")
+    if not isinstance(twin, Mapping) or not isinstance(twin.get("links"), list):
         return None
-    model = pin.buildModelFromXML(truth["robot_urdf"])
-    friction = truth.get("friction") or {}
-    return dynamic_parameters(
-        model, friction.get("viscous", ()), friction.get("coulomb", ())
-    )
+    links = twin["links"]
+    if len(links) != len(lengths):
+        return None
+    true_links = [
+        LinkParams(mass=lk["mass"], length=float(length), com=lk["com"], inertia=lk["inertia"])
+        for lk, length in zip(links, lengths, strict=True)
+    ]
+    friction = twin.get("friction") or {}
+    n = len(lengths)
+    viscous = np.asarray(friction.get("viscous", np.zeros(n)), dtype=float)
+    coulomb = np.asarray(friction.get("coulomb", np.zeros(n)), dtype=float)
+    return np.concatenate([link_parameters(true_links), viscous, coulomb])

@@ -140,13 +140,19 @@ def fit_links(
     scale = _scales(base.independent[rows] % 10, target, beta0)
     theta_scale = np.concatenate([theta0[:n], lengths, theta0[2 * n :]])
     lower = np.concatenate(
-        [(1 - bound) * theta0[:n], np.maximum(0.0, theta0[n : 2 * n] - bound * lengths),
-         (1 - bound) * theta0[2 * n :]]
-    )  # fmt: skip
+        [
+            (1 - bound) * theta0[:n],
+            np.maximum(0.0, theta0[n : 2 * n] - bound * lengths),
+            (1 - bound) * theta0[2 * n :],
+        ]
+    )
     upper = np.concatenate(
-        [(1 + bound) * theta0[:n], np.minimum(lengths, theta0[n : 2 * n] + bound * lengths),
-         (1 + bound) * theta0[2 * n :]]
-    )  # fmt: skip
+        [
+            (1 + bound) * theta0[:n],
+            np.minimum(lengths, theta0[n : 2 * n] + bound * lengths),
+            (1 + bound) * theta0[2 * n :],
+        ]
+    )
 
     def residual(theta: np.ndarray) -> np.ndarray:
         fitted = K @ link_parameters(_links(theta, lengths))
@@ -154,9 +160,15 @@ def fit_links(
         return np.concatenate([(fitted - target) / scale, pull])
 
     solution = scipy.optimize.least_squares(
-        residual, theta0, bounds=(lower, upper), x_scale=theta_scale, xtol=1e-14,
-        ftol=1e-14, gtol=1e-14, max_nfev=2000,
-    )  # fmt: skip
+        residual,
+        theta0,
+        bounds=(lower, upper),
+        x_scale=theta_scale,
+        xtol=1e-14,
+        ftol=1e-14,
+        gtol=1e-14,
+        max_nfev=2000,
+    )
     theta = solution.x
     links = _links(theta, lengths)
     fitted = K @ link_parameters(links)

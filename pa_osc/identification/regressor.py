@@ -137,7 +137,5 @@ def regressor(
     for k in range(q.shape[0]):
         rows = slice(k * n, (k + 1) * n)
         out[rows, : 10 * n] = pin.computeJointTorqueRegressor(model, data, q[k], dq[k], ddq[k])
-        out[rows, 10 * n :] = friction_columns(
-            dq[k], smoothing, None if sign is None else sign[k]
-        )
+        out[rows, 10 * n :] = friction_columns(dq[k], smoothing, None if sign is None else sign[k])
     return out

@@ -6,6 +6,7 @@ import json
 from collections.abc import Sequence
 
 import numpy as np
+import yaml
 
 from pa_osc.config.robot import RobotConfig
 from pa_osc.identification.fit import Identification
@@ -87,7 +88,8 @@ def config_text(
 ) -> str:
     """The identified robot config: the estimate's keys, the fitted links, the friction.
 
-    Negative friction estimates (noise around zero) are written as 0.
+    Negative friction estimates (noise around zero) are written as 0. The text is read
+    back through :meth:`RobotConfig.from_mapping` before it is returned.
     """
     viscous = np.maximum(result.viscous, 0.0)
     coulomb = np.maximum(result.coulomb, 0.0)
@@ -121,4 +123,6 @@ def config_text(
         f"  viscous: {_list(viscous)}    # N·m·s/rad",
         f"  coulomb: {_list(coulomb)}    # N·m",
     ]
-    return "\n".join(lines) + "\n"
+    text = "\n".join(lines) + "\n"
+    RobotConfig.from_mapping(yaml.safe_load(text), source="the identified robot config")
+    return text
