@@ -57,33 +57,55 @@ def excite(
     gains: tuple[float, float] = (0.6, 0.03),
     torque_limit: float = 0.3,
     seed: int = 0,
+    counts_per_turn: int = 0,
+    encoder_latency: float = 0.0,
+    command_latency: float = 0.0,
+    physics_dt: float = 0.0005,
 ) -> dict[str, np.ndarray]:
-    """An excited run: ``t`` (T,), ``q`` (T, N), ``dq``, and ``u`` (T, N−1) held from t_k.
+    """An excited run: ``t`` (T,), ``q`` (T, N) as logged, ``q_true``, ``dq`` and ``u``
+    (T, N−1), commanded at t_k and applied from t_k + ``command_latency``.
 
     Args:
         amplitude: joint reference amplitude [rad] of each active joint.
         frequencies: the multisine's frequencies [Hz] (random phases, seeded).
         gains: the joint PD gains K_p [N·m/rad], K_d [N·m·s/rad].
         torque_limit: |u| clip [N·m].
+        counts_per_turn: quantize the logged angles as the encoders do (0: exact).
+        encoder_latency: age [s] of the logged angle (the twin's SPI read).
+        command_latency: delay [s] from a command to its torque (CAN + current loop).
+        physics_dt: the plant's RK4 step [s]; the latencies are rounded to it.
     """
     rng = np.random.default_rng(seed)
     n = robot.n
     plant = Plant(robot, friction)
     steps = round(duration / dt)
+    fine = round(dt / physics_dt)
+    lag_q, lag_u = round(encoder_latency / physics_dt), round(command_latency / physics_dt)
     t = np.arange(steps) * dt
     phases = rng.uniform(0, 2 * np.pi, (n - 1, len(frequencies)))
     weights = rng.uniform(0.5, 1.0, (n - 1, len(frequencies)))
     weights /= weights.sum(axis=1, keepdims=True)
     q, dq = np.zeros(n), np.zeros(n)
-    Q, DQ, U = np.zeros((steps, n)), np.zeros((steps, n)), np.zeros((steps, n - 1))
+    history = [q.copy()] * (lag_q + 1)
+    Q, QT, DQ = np.zeros((steps, n)), np.zeros((steps, n)), np.zeros((steps, n))
+    U = np.zeros((steps, n - 1))
     kp, kd = gains
+    applied = np.zeros(n - 1)
     for k in range(steps):
         arg = 2 * np.pi * np.outer(np.ones(n - 1), frequencies) * t[k] + phases
         ref = amplitude * np.sum(weights * np.sin(arg), axis=1)
-        u = np.clip(kp * (ref - q[1:]) - kd * dq[1:], -torque_limit, torque_limit)
-        Q[k], DQ[k], U[k] = q, dq, u
-        q, dq = plant.step(q, dq, u, dt, substeps=4)
-    return {"t": t, "q": Q, "dq": DQ, "u": U}
+        seen = history[-1 - lag_q]
+        if counts_per_turn:
+            step = 2 * np.pi / counts_per_turn
+            seen = np.floor(seen / step) * step
+        u = np.clip(kp * (ref - seen[1:]) - kd * dq[1:], -torque_limit, torque_limit)
+        Q[k], QT[k], DQ[k], U[k] = seen, q, dq, u
+        for i in range(fine):
+            if i == lag_u:
+                applied = u
+            q, dq = plant.step(q, dq, applied, physics_dt)
+            history = [*history[-lag_q:], q.copy()] if lag_q else [q.copy()]
+    return {"t": t, "q": Q, "q_true": QT, "dq": DQ, "u": U}
 
 
 def write_rig_log(

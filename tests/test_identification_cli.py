@@ -59,12 +59,15 @@ def test_identify_prints_the_fit_and_writes_a_robot_config_that_loads(
     excite_log: Path, true_plant, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "identified.yaml"
-    code, printed, err = _run([str(excite_log), "--rig", str(RIG), "-o", str(out)], capsys)
+    code, printed, err = _run(
+        [str(excite_log), "--rig", str(RIG), "-o", str(out), "--delay", "0"], capsys
+    )
     assert code == 0, err
+    assert "zero-phase Butterworth (order 4) at 10 Hz; torque 0 ms" in printed
     assert "residual torque RMS per joint" in printed and "condition number" in printed
     assert "Izz_1R" in printed and "error" in printed and "largest error vs truth" in printed
     worst = float(printed.split("largest error vs truth: ")[1].split(" %")[0])
-    assert worst < 1.0  # percent, noise-free angles
+    assert worst < 1.0  # percent, noise-free angles (0.3 % measured)
     robot = Robot.from_config(out)  # loads as it is
     true_robot, friction = true_plant
     config = robot.config
@@ -90,7 +93,7 @@ def test_two_logs_are_identified_together(
     )
     assert code == 0, err
     single = len(np.load(excite_log)["t"]) - 2 * filtering.edge_samples(np.arange(2) * 0.002, 15)
-    assert printed.startswith(f"{2 * single} samples")
+    assert f"\n{2 * single} samples" in printed
     assert RobotConfig.from_yaml(out).name == "pa2_rig_identified"
 
 

@@ -39,18 +39,18 @@ def _sinusoid() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def test_the_derivatives_of_a_sinusoid_match_the_analytic_ones() -> None:
-    """At the default 20 Hz cutoff: q̇ to 5e-4 and q̈ to 2e-3 of their peaks (central
-    differences: (ω Δt)² / 6 = 1.6e-4 at 2.5 Hz); with 14-bit angles, 5e-3 and 1e-2."""
+    """At the default 10 Hz cutoff: q̇ to 5e-4 and q̈ to 3e-3 of their peaks (central
+    differences alone: (ω Δt)² / 6 = 1.6e-4 at 2.5 Hz); with 14-bit angles, 1e-3 and 5e-3."""
     q, dq, ddq = _sinusoid()
     d = differentiate(T, q)
     k = d.keep
-    assert k[0] == 75 and k[-1] == T.size - 76  # three cutoff periods dropped at each end
+    assert k[0] == 150 and k[-1] == T.size - 151  # three cutoff periods dropped at each end
     assert np.max(np.abs(d.dq - dq[k])) < 5e-4 * np.max(np.abs(dq))
-    assert np.max(np.abs(d.ddq - ddq[k])) < 2e-3 * np.max(np.abs(ddq))
+    assert np.max(np.abs(d.ddq - ddq[k])) < 3e-3 * np.max(np.abs(ddq))
     counts = 2 * np.pi / 16384
     quantized = differentiate(T, np.floor(q / counts) * counts)
-    assert np.max(np.abs(quantized.dq - dq[k])) < 5e-3 * np.max(np.abs(dq))
-    assert np.max(np.abs(quantized.ddq - ddq[k])) < 1e-2 * np.max(np.abs(ddq))
+    assert np.max(np.abs(quantized.dq - dq[k])) < 1e-3 * np.max(np.abs(dq))
+    assert np.max(np.abs(quantized.ddq - ddq[k])) < 5e-3 * np.max(np.abs(ddq))
 
 
 def test_no_lag_zero_phase() -> None:
@@ -93,3 +93,34 @@ def test_a_simulated_excitation_gives_the_parameters_through_the_log(rig, tmp_pa
     np.testing.assert_allclose(result.viscous, friction.viscous, rtol=1e-2)
     np.testing.assert_allclose(result.coulomb, friction.coulomb, rtol=1e-2)
     assert result.condition < 100
+
+
+def test_14_bit_angles_and_the_twins_latencies_stay_within_5_and_10_percent(rig, tmp_path) -> None:
+    """The twin's encoders (14 bit, 0.5 ms old) and command latency (0.2 ms) on the true
+    plant pa2_rig_true.yaml, 20 s of excitation: with the defaults (10 Hz, delay = the
+    rig's 0.7 ms), base parameters within 5 % and friction within 10 % (measured: 0.8 %
+    and 3 %)."""
+    from pa_osc import Robot
+
+    true = Robot.from_config(Path(rig.source).parent.parent / "robots" / "pa2_rig_true.yaml")
+    f = true.config.friction
+    friction = Friction(viscous=f.viscous, coulomb=f.coulomb, smoothing=0.02)
+    run = excite(
+        true,
+        friction,
+        duration=20.0,
+        counts_per_turn=16384,
+        encoder_latency=5e-4,
+        command_latency=2e-4,
+    )
+    log = read_rig_log(write_rig_log(tmp_path / "twin.npz", rig.robot, run))
+    data = samples(log, rig.motors, cutoff=10.0, smoothing=0.02, delay=7e-4)
+    result = identify(
+        rig.robot.model, data.q, data.dq, data.ddq, data.tau, smoothing=0.02, sign=data.sign
+    )
+    truth = result.base.of(dynamic_parameters(true.model, f.viscous, f.coulomb))
+    errors = np.abs(result.errors(truth))
+    friction_rows = result.base.friction_rows
+    inertial = np.setdiff1d(np.arange(result.base.rank), friction_rows)
+    assert np.nanmax(errors[inertial]) < 0.05
+    assert np.max(errors[friction_rows]) < 0.10

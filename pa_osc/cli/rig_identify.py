@@ -20,7 +20,7 @@ __all__ = ["identify_command", "register_identify"]
 
 # the library's defaults, repeated so that `pa-osc --help` does not load SciPy (a test
 # checks that they agree with pa_osc.identification's)
-DEFAULT_CUTOFF = 20.0  # filtering.DEFAULT_CUTOFF [Hz]
+DEFAULT_CUTOFF = 10.0  # filtering.DEFAULT_CUTOFF [Hz]
 MAX_CONDITION = 1000.0  # fit.MAX_CONDITION
 DEFAULT_BOUND = 0.5  # physical.DEFAULT_BOUND
 
@@ -76,8 +76,8 @@ def register_identify(rig_sub: Any) -> None:
     parser.add_argument(
         "--delay",
         type=_non_negative,
-        default=0.0,
-        help="latency [s] from an angle sample to its torque (default 0)",
+        help="latency [s] from an angle sample to its torque (default: the rig config's "
+        "emulator.encoder_latency + emulator.command_latency)",
     )
     parser.add_argument(
         "--coulomb-smoothing",
@@ -125,6 +125,11 @@ def identify_command(args: argparse.Namespace) -> int:
         if args.coulomb_smoothing is None
         else args.coulomb_smoothing
     )
+    delay = (
+        config.emulator.encoder_latency + config.emulator.command_latency
+        if args.delay is None
+        else args.delay
+    )
     model = config.robot.model
     lengths = [link.length for link in estimate.links]
     parts, truths = [], []
@@ -133,11 +138,15 @@ def identify_command(args: argparse.Namespace) -> int:
         rig_logs.check_robot(log, model, str(args.rig))
         parts.append(
             rig_logs.samples(
-                log, config.motors, cutoff=args.cutoff, smoothing=smoothing, delay=args.delay
+                log, config.motors, cutoff=args.cutoff, smoothing=smoothing, delay=delay
             )
         )
         truths.append(rig_logs.truth_parameters(log.meta, lengths))
     data = rig_logs.stack(parts)
+    print(
+        f"zero-phase Butterworth (order 4) at {args.cutoff:g} Hz; torque {1e3 * delay:g} ms "
+        f"after its angle; {args.current} currents; Coulomb c·tanh(q̇ / {smoothing:g} rad/s)"
+    )
     result = identify(
         model,
         data.q,
