@@ -193,3 +193,9 @@ def test_bad_options_exit_2(
     code, _, err = _run([str(excite_log), *args], capsys)
     assert code == 2
     assert phrase in err and "Traceback" not in err
+
+
+def test_the_default_delay_is_the_rigs_latency_rounded_to_the_twins_physics_step() -> None:
+    emulator = load_rig(RIG).emulator  # 0.5 ms encoder, 0.2 ms command, 0.5 ms physics step
+    assert rig_identify._default_delay(emulator, emulated=False) == pytest.approx(7e-4)
+    assert rig_identify._default_delay(emulator, emulated=True) == pytest.approx(1e-3)

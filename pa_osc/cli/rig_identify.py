@@ -77,7 +77,8 @@ def register_identify(rig_sub: Any) -> None:
         "--delay",
         type=_non_negative,
         help="latency [s] from an angle sample to its torque (default: the rig config's "
-        "emulator.encoder_latency + emulator.command_latency)",
+        "emulator.encoder_latency + emulator.command_latency, for emulated logs each "
+        "rounded up to emulator.physics_dt)",
     )
     parser.add_argument(
         "--coulomb-smoothing",
@@ -99,6 +100,17 @@ def register_identify(rig_sub: Any) -> None:
         f"±BOUND·length (default {DEFAULT_BOUND:g})",
     )
     parser.set_defaults(func=identify_command)
+
+
+def _default_delay(emulator: Any, emulated: bool) -> float:
+    """The rig config's encoder + command latency [s]; for the emulated twin each rounded
+    up to its physics step (a command takes effect at the start of a step, an encoder
+    sample is stamped at one), 1.0 ms instead of 0.7 ms on the PA² twin."""
+    latencies = (emulator.encoder_latency, emulator.command_latency)
+    if not emulated:
+        return float(sum(latencies))
+    step = emulator.physics_dt
+    return float(sum(math.ceil(v / step - 1e-9) * step for v in latencies))
 
 
 def identify_command(args: argparse.Namespace) -> int:
@@ -125,16 +137,14 @@ def identify_command(args: argparse.Namespace) -> int:
         if args.coulomb_smoothing is None
         else args.coulomb_smoothing
     )
-    delay = (
-        config.emulator.encoder_latency + config.emulator.command_latency
-        if args.delay is None
-        else args.delay
-    )
     model = config.robot.model
     lengths = [link.length for link in estimate.links]
+    logs = [rig_logs.read_rig_log(path, args.current) for path in args.logs]
+    delay = args.delay
+    if delay is None:
+        delay = _default_delay(config.emulator, all(log.meta.get("emulated") for log in logs))
     parts, truths = [], []
-    for path in args.logs:
-        log = rig_logs.read_rig_log(path, args.current)
+    for log in logs:
         rig_logs.check_robot(log, model, str(args.rig))
         parts.append(
             rig_logs.samples(
