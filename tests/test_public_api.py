@@ -42,6 +42,7 @@ MODULES = [
     "pa_osc.config.reference",
     "pa_osc.simulation",
     "pa_osc.simulation.cyclic",
+    "pa_osc.identification",
     "pa_osc.viz",
     "pa_osc.viz.mesh_visuals",
     "pa_osc.viz.model_scene",
