@@ -4,6 +4,7 @@ The modelling layer (:class:`Robot`, :func:`project`) follows Chu et al., ICRA 2
 with the corrections recorded in docs/mathematics.md. Nothing heavy runs at import time.
 """
 
+from pa_osc.config.cyclic_robot import load_cyclic_robot
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.friction import JointFriction
 from pa_osc.config.robot import Robot, RobotConfig
@@ -35,6 +36,7 @@ __all__ = [
     "Scenario",
     "TargetError",
     "Terms",
+    "load_cyclic_robot",
     "load_scenario",
     "project",
     "project_cyclic",

@@ -32,6 +32,7 @@ MODULES = [
     "pa_osc.core.point_tasks",
     "pa_osc.config.io",
     "pa_osc.config.robot",
+    "pa_osc.config.robot_params",
     "pa_osc.config.friction",
     "pa_osc.config.urdf",
     "pa_osc.config.scenario",
