@@ -409,7 +409,7 @@ def test_shipped_robot_configs_round_trip() -> None:
 
 
 def test_a_floating_base_config_is_refused_as_a_pa_config_with_its_loader_named() -> None:
-    with pytest.raises(ConfigError, match="floating-base robot config.*load_cyclic_robot"):
+    with pytest.raises(ConfigError, match=r"floating-base robot config.*load_cyclic_robot"):
         RobotConfig.from_yaml(ROBOTS / "space_ur5.yaml")
 
 
