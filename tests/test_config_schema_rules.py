@@ -9,7 +9,6 @@ from typing import Any
 
 import pytest
 import yaml
-from test_config_robot_rules import robot_config, robot_data
 
 from pa_osc import ConfigError, PaOscError, RobotConfig, Scenario
 from pa_osc.config.rig import (
@@ -24,6 +23,8 @@ from pa_osc.config.rig import (
 from pa_osc.config.robot import LinkParams
 from pa_osc.config.sweep import SweepSpec
 from pa_osc.core.tasks import SetPoint
+
+from test_config_robot_rules import robot_config, robot_data
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = ROOT / "configs" / "robots"

@@ -10,13 +10,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from cyclic_cases import planar_space_robot, ur5_space_robot
 
 from pa_osc import simulate
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.core.point_tasks import PointTarget, point_circle
 from pa_osc.core.qp import QPSettings
 from pa_osc.simulation.rollout import Rollout
+
+from cyclic_cases import planar_space_robot, ur5_space_robot
 
 ROOT = Path(__file__).resolve().parent.parent
 KP, KD = 25.0, 6.0  # [1/s²], [1/s]: roots −3 ± 4i

@@ -6,11 +6,12 @@ import re
 
 import numpy as np
 import pytest
-from cyclic_cases import PLANAR_URDF, planar_space_robot, random_state, ur5_space_robot
 
 from pa_osc import Robot
 from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.errors import ConfigError, ModelError
+
+from cyclic_cases import PLANAR_URDF, planar_space_robot, random_state, ur5_space_robot
 
 PLANAR = PLANAR_URDF.read_text()
 

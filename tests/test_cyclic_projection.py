@@ -5,11 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
-from cyclic_cases import planar_space_robot, random_state, ur5_space_robot
 
 from pa_osc import Robot, project
 from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.core.cyclic_projection import project_cyclic
+
+from cyclic_cases import planar_space_robot, random_state, ur5_space_robot
 
 ROBOTS = {"planar": planar_space_robot, "free": ur5_space_robot}
 SEEDS = range(5)

@@ -10,7 +10,6 @@ import pinocchio as pin
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
-from identification_data import random_chain, random_friction
 
 from pa_osc import Robot
 from pa_osc.config.robot import LinkParams
@@ -25,6 +24,8 @@ from pa_osc.identification import (
     regressor,
 )
 from pa_osc.simulation import Friction
+
+from identification_data import random_chain, random_friction
 
 SMOOTHING = 0.02  # [rad/s], the twin's Coulomb smoothing
 

@@ -8,13 +8,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from identification_data import excite, write_rig_log
 
 from pa_osc import Robot, RobotConfig
 from pa_osc.cli import main, rig_identify
 from pa_osc.config.rig import load_rig
 from pa_osc.identification import base_parameters, dynamic_parameters, filtering, fit, physical
 from pa_osc.simulation import Friction
+
+from identification_data import excite, write_rig_log
 
 ROOT = Path(__file__).resolve().parent.parent
 RIG = ROOT / "configs/rigs/pa2_rig.yaml"

@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from identification_data import excite, write_rig_log
 
 from pa_osc.config.rig import load_rig
 from pa_osc.errors import ConfigError
@@ -19,6 +18,8 @@ from pa_osc.identification import (
     samples,
 )
 from pa_osc.simulation import Friction
+
+from identification_data import excite, write_rig_log
 
 T = np.arange(0.0, 10.0, 0.002)  # 500 Hz, as the rig logs
 W1, W2 = 2 * np.pi * 1.0, 2 * np.pi * 2.5

@@ -219,7 +219,7 @@ class RobotConfig:
     @classmethod
     def from_mapping(cls, data: Mapping[str, Any], *, source: str = "robot config") -> RobotConfig:
         """Validate a parsed YAML mapping; errors name ``source`` and the key."""
-        if isinstance(data, Mapping) and "base" in data:
+        if isinstance(data, Mapping) and data.get("base") in ("fixed", "planar", "free"):
             raise ConfigError(
                 f"{source}: a floating-base robot config (it has a 'base' key), not a "
                 "PA^(N-1) one; load it with pa_osc.load_cyclic_robot(path), or name it "
