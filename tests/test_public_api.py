@@ -36,6 +36,7 @@ MODULES = [
     "pa_osc.config.friction",
     "pa_osc.config.urdf",
     "pa_osc.config.scenario",
+    "pa_osc.config.scenario_checks",
     "pa_osc.config.cyclic_robot",
     "pa_osc.config.cyclic_scenario",
     "pa_osc.config.rig",

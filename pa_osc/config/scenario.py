@@ -61,13 +61,12 @@ from pa_osc.config.io import load_yaml_mapping
 from pa_osc.config.robot import Robot
 from pa_osc.config.rules import (
     ANGLE,
-    DURATION,
     GAIN,
-    MAX_TORQUE,
     QP_WEIGHT,
     VELOCITY,
     check_gain,
 )
+from pa_osc.config.scenario_checks import check_secondary, check_timing, check_torque_limits
 from pa_osc.config.scenario_momentum import (
     MOMENTUM as _MOMENTUM,
 )
@@ -106,9 +105,6 @@ LAWS = ("pd", "id")
 
 parse_angle = parse_expression
 """Old name of :func:`pa_osc.config.coerce.parse_expression` (it parses more than angles)."""
-
-_U_MIN = Range(-MAX_TORQUE, 0.0, unit="N·m", fix="give u_min ≤ 0 (torque_limit > 0 bounds |u|)")
-_U_MAX = Range(0.0, MAX_TORQUE, unit="N·m", fix="give u_max ≥ 0 (torque_limit > 0 bounds |u|)")
 
 
 _SCENARIO_REQUIRED = ("name", "robot", "law", "gains", "task", "duration", "dt")
@@ -223,26 +219,7 @@ class Scenario:
         if not isinstance(self.task, Task):
             raise FieldError("task", f"expected a Task, got {type(self.task).__name__}")
         if self.secondary is not None:
-            if not isinstance(self.secondary, JointRangeObjective | ManipulabilityObjective):
-                raise FieldError(
-                    "secondary",
-                    "expected a JointRangeObjective or ManipulabilityObjective, "
-                    f"got {self.secondary!r}",
-                )
-            if self.law != "id":
-                raise FieldError(
-                    "secondary",
-                    "a secondary task needs the inverse-dynamics law (law: id), "
-                    "the PD law has no null-space term",
-                )
-            if isinstance(self.secondary, JointRangeObjective) and not all(
-                0 <= j < n for j in self.secondary.joints
-            ):
-                raise FieldError(
-                    "secondary",
-                    f"the secondary task names joints {list(self.secondary.joints)} "
-                    f"(0-based), but the arm has joints 0..{n - 1}",
-                )
+            check_secondary(self.secondary, self.law, n)
         object.__setattr__(self, "kv", number(self.kv, "secondary.kv", GAIN))
         if self.null_space_damping is not None:
             damping = number(self.null_space_damping, "null_space_damping", GAIN)
@@ -257,36 +234,12 @@ class Scenario:
             object.__setattr__(self, "sigma0", number(self.sigma0, "sigma0", _SIGMA0))
         if not isinstance(self.qp, QPSettings):
             raise FieldError("qp", f"expected QPSettings, got {type(self.qp).__name__}")
-        for key in ("duration", "dt"):
-            object.__setattr__(self, key, number(getattr(self, key), key, DURATION))
-        if self.dt > self.duration:
-            raise FieldError(
-                "dt", f"dt = {self.dt} s exceeds duration = {self.duration} s; shorten dt"
-            )
-        periods = self.duration / self.dt
-        if abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
-            whole = max(1, round(periods))
-            raise FieldError(
-                "dt",
-                f"dt = {self.dt} s does not divide duration = {self.duration} s "
-                f"({periods:.6g} periods); give dt = {self.duration / whole:.6g} s "
-                f"({whole} periods) or duration = {whole * self.dt:.6g} s",
-            )
+        duration, dt = check_timing(self.duration, self.dt)
+        object.__setattr__(self, "duration", duration)
+        object.__setattr__(self, "dt", dt)
         object.__setattr__(self, "substeps", check_substeps(self.substeps, "substeps"))
         limits = self.robot.torque_limits if self.torque_limits is None else self.torque_limits
-        if not isinstance(limits, (tuple, list)) or len(limits) != 2:
-            raise FieldError(
-                "torque_limits", f"expected a pair (u_min, u_max), got {limits!r}; give two lists"
-            )
-        lower = np.array(vector(limits[0], "torque_limit (u_min)", _U_MIN, length=n - 1))
-        upper = np.array(vector(limits[1], "torque_limit (u_max)", _U_MAX, length=n - 1))
-        if np.any(lower >= upper):
-            raise FieldError(
-                "torque_limit",
-                f"u_min < u_max is needed, got u_min = {lower.tolist()}, u_max = "
-                f"{upper.tolist()} [N·m]; give torque_limit > 0 (it bounds |u|)",
-            )
-        object.__setattr__(self, "torque_limits", (lower, upper))
+        object.__setattr__(self, "torque_limits", check_torque_limits(limits, n))
         text(self.description, "description")
         if not isinstance(self.paper, Mapping):
             raise FieldError("paper", f"expected a mapping, got {self.paper!r}")
