@@ -118,6 +118,7 @@ _CONTROLLER_KEYS = (
     "sigma0",
     "momentum",
     "friction_compensation",
+    "friction_compensation_error",
 )
 _EMULATOR_KEYS = (
     "plant",

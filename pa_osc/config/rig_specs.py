@@ -27,6 +27,9 @@ from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
 from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES
 
+_COMPENSATION_ERROR = Range(
+    0.0, 10.0, low_open=True, unit="m", fix="give e_c > 0, e.g. 0.01 (null: always in full)"
+)
 _SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
 
 __all__ = [
@@ -219,6 +222,9 @@ class ControllerSpec:
             (:meth:`~pa_osc.config.rig.RigConfig.model_friction`) on the active joints to
             the QP's torques, clipped to the box
             (:class:`~pa_osc.simulation.compensation.FrictionFeedForward`); off by default.
+        friction_compensation_error: e_c in [m]: the feed-forward in full while the task
+            error is at most e_c, none beyond 2 e_c (default 0.01); None (``null``): always
+            in full.
     """
 
     kp: tuple[float, float] = (45.0, 60.0)
@@ -229,10 +235,15 @@ class ControllerSpec:
     sigma0: float | None = None
     momentum: str | float = "measured"
     friction_compensation: bool = False
+    friction_compensation_error: float | None = 0.01
 
     def __post_init__(self) -> None:
         with located("controller"):
             flag(self.friction_compensation, "friction_compensation")
+            if self.friction_compensation_error is not None:
+                where = "friction_compensation_error"
+                value = number(self.friction_compensation_error, where, _COMPENSATION_ERROR)
+                _set(self, where, value)
             kp = vector(self.kp, "kp", GAIN, length=2)
             kd = vector(self.kd, "kd", GAIN, length=2)
             _set(self, "kp", (kp[0], kp[1]))

@@ -115,7 +115,9 @@ def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> Any:
         return controller
     model = config.model_friction()
     friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
-    return FrictionFeedForward(controller, friction, config.torque_limits())
+    return FrictionFeedForward(
+        controller, friction, config.torque_limits(), spec.friction_compensation_error
+    )
 
 
 def _friction(config: RigConfig) -> Friction:

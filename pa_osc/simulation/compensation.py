@@ -12,6 +12,17 @@ touched); the limits hold because the sum is clipped, and a torque that the clip
 flagged ``saturated``. The passive joint's friction cannot be compensated (it has no
 motor). Off unless asked for (``controller.friction_compensation: true`` in a rig
 config, ``friction_compensation: true`` in a scenario).
+
+**Near the target only** (``error_threshold`` e_c, the rig's default
+:data:`COMPENSATION_ERROR`): the feed-forward is scaled by
+
+    w(‖e‖) = clip(2 − ‖e‖ / e_c, 0, 1)
+
+(full while the task error ‖e‖ ≤ e_c, fading to none at 2 e_c). Far from the target the
+active joints' friction damps the unactuated motion, and cancelling it there let the PD law
+race into a constrained singularity on the twin (trial 4 of the convergence table: 124 mm
+off with the identified friction, 0.5 mm with the gate); near the target, where the
+friction-limited final error arises, it is compensated in full. ``None``: always on.
 """
 
 from __future__ import annotations
@@ -23,12 +34,16 @@ import numpy as np
 
 from pa_osc.simulation.plant import Friction
 
-__all__ = ["COMPENSATION_SMOOTHING", "FrictionFeedForward"]
+__all__ = ["COMPENSATION_ERROR", "COMPENSATION_SMOOTHING", "FrictionFeedForward"]
 
 COMPENSATION_SMOOTHING = 0.05
 """v_s of the feed-forward's Coulomb term in [rad/s] by default: wider than the plant's, so
 that encoder noise at rest (one 14-bit count over a 2 ms period reads as 0.19 rad/s before
 the velocity filter) does not make the feed-forward chatter at ±c."""
+
+COMPENSATION_ERROR = 0.01
+"""e_c of the rig's feed-forward in [m] by default: full below a task error of 1 cm, none
+above 2 cm (``controller.friction_compensation_error`` in a rig config)."""
 
 
 class FrictionFeedForward:
@@ -39,13 +54,25 @@ class FrictionFeedForward:
         friction: the model's friction (per joint, the passive one first; its
             ``smoothing`` is the feed-forward's v_s).
         torque_limits: (u_min, u_max) in [N·m], each (N−1,): the box the sum is clipped to.
+        error_threshold: e_c in [m]: the feed-forward in full while the task error is at
+            most e_c, none beyond 2 e_c, linear between; None (the default): always in full.
+
+    Raises:
+        ValueError: ``error_threshold`` is not None and not positive and finite.
     """
 
     def __init__(
-        self, controller: Any, friction: Friction, torque_limits: tuple[np.ndarray, np.ndarray]
+        self,
+        controller: Any,
+        friction: Friction,
+        torque_limits: tuple[np.ndarray, np.ndarray],
+        error_threshold: float | None = None,
     ) -> None:
+        if error_threshold is not None and not (0 < error_threshold < np.inf):
+            raise ValueError(f"error_threshold must be positive and finite, got {error_threshold}")
         self.controller = controller
         self.friction = friction
+        self.error_threshold = error_threshold
         self.lower, self.upper = (np.asarray(v, dtype=float) for v in torque_limits)
         self._u = np.zeros(len(self.lower))
         self._saturated = np.zeros(len(self.lower), dtype=bool)
@@ -58,8 +85,14 @@ class FrictionFeedForward:
         """τ̂_f on the active joints in [N·m], (N−1,), at joint velocities ``dq`` [rad/s]."""
         return self.friction.torque(np.asarray(dq, dtype=float))[1:]
 
-    def _add(self, u: np.ndarray, dq: np.ndarray) -> np.ndarray:
-        total = u + self.feed_forward(dq)
+    def weight(self, err: float) -> float:
+        """w in [0, 1]: the share of the feed-forward applied at task error ``err`` [m]."""
+        if self.error_threshold is None:
+            return 1.0
+        return float(min(1.0, max(0.0, 2.0 - err / self.error_threshold)))
+
+    def _add(self, u: np.ndarray, dq: np.ndarray, err: float) -> np.ndarray:
+        total = u + self.weight(err) * self.feed_forward(dq)
         out = np.clip(total, self.lower, self.upper)
         tol = 1e-12 * np.maximum(1.0, np.abs(self.upper))
         self._saturated = (out >= self.upper - tol) | (out <= self.lower + tol)
@@ -72,7 +105,9 @@ class FrictionFeedForward:
 
     def torques(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """u in [N·m], (N−1,): the wrapped controller's plus the feed-forward, clipped."""
-        return self._add(self.controller.torques(t, q, dq), dq)
+        u = self.controller.torques(t, q, dq)
+        err = self.controller.diagnostics().err if self.error_threshold is not None else 0.0
+        return self._add(u, dq, err)
 
     def diagnostics(self) -> Any:
         """The wrapped controller's diagnostics with the compensated u and its saturation."""
@@ -86,7 +121,7 @@ class FrictionFeedForward:
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> Any:
         """The wrapped controller's step with the compensated u (``tau_osc`` is the law's)."""
         step = self.controller.step(t, q, dq)
-        self._add(step.u, dq)
+        self._add(step.u, dq, step.err)
         return self._replaced(step)
 
     @property
