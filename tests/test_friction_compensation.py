@@ -9,6 +9,7 @@ known, compensation lowers the PD law's final error.
 from __future__ import annotations
 
 import copy
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -144,3 +145,73 @@ def test_compensation_lowers_the_pd_final_error_on_the_twin(
         assert result.fault is None
     assert errors[True] < 0.6 * errors[False], errors
     assert errors[True] < 3e-3  # the paper's rig: ~3 mm
+
+
+def test_the_feed_forward_fades_out_beyond_the_error_threshold(tmp_path: Path) -> None:
+    scenario = _scenario(tmp_path)
+    friction = Friction(VISCOUS, COULOMB, COMPENSATION_SMOOTHING)
+    box = (np.array([-10.0, -10.0]), np.array([10.0, 10.0]))
+    gated = FrictionFeedForward(scenario.make_controller(), friction, box, error_threshold=0.02)
+    assert [gated.weight(e) for e in (0.0, 0.02, 0.03, 0.04, 1.0)] == [1.0, 1.0, 0.5, 0.0, 0.0]
+    assert FrictionFeedForward(scenario.make_controller(), friction, box).weight(5.0) == 1.0
+    inner = scenario.make_controller()
+    q, dq = scenario.q0, np.array([0.1, 0.4, -0.3])
+    u_law = inner.torques(0.0, q, dq)
+    err = inner.diagnostics().err
+    full = VISCOUS * dq[1:] + COULOMB * np.tanh(dq[1:] / COMPENSATION_SMOOTHING)
+    np.testing.assert_allclose(gated.torques(0.0, q, dq), u_law + gated.weight(err) * full)
+    np.testing.assert_allclose(gated.step(0.0, q, dq).u, u_law + gated.weight(err) * full)
+    for bad in (0.0, -1.0, float("inf")):
+        with pytest.raises(ValueError, match="error_threshold must be positive"):
+            FrictionFeedForward(inner, friction, box, error_threshold=bad)
+
+
+def test_rig_key_friction_compensation_error() -> None:
+    assert ControllerSpec().friction_compensation_error == 0.01
+    assert ControllerSpec(friction_compensation_error=None).friction_compensation_error is None
+    with pytest.raises(ConfigError) as info:
+        ControllerSpec(friction_compensation_error=0.0)
+    assert "controller: friction_compensation_error" in str(info.value)
+    config = load_rig(CONFIGS / "rigs" / "pa2_rig.yaml")
+    on = dataclasses.replace(
+        config, controller=dataclasses.replace(config.controller, friction_compensation=True)
+    )
+    wrapped = rig_controller(on, SetPoint(np.array([-0.25, -0.19])))
+    assert isinstance(wrapped, FrictionFeedForward)
+    assert wrapped.error_threshold == 0.01
+
+
+# the friction `pa-osc rig identify` found from a 20 s `rig excite` of the twin (14-bit
+# encoders; docs/identification.md), within 6 % of the plant's
+IDENTIFIED_FRICTION = {
+    "viscous": [0.0014081857, 0.0012043722, 0.00080102831],
+    "coulomb": [0.0060499873, 0.0039916971, 0.0029970197],
+}
+
+
+@pytest.mark.parametrize("friction", ["true", "identified"])
+def test_trial_4_converges_with_compensation_near_the_target(tmp_path: Path, friction: str) -> None:
+    """Trial 4 of the convergence table: compensating the active joints' friction during
+    the approach drives the PD law into a constrained singularity (tens of mm off);
+    compensated only near the target (the default e_c = 1 cm) it converges."""
+    pytest.importorskip("can")
+    from pa_osc.hardware.runner import open_session
+
+    q0, target = [-2.071, -0.472, -1.855], [-0.2548, -0.188]
+    errors = {}
+    for threshold in (None, 0.01):
+        path = _known_friction_rig(tmp_path, True)
+        rig = yaml.safe_load(path.read_text())
+        rig["controller"]["friction_compensation_error"] = threshold
+        if friction == "identified":
+            robot = yaml.safe_load(Path(rig["robot"]).read_text())
+            robot["friction"] = IDENTIFIED_FRICTION
+            Path(rig["robot"]).write_text(yaml.safe_dump(robot))
+        path.write_text(yaml.safe_dump(rig))
+        config = load_rig(path)
+        with open_session(config, emulate=True, stepped=True, q0=q0) as session:
+            result = session.runner.run(target, 5.0)
+            errors[threshold] = float(np.linalg.norm(session.twin.ee_position() - target))
+        assert result.fault is None
+    assert errors[None] > 10e-3, errors  # the regression, ungated
+    assert errors[0.01] < 3e-3, errors  # the paper's rig: ~3 mm

@@ -23,7 +23,7 @@ import argparse
 import sys
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,7 +40,16 @@ from pa_osc.tools.study_runs import (
     track,
 )
 
-__all__ = ["PAPER_ERROR", "StudyOptions", "StudyResult", "format_study", "main", "run_study"]
+__all__ = [
+    "COMPENSATED",
+    "PAPER_ERROR",
+    "QUICK",
+    "StudyOptions",
+    "StudyResult",
+    "format_study",
+    "main",
+    "run_study",
+]
 
 _ROOT = Path(__file__).resolve().parents[2]
 PAPER_ERROR = 3e-3
@@ -68,6 +77,7 @@ class StudyOptions:
     trial_duration: float = 5.0
 
 
+COMPENSATED = " + friction compensation"
 QUICK = {"excite_duration": 9.0, "track_duration": 4.0, "trials": (1, 4), "trial_duration": 3.0}
 
 
@@ -77,7 +87,8 @@ class StudyResult:
 
     Attributes:
         identified: ``{"noise-free": ..., "14-bit": ...}`` identifications.
-        tracking: ``{model: (RMS, max)}`` [m] for "estimated", "identified", "true".
+        tracking: ``{model: (RMS, max)}`` [m] for "estimated", "identified", "true", and
+            the last two with :data:`COMPENSATED` (their friction fed forward).
         stabilization: ``{case: final errors [m]}`` per PD trial.
         options: what ran; elapsed: wall time [s].
     """
@@ -89,7 +100,9 @@ class StudyResult:
     elapsed: float
 
 
-def run_study(options: StudyOptions, workdir: Path, out=print) -> StudyResult:  # type: ignore[no-untyped-def]
+def run_study(
+    options: StudyOptions, workdir: Path, out: Callable[[str], None] = print
+) -> StudyResult:
     """Run the study's three parts in ``workdir`` (rig variants, logs, identified configs).
 
     Raises:
@@ -107,10 +120,16 @@ def run_study(options: StudyOptions, workdir: Path, out=print) -> StudyResult:  
         identified[name] = identify_log(variant, log, workdir / f"identified_{_slug(name)}.yaml")
     models = {"estimated": None, "identified": identified["14-bit"].robot, "true": plant}
     tracking = {}
-    for name, robot in models.items():
-        out(f"[{time.perf_counter() - start:5.0f} s] tracking with the {name} model ...")
-        variant = rig_variant(rig, workdir / f"rig_track_{name}.yaml", robot=robot)
-        tracking[name] = track(variant, options.task, options.track_duration)
+    for compensate in (False, True):
+        for name, robot in models.items():
+            if compensate and robot is None:
+                continue  # the estimate has no friction to compensate
+            label = name + (COMPENSATED if compensate else "")
+            out(f"[{time.perf_counter() - start:5.0f} s] tracking with the {label} model ...")
+            variant = rig_variant(
+                rig, workdir / f"rig_track_{_slug(label)}.yaml", robot=robot, compensate=compensate
+            )
+            tracking[label] = track(variant, options.task, options.track_duration)
     cases = {
         "estimated, no compensation": (None, False),
         "identified, no compensation": (models["identified"], False),
@@ -123,9 +142,7 @@ def run_study(options: StudyOptions, workdir: Path, out=print) -> StudyResult:  
             rig, workdir / f"rig_pd_{_slug(name)}.yaml", robot=robot, compensate=compensate
         )
         stabilization[name] = stabilize(variant, options.trials, options.trial_duration)
-    return StudyResult(
-        identified, tracking, stabilization, options, time.perf_counter() - start
-    )
+    return StudyResult(identified, tracking, stabilization, options, time.perf_counter() - start)
 
 
 def _slug(name: str) -> str:
@@ -177,8 +194,8 @@ def format_study(result: StudyResult) -> str:
         "| model | RMS [mm] | max [mm] | RMS / true model's |",
         "|---|---|---|---|",
     ]
-    true_rms = result.tracking["true"][0]
     for name, (rms, peak) in result.tracking.items():
+        true_rms = result.tracking["true" + (COMPENSATED if COMPENSATED in name else "")][0]
         lines.append(f"| {name} | {1e3 * rms:.3f} | {1e3 * peak:.3f} | {rms / true_rms:.2f} |")
     lines += [
         "",
@@ -190,9 +207,7 @@ def format_study(result: StudyResult) -> str:
     for name, errors in result.stabilization.items():
         e = 1e3 * errors
         below = int(np.sum(errors < PAPER_ERROR))
-        lines.append(
-            f"| {name} | {np.nanmedian(e):.2f} | {np.nanmax(e):.2f} | {below}/{len(e)} |"
-        )
+        lines.append(f"| {name} | {np.nanmedian(e):.2f} | {np.nanmax(e):.2f} | {below}/{len(e)} |")
     lines += ["", "per trial [mm]:", ""]
     lines.append("| trial | " + " | ".join(str(i) for i in o.trials) + " |")
     lines.append("|---|" + "---|" * len(o.trials))

@@ -33,6 +33,7 @@ __all__ = [
     "rig_variant",
     "stabilize",
     "track",
+    "tracking_error",
 ]
 
 EXACT_COUNTS = 2147483647
@@ -105,8 +106,8 @@ def excite(rig: Path, log: Path, duration: float) -> str:
     Raises:
         PaOscError: the command failed (its message attached).
     """
-    command = [sys.executable, "-m", "pa_osc", "rig", "excite", str(rig), "--emulate",
-               "--stepped", "--no-realtime", "--duration", f"{duration:g}", "--log", str(log)]  # fmt: skip
+    flags = ["--emulate", "--stepped", "--no-realtime", "--duration", f"{duration:g}"]
+    command = [sys.executable, "-m", "pa_osc", "rig", "excite", str(rig), *flags, "--log", str(log)]
     done = subprocess.run(command, capture_output=True, text=True, check=False)
     if done.returncode != 0:
         raise PaOscError(
@@ -196,8 +197,10 @@ def _true_error(session: Any, rollout: Any) -> np.ndarray:
     return np.asarray(np.linalg.norm(np.asarray(rollout.x_des) - tips, axis=1))
 
 
-def track(rig: Path, task_file: Path, duration: float | None = None) -> tuple[float, float]:
-    """(RMS, max) [m] of the true tracking error over the last half of a ``--task`` run.
+def tracking_error(
+    rig: Path, task_file: Path, duration: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(t [s], true tracking error [m]) per step of a ``rig run --task`` on the twin.
 
     The task file's law and duration (``duration`` overrides it), from the rig's
     ``emulator.q0``, on the lock-stepped twin.
@@ -218,7 +221,14 @@ def track(rig: Path, task_file: Path, duration: float | None = None) -> tuple[fl
         if result.fault is not None:
             raise PaOscError(f"tracking on {rig} faulted: {result.fault}")
         err = _true_error(session, result.rollout)
-    last = np.asarray(result.rollout.t) >= seconds / 2
+    return np.asarray(result.rollout.t), err
+
+
+def track(rig: Path, task_file: Path, duration: float | None = None) -> tuple[float, float]:
+    """(RMS, max) [m] of the true tracking error over the last half of
+    :func:`tracking_error`'s run."""
+    t, err = tracking_error(rig, task_file, duration)
+    last = t >= t[-1] / 2
     return float(np.sqrt(np.mean(err[last] ** 2))), float(np.max(err[last]))
 
 
