@@ -51,6 +51,8 @@ MODULES = [
     "pa_osc.sweep",
     "pa_osc.tools.bench",
     "pa_osc.tools.paper",
+    "pa_osc.tools.identification_study",
+    "pa_osc.tools.study_runs",
     "pa_osc.cli",
 ]
 # ... and the old paths, kept as re-exports of the objects' new homes

@@ -23,6 +23,7 @@ Layout (every key is checked; an unknown key is refused with the allowed ones)::
       max_torque: {joint2: 0.3, joint3: 0.1}                     # [N·m]
     controller: {kp: [45, 60], kd: [30, 30], r: 1.0, qp_mode: paper}
                 # friction_compensation: true adds the model's friction (feed-forward)
+                # near the target (friction_compensation_error, default 0.01 m)
     emulator: {...}                 # see :class:`EmulatorSpec`
 
 The twin's true plant (``emulator.plant``) may differ from the controller's model
