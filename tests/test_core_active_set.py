@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from pa_osc.core import active_set
-from tests.test_core_box_qp import _enumerate, _random_problem
+
+from test_core_box_qp import _enumerate, _random_problem
 
 
 def _band(lower: np.ndarray, upper: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
