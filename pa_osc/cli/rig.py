@@ -277,22 +277,11 @@ def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
     stopped and the log saved, what is left is closing the bus and the report.
     """
     from pa_osc.hardware.planning import EXIT_REFUSED
-    from pa_osc.hardware.safety import StopSignal
 
     with _session(args, config) as session:
-        if not args.skip_check:
-            try:
-                report = session.runner.check(realtime_priority=not args.no_realtime)
-            except StopSignal as stop:
-                return _stopped(stop.signum, "during the pre-flight check")
-            if not report.ok:
-                for problem in report.problems:
-                    print(f"PROBLEM: {problem}", file=sys.stderr)
-                print(
-                    "pa-osc rig run: pre-flight check failed; nothing was commanded",
-                    file=sys.stderr,
-                )
-                return 2
+        refused = preflight_check(session, args, "run")
+        if refused is not None:
+            return refused
         run_task, law = args.request, args.law
         if args.no_preflight:
             print(
@@ -331,6 +320,24 @@ def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
         )
         scope.deferring += 1
     return result
+
+
+def preflight_check(session: Any, args: argparse.Namespace, command: str) -> int | None:
+    """The rig check before motion (unless --skip-check): an exit code if it fails, else None."""
+    from pa_osc.hardware.safety import StopSignal
+
+    if args.skip_check:
+        return None
+    try:
+        report = session.runner.check(realtime_priority=not args.no_realtime)
+    except StopSignal as stop:
+        return _stopped(stop.signum, "during the pre-flight check")
+    if report.ok:
+        return None
+    for problem in report.problems:
+        print(f"PROBLEM: {problem}", file=sys.stderr)
+    print(f"pa-osc rig {command}: pre-flight check failed; nothing was commanded", file=sys.stderr)
+    return 2
 
 
 def _preflight(session: Any, config: Any, task: Any, duration: float, law: str) -> Any:

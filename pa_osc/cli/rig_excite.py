@@ -124,25 +124,14 @@ def tracking(rollout: Any) -> str:
 
 def _excite(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
     """Open the session, check, plan, run; an int is an early exit code."""
-    from pa_osc.cli.rig import _session, _stopped, catch_up, start_pose
+    from pa_osc.cli.rig import _session, catch_up, preflight_check, start_pose
     from pa_osc.hardware.excitation_plan import plan_excitation
     from pa_osc.hardware.planning import EXIT_REFUSED
-    from pa_osc.hardware.safety import StopSignal
 
     with _session(args, config) as session:
-        if not args.skip_check:
-            try:
-                report = session.runner.check(realtime_priority=not args.no_realtime)
-            except StopSignal as stop:
-                return _stopped(stop.signum, "during the pre-flight check")
-            if not report.ok:
-                for problem in report.problems:
-                    print(f"PROBLEM: {problem}", file=sys.stderr)
-                print(
-                    "pa-osc rig excite: pre-flight check failed; nothing was commanded",
-                    file=sys.stderr,
-                )
-                return 2
+        refused = preflight_check(session, args, "excite")
+        if refused is not None:
+            return refused
         q0 = start_pose(session, config)
         plan = plan_excitation(
             config, q0, args.duration, period=args.period, harmonics=args.harmonics,

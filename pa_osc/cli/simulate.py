@@ -188,18 +188,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     scenario = load_scenario(resolve(args.scenario, "scenarios"))
     if isinstance(scenario, CyclicScenario):
         return _run_cyclic(scenario, args)
-    overrides: dict[str, Any] = {}
-    if args.duration is not None:
-        overrides["duration"] = args.duration
-    if args.mode is not None:
-        overrides["mode"] = args.mode
-    if overrides:
-        scenario = scenario.with_overrides(**overrides)
-    check_memory(scenario)
-    if getattr(args, "html", None) or getattr(args, "viz", False):
-        from pa_osc.cli.viz_args import check_frames
-
-        check_frames(scenario.duration, scenario.robot.n, args)
+    scenario = _prepared(scenario, args, scenario.robot.n)
     progress = not args.no_progress and sys.stderr.isatty()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", SingularityWarning)
@@ -234,6 +223,23 @@ def run_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _prepared(scenario: Any, args: argparse.Namespace, n: int) -> Any:
+    """The scenario with --duration/--mode applied, its memory and replay size checked."""
+    overrides: dict[str, Any] = {}
+    if args.duration is not None:
+        overrides["duration"] = args.duration
+    if args.mode is not None:
+        overrides["mode"] = args.mode
+    if overrides:
+        scenario = scenario.with_overrides(**overrides)
+    check_memory(scenario)
+    if getattr(args, "html", None) or getattr(args, "viz", False):
+        from pa_osc.cli.viz_args import check_frames
+
+        check_frames(scenario.duration, n, args)
+    return scenario
+
+
 def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
     """``simulate`` for a floating-base (cyclic) scenario: summary, --out, --plot, replays."""
     import sys
@@ -248,18 +254,7 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
             "scenario use --html (the replay with meshes and the end-effector trace) or "
             "save the rollout with --out"
         )
-    overrides: dict[str, Any] = {}
-    if args.duration is not None:
-        overrides["duration"] = args.duration
-    if args.mode is not None:
-        overrides["mode"] = args.mode
-    if overrides:
-        scenario = scenario.with_overrides(**overrides)
-    check_memory(scenario)
-    if getattr(args, "html", None) or getattr(args, "viz", False):
-        from pa_osc.cli.viz_args import check_frames
-
-        check_frames(scenario.duration, scenario.robot.nq, args)
+    scenario = _prepared(scenario, args, scenario.robot.nq)
     rollout = simulate(scenario)
     for line in cyclic_summary_lines(rollout):
         print(line)
