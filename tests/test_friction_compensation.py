@@ -75,7 +75,7 @@ def test_feed_forward_is_the_friction_on_the_active_joints_clipped(tmp_path: Pat
 def test_compensated_run_is_the_passive_only_friction_run_up_to_the_hold(tmp_path: Path) -> None:
     gaps = []
     for dt in (0.002, 0.0005):
-        on = _scenario(tmp_path, dt, friction_compensation=True)
+        on = _scenario(tmp_path, dt, friction_compensation=True, friction_compensation_error=None)
         off = _scenario(tmp_path, dt)
         compensated = simulate(on, plant=_plant(on))
         passive_only = simulate(off, plant=_plant(off, passive_only=True))
@@ -85,7 +85,9 @@ def test_compensated_run_is_the_passive_only_friction_run_up_to_the_hold(tmp_pat
 
 
 def test_compensation_lowers_the_final_error_in_simulation(tmp_path: Path) -> None:
-    on = _scenario(tmp_path, friction_compensation=True)
+    # this plant's friction leaves 14 mm, beyond the default gate (in full below 1 cm): the
+    # gate is widened to none (always in full)
+    on = _scenario(tmp_path, friction_compensation=True, friction_compensation_error=None)
     off = _scenario(tmp_path)
     with_ff = simulate(on, plant=_plant(on)).err[-1]
     without = simulate(off, plant=_plant(off)).err[-1]
@@ -215,3 +217,15 @@ def test_trial_4_converges_with_compensation_near_the_target(tmp_path: Path, fri
         assert result.fault is None
     assert errors[None] > 10e-3, errors  # the regression, ungated
     assert errors[0.01] < 3e-3, errors  # the paper's rig: ~3 mm
+
+
+def test_scenario_gate_defaults_to_the_rig_default_and_is_checked(tmp_path: Path) -> None:
+    from pa_osc.config.rules import COMPENSATION_ERROR
+
+    assert _scenario(tmp_path).friction_compensation_error == COMPENSATION_ERROR
+    assert ControllerSpec().friction_compensation_error == COMPENSATION_ERROR
+    always = _scenario(tmp_path, friction_compensation=True, friction_compensation_error=None)
+    assert always.friction_compensation_error is None
+    with pytest.raises(ConfigError) as info:
+        _scenario(tmp_path, friction_compensation_error=-0.01)
+    assert "friction_compensation_error" in str(info.value) and "e_c > 0" in str(info.value)

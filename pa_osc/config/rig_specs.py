@@ -23,13 +23,18 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.friction import JointFriction
-from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, REDUCTION, TORQUE_LIMIT
+from pa_osc.config.rules import (
+    ANGLE,
+    COMPENSATION_ERROR,
+    GAIN,
+    QP_WEIGHT,
+    REDUCTION,
+    TORQUE_LIMIT,
+)
+from pa_osc.config.rules import COMPENSATION_ERROR_RANGE as _COMPENSATION_ERROR
 from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES
 
-_COMPENSATION_ERROR = Range(
-    0.0, 10.0, low_open=True, unit="m", fix="give e_c > 0, e.g. 0.01 (null: always in full)"
-)
 _SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
 
 __all__ = [
@@ -235,7 +240,7 @@ class ControllerSpec:
     sigma0: float | None = None
     momentum: str | float = "measured"
     friction_compensation: bool = False
-    friction_compensation_error: float | None = 0.01
+    friction_compensation_error: float | None = COMPENSATION_ERROR
 
     def __post_init__(self) -> None:
         with located("controller"):

@@ -168,3 +168,11 @@ def check_gain(value: Any, where: str) -> np.ndarray:
             f"must be positive semi-definite, got {coerced.tolist()}; give a symmetric "
             f"matrix with eigenvalues ≥ 0 ({exc})",
         ) from None
+
+
+COMPENSATION_ERROR = 0.01
+"""e_c of the friction feed-forward in [m] by default (rigs and scenarios): in full below a
+task error of 1 cm, none above 2 cm (:mod:`pa_osc.simulation.compensation`)."""
+COMPENSATION_ERROR_RANGE = Range(
+    0.0, 10.0, low_open=True, unit="m", fix="give e_c > 0, e.g. 0.01 (null: always in full)"
+)

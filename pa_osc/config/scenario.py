@@ -61,6 +61,8 @@ from pa_osc.config.io import load_yaml_mapping
 from pa_osc.config.robot import Robot
 from pa_osc.config.rules import (
     ANGLE,
+    COMPENSATION_ERROR,
+    COMPENSATION_ERROR_RANGE,
     GAIN,
     QP_WEIGHT,
     VELOCITY,
@@ -124,6 +126,7 @@ _SCENARIO_OPTIONAL = (
     "null_space",
     "sigma0",
     "friction_compensation",
+    "friction_compensation_error",
 )
 
 _SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
@@ -168,6 +171,9 @@ class Scenario:
         source: file the scenario came from.
         friction_compensation: add the robot config's ``friction:`` on the active joints
             to the QP's torques (:func:`pa_osc.simulation.simulate`); off by default.
+        friction_compensation_error: e_c in [m]: the feed-forward in full while the task
+            error is at most e_c, none beyond 2 e_c (default 0.01, as in rigs); None
+            (``null``): always in full.
     """
 
     name: str
@@ -193,6 +199,7 @@ class Scenario:
     momentum: float | None = None
     law_momentum: str | float = "measured"
     friction_compensation: bool = False
+    friction_compensation_error: float | None = COMPENSATION_ERROR
 
     def __post_init__(self) -> None:
         with located(self.source or self.name or "scenario"):
@@ -214,6 +221,10 @@ class Scenario:
             object.__setattr__(self, "law_momentum", check_momentum_mode(self.law_momentum))
         one_of(self.law, LAWS, "law")
         flag(self.friction_compensation, "friction_compensation")
+        if self.friction_compensation_error is not None:
+            where = "friction_compensation_error"
+            error = number(self.friction_compensation_error, where, COMPENSATION_ERROR_RANGE)
+            object.__setattr__(self, where, error)
         object.__setattr__(self, "kp", check_gain(self.kp, "gains.kp"))
         object.__setattr__(self, "kd", check_gain(self.kd, "gains.kd"))
         if not isinstance(self.task, Task):
@@ -380,4 +391,7 @@ class Scenario:
                 paper=dict(mapping(data.get("paper") or {}, "paper", check=False)),
                 source=source,
                 friction_compensation=data.get("friction_compensation", False),
+                friction_compensation_error=data.get(
+                    "friction_compensation_error", COMPENSATION_ERROR
+                ),
             )

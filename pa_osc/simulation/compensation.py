@@ -13,8 +13,8 @@ flagged ``saturated``. The passive joint's friction cannot be compensated (it ha
 motor). Off unless asked for (``controller.friction_compensation: true`` in a rig
 config, ``friction_compensation: true`` in a scenario).
 
-**Near the target only** (``error_threshold`` e_c, the rig's default
-:data:`COMPENSATION_ERROR`): the feed-forward is scaled by
+**Near the target only** (``error_threshold`` e_c, by default in rigs and scenarios
+:data:`COMPENSATION_ERROR` = 1 cm): the feed-forward is scaled by
 
     w(‖e‖) = clip(2 − ‖e‖ / e_c, 0, 1)
 
@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from pa_osc.config.rules import COMPENSATION_ERROR
 from pa_osc.simulation.plant import Friction
 
 __all__ = ["COMPENSATION_ERROR", "COMPENSATION_SMOOTHING", "FrictionFeedForward"]
@@ -40,10 +41,6 @@ COMPENSATION_SMOOTHING = 0.05
 """v_s of the feed-forward's Coulomb term in [rad/s] by default: wider than the plant's, so
 that encoder noise at rest (one 14-bit count over a 2 ms period reads as 0.19 rad/s before
 the velocity filter) does not make the feed-forward chatter at ±c."""
-
-COMPENSATION_ERROR = 0.01
-"""e_c of the rig's feed-forward in [m] by default: full below a task error of 1 cm, none
-above 2 cm (``controller.friction_compensation_error`` in a rig config)."""
 
 
 class FrictionFeedForward:

@@ -184,7 +184,12 @@ def _compensated(scenario: Scenario, controller: Any) -> Any:
     if model is None:  # a URDF robot: no friction: key, nothing to compensate
         return controller
     friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
-    return FrictionFeedForward(controller, friction, controller.torque_limits)
+    return FrictionFeedForward(
+        controller,
+        friction,
+        controller.torque_limits,
+        error_threshold=scenario.friction_compensation_error,
+    )
 
 
 def _error(exc: BaseException, t: float) -> dict[str, object]:
