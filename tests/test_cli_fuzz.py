@@ -69,6 +69,10 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
     )
     (tmp / "broken.urdf").write_text("<robot name='broken'/>")
     _scenario(tmp / "broken_urdf.yaml", repo_root, "pa2_stabilization", robot="broken.urdf")
+    _cyclic(tmp, repo_root, "cyc_com", robot={"base_body": {"mass": 10.0, "com": [0.1, 0.2]}})
+    _cyclic(tmp, repo_root, "cyc_inertia", robot={"base_body": {"mass": 10.0, "inertia": "heavy"}})
+    _cyclic(tmp, repo_root, "cyc_axes", task={**_CIRCLE, "axes": "xy"})
+    _cyclic(tmp, repo_root, "cyc_q0", q0=[0.3, 1.2])
     rollout = simulate(Scenario.from_yaml(scenario))
     rollout.save(tmp / "rollout.npz")
     nan = np.full_like(rollout.q, np.nan)
@@ -96,6 +100,10 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
                 ("dt_bad", "yaml"),
                 ("failing", "yaml"),
                 ("broken_urdf", "yaml"),
+                ("cyc_com", "yaml"),
+                ("cyc_inertia", "yaml"),
+                ("cyc_axes", "yaml"),
+                ("cyc_q0", "yaml"),
                 ("rollout", "npz"),
                 ("nan_run", "npz"),
                 ("random", "npz"),
@@ -105,6 +113,23 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
             )
         },
     }
+
+
+_CIRCLE = {"type": "circle", "center": [0.67, 1.35], "radius": 0.2, "omega": 1.0}
+
+
+def _cyclic(
+    tmp: Path, repo_root: Path, name: str, robot: dict | None = None, **changes: object
+) -> None:
+    """The shipped space_planar_track as ``{name}.yaml``, its robot changed by ``robot``."""
+    robots = repo_root / "configs" / "robots"
+    data = yaml.safe_load((robots / "space_planar3.yaml").read_text())
+    data.update(urdf=str(robots / "space_planar3.urdf"), **(robot or {}))
+    (tmp / f"{name}_robot.yaml").write_text(yaml.safe_dump(data))
+    _scenario(tmp / f"{name}.yaml", repo_root, "space_planar_track", duration=0.01, **changes)
+    scenario = yaml.safe_load((tmp / f"{name}.yaml").read_text())
+    scenario["robot"] = str(tmp / f"{name}_robot.yaml")
+    (tmp / f"{name}.yaml").write_text(yaml.safe_dump(scenario))
 
 
 def _scenario(path: Path, repo_root: Path, base: str, **changes: object) -> Path:

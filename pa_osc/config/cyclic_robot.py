@@ -14,7 +14,8 @@ Schema (``configs/robots/*.yaml``; a file with a ``base`` key is a cyclic robot)
       mass: 200.0                     # [kg]
       inertia: [20, 20, 20]           # [kg·m²]: a number, 3 principal moments or 3×3
       com: [0, 0, 0]                  # [m] in the root frame (optional)
-    torque_limit: 10.0                # optional override [N·m], one or one per motor
+    torque_limit: 10.0                # optional [N·m], one or one per motor: replaces the
+                                      # URDF's <limit effort> (which may then be missing)
 
 Floating bases (``planar``, ``free``) fly with gravity off. :func:`load_cyclic_robot`
 returns a :class:`~pa_osc.core.cyclic_model.CyclicRobotModel`.
@@ -27,19 +28,19 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from pa_osc.config.coerce import (
+    FieldError,
+    Range,
     check_keys,
     located,
     mapping,
     number,
     one_of,
-    per_joint,
     text,
+    vector,
 )
 from pa_osc.config.io import load_yaml_mapping
-from pa_osc.config.rules import MASS, TORQUE_LIMIT
+from pa_osc.config.rules import MASS, MAX_INERTIA, MAX_LENGTH, TORQUE_LIMIT
 from pa_osc.core.cyclic_checks import BASES
 from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.errors import ConfigError, ModelError
@@ -123,16 +124,52 @@ def is_cyclic_robot_file(path: str | os.PathLike[str]) -> bool:
     return "base" in load_yaml_mapping(path)
 
 
+_INERTIA_ENTRY = Range(
+    -MAX_INERTIA, MAX_INERTIA, unit="kg·m²", fix="give the 3×3 inertia about the COM [kg·m²]"
+)
+_BASE_INERTIA = Range(
+    0.0,
+    MAX_INERTIA,
+    low_open=True,
+    unit="kg·m²",
+    fix="give the base body's moment(s) of inertia about its COM in [kg·m²]",
+)
+_BASE_COM = Range(
+    -MAX_LENGTH, MAX_LENGTH, unit="m", fix="give the COM as [x, y, z] in [m] in the root frame"
+)
+
+
+def _inertia(value: Any) -> float | tuple[Any, ...]:
+    """A number, three principal moments or a 3×3 matrix (rows of 3 numbers)."""
+    if isinstance(value, (list, tuple)) and any(isinstance(r, (list, tuple)) for r in value):
+        if len(value) != 3:
+            raise FieldError(
+                "inertia", f"a 3×3 matrix needs 3 rows, got {len(value)}; give 3 rows of 3"
+            )
+        return tuple(
+            vector(row, f"inertia[{i}]", _INERTIA_ENTRY, length=3) for i, row in enumerate(value)
+        )
+    if isinstance(value, (list, tuple)):
+        return vector(value, "inertia", _BASE_INERTIA, length=3)
+    return number(value, "inertia", _BASE_INERTIA)
+
+
 def _base_body(value: Any) -> dict[str, Any]:
     body = mapping(value, "base_body", required=("mass",), optional=("inertia", "com"))
     with located("", "base_body"):
         mass = number(body["mass"], "mass", MASS)
-        inertia = body.get("inertia", 1.0)
+        inertia = _inertia(body.get("inertia", 1.0))
         com = body.get("com")
-        for key, item in (("inertia", inertia), ("com", com)):
-            if item is not None and not np.all(np.isfinite(np.asarray(item, dtype=float))):
-                raise ConfigError(f"{key}: must be finite numbers, got {item!r}")
+        if com is not None:
+            com = vector(com, "com", _BASE_COM, length=3)
     return {"base_mass": mass, "base_inertia": inertia, "base_com": com}
+
+
+def _torque_limit(value: Any) -> float | tuple[float, ...]:
+    """One max |u| for every motor or a list (its length is checked by the model)."""
+    if isinstance(value, (list, tuple)):
+        return vector(value, "torque_limit", TORQUE_LIMIT)
+    return number(value, "torque_limit", TORQUE_LIMIT)
 
 
 def cyclic_robot_from_mapping(
@@ -174,6 +211,7 @@ def cyclic_robot_from_mapping(
         task_dim = data.get("task_dim")
         if task_dim is not None and task_dim not in (2, 3):
             raise ConfigError(f"task_dim: must be 2 or 3, got {task_dim!r}")
+        limits = _torque_limit(data["torque_limit"]) if "torque_limit" in data else None
     try:
         robot = CyclicRobotModel(
             urdf,
@@ -184,16 +222,11 @@ def cyclic_robot_from_mapping(
             source=source,
             urdf_path=str(path),
             package_dirs=package_dirs,
+            torque_limits=limits,
             **body,
         )
     except ModelError as exc:
         raise ModelError(str(exc) if source in str(exc) else f"{source}: {exc}") from None
-    if "torque_limit" in data:
-        with located(source):
-            limits = np.array(
-                per_joint(data["torque_limit"], len(robot.actuated), "torque_limit", TORQUE_LIMIT)
-            )
-        robot.torque_limits = (-limits, limits)
     return robot
 
 

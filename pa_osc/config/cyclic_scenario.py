@@ -6,7 +6,9 @@ a ``base`` key: :mod:`pa_osc.config.cyclic_robot`)::
     name: space_planar_track
     robot: ../robots/space_planar3.yaml
     q0: [0.3, 1.2, 0.9]            # [rad] the joints after the base (the base starts
-                                   # at the origin, at rest: zero momentum)
+                                   # at the origin, at rest: zero momentum), or all nq
+                                   # coordinates (planar base: x, y, cos θ, sin θ first;
+                                   # free: x, y, z, qx, qy, qz, qw)
     law: id                        # pd (eq. 15) | id (eq. 20)
     gains: {kp: 25, kd: 10}        # number, d numbers (diagonal) or d×d
     task: {type: setpoint, target: [1.0, 1.2]}          # d = 2 or 3 numbers [m]
@@ -35,6 +37,8 @@ from typing import Any
 import numpy as np
 
 from pa_osc.config.coerce import (
+    ANY,
+    FieldError,
     check_keys,
     expression,
     expressions,
@@ -124,10 +128,7 @@ class CyclicScenario:
         with located(self.source or self.name):
             text(self.name, "name", empty=False)
             robot = self.robot
-            q0 = np.asarray(self.q0, dtype=float)
-            if q0.shape != (robot.nq,):
-                q0 = robot.neutral(vector(self.q0, "q0", ANGLE))
-            object.__setattr__(self, "q0", q0)
+            object.__setattr__(self, "q0", _initial_configuration(self.q0, robot))
             v0 = np.zeros(robot.nv) if self.v0 is None else np.asarray(self.v0, dtype=float)
             if v0.shape != (robot.nv,):
                 raise ConfigError(f"v0: expected {robot.nv} velocities, got {v0.shape}")
@@ -247,9 +248,9 @@ def parse_point_task(data: Any, where: str = "task") -> Task:
         center = np.array(vector(expressions(data["center"], "center"), "center"))
         omega = number(expression(data["omega"], where="omega"), "omega")
         if data["type"] == "circle":
-            axes = tuple(int(a) for a in data.get("axes", (0, 1)))
+            axes = _circle_axes(data.get("axes", [0, 1]), len(center))
             radius = number(expression(data["radius"], where="radius"), "radius")
-            return point_circle(center, radius, omega, (axes[0], axes[1]))
+            return point_circle(center, radius, omega, axes)
         amplitude = np.array(vector(expressions(data["amplitude"], "amplitude"), "amplitude"))
         phase = data.get("phase", 0.0)
         phase = (
@@ -258,6 +259,46 @@ def parse_point_task(data: Any, where: str = "task") -> Task:
             else expression(phase, where="phase")
         )
         return PointSinusoid(center, amplitude, omega, np.asarray(phase, dtype=float))
+
+
+def _circle_axes(value: Any, dim: int) -> tuple[int, int]:
+    """The circle's two world axes: two different whole numbers in 0..dim − 1."""
+    names = ", ".join(f"{i} = {'xyz'[i]}" for i in range(min(dim, 3)))
+    fix = f"write e.g. axes: [0, 1] (two different axes among {names})"
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise FieldError("axes", f"expected two axis numbers, got {value!r}; {fix}")
+    i, j = (integer(a, f"axes[{n}]", 0, dim - 1) for n, a in enumerate(value))
+    if i == j:
+        raise FieldError("axes", f"the two axes are the same ({i}); {fix}")
+    return i, j
+
+
+def _initial_configuration(value: Any, robot: CyclicRobotModel) -> np.ndarray:
+    """q0 as (nq,): the joints after the base (the base at the origin), or all nq numbers."""
+    joints = robot.nq - robot.base_nq
+    items = vector(value, "q0", ANY)
+    layout = {
+        "fixed": "",
+        "planar": " (x, y, cos θ, sin θ of the base, then the joints)",
+        "free": " (x, y, z and the quaternion qx, qy, qz, qw of the base, then the joints)",
+    }[robot.base]
+    if len(items) == robot.nq and robot.base_nq:
+        q0 = np.array(items)
+        orientation = q0[2 : robot.base_nq]
+        if abs(np.linalg.norm(orientation) - 1.0) > 1e-6:
+            raise FieldError(
+                "q0",
+                f"the base orientation {orientation.tolist()} is not of unit length; "
+                "give cos θ, sin θ (planar) or a unit quaternion (free)",
+            )
+        return q0
+    if len(items) != joints:
+        raise FieldError(
+            "q0",
+            f"expected {joints} joint angles [rad] after the base (which starts at the origin) "
+            f"or all {robot.nq} coordinates{layout}, got {len(items)}; give {joints} numbers",
+        )
+    return robot.neutral(vector(items, "q0", ANGLE))
 
 
 def is_cyclic_scenario_file(path: str | os.PathLike[str]) -> bool:

@@ -24,6 +24,7 @@ __all__ = [
     "check_passive_dynamics",
     "check_unforced",
     "random_configurations",
+    "torque_limit_override",
 ]
 
 BASES = ("fixed", "planar", "free")
@@ -161,3 +162,27 @@ def check_unforced(
                     "(a space robot)"
                 )
     return worst
+
+
+def torque_limit_override(
+    override: float | Sequence[float], names: Sequence[str], source: str
+) -> np.ndarray:
+    """The given max |u| of each motor (one number for all or one per motor), (m,).
+
+    Raises:
+        ModelError: not one number or exactly one per motor, or not all finite and > 0.
+    """
+    m = len(names)
+    try:
+        limits = np.array(override, dtype=float)
+    except (TypeError, ValueError):
+        limits = np.array([np.nan])
+    if limits.ndim == 0:
+        limits = np.full(m, float(limits))
+    if limits.shape != (m,) or not (np.isfinite(limits).all() and (limits > 0).all()):
+        raise ModelError(
+            f"{source}: torque limits (torque_limit in the config) must be one number > 0 or "
+            f"exactly {m}, one per motor ({', '.join(names)}) [N·m], got {override!r}; give "
+            f"one or {m} positive numbers"
+        )
+    return limits

@@ -27,6 +27,7 @@ from pa_osc.core.cyclic_checks import (
     check_cyclic,
     check_passive_dynamics,
     check_unforced,
+    torque_limit_override,
 )
 from pa_osc.core.model import Terms, inverse_inertia
 from pa_osc.errors import ModelError
@@ -36,6 +37,7 @@ __all__ = ["CyclicRobotModel", "CyclicTerms"]
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _ROOT_JOINTS = {"planar": pin.JointModelPlanar, "free": pin.JointModelFreeFlyer}
 _BASE_DOF = {"fixed": 0, "planar": 3, "free": 6}
+_BASE_NQ = {"fixed": 0, "planar": 4, "free": 7}  # planar: x, y, cos θ, sin θ; free: xyz, quaternion
 
 
 def _readonly(array: Any) -> np.ndarray:
@@ -76,12 +78,16 @@ class CyclicRobotModel:
         source: what to call the model in messages (a file name).
         urdf_path: the file the URDF came from, if any (for viewers: mesh paths).
         package_dirs: folders that hold the ``package://`` meshes, for viewers.
+        torque_limits: max |u| of each motor [N·m]: one number for all or one per
+            actuated coordinate (in B's column order); None takes the URDF's
+            ``<limit effort>``, which every motor then needs.
 
     Raises:
         ModelError: a bad base, an unknown or non-1-DoF passive joint, nothing passive,
             a passive joint with damping or a spring, non-cyclic passive coordinates,
-            gravity doing work on them, an actuated joint without an effort limit, or
-            a massless floating base; each message names the cause and the fix.
+            gravity doing work on them, an actuated joint without an effort limit (and no
+            ``torque_limits``), bad ``torque_limits``, or a massless or malformed floating
+            base body; each message names the cause and the fix.
     """
 
     def __init__(
@@ -98,6 +104,7 @@ class CyclicRobotModel:
         source: str = "URDF",
         urdf_path: str | None = None,
         package_dirs: Sequence[str] = (),
+        torque_limits: float | Sequence[float] | None = None,
     ) -> None:
         if base not in BASES:
             raise ModelError(f"{source}: base {base!r} is not one of {', '.join(BASES)}; give one")
@@ -158,7 +165,7 @@ class CyclicRobotModel:
         check_unforced(model, self.data, self.passive, self.passive_names, source)
         self.ee_frame = self._find_ee_frame(ee_frame)
         self._ee_id = model.getFrameId(self.ee_frame)
-        self._set_actuation()
+        self._set_actuation(torque_limits)
 
     # ---------------------------------------------------------------- loading
     def _attach_base_body(self, mass: float | None, inertia: Any, com: Any) -> None:
@@ -167,17 +174,33 @@ class CyclicRobotModel:
             return
         if not (np.isfinite(mass) and mass > 0):
             raise ModelError(f"{self.source}: base mass must be > 0 [kg], got {mass!r}")
-        rot = np.asarray(1.0 if inertia is None else inertia, dtype=float)
+        try:
+            rot = np.asarray(1.0 if inertia is None else inertia, dtype=float)
+            lever = np.zeros(3) if com is None else np.asarray(com, dtype=float)
+        except (TypeError, ValueError):
+            raise ModelError(
+                f"{self.source}: base inertia and com must be numbers [kg·m², m], got "
+                f"inertia {inertia!r} and com {com!r}; give numbers"
+            ) from None
+        if lever.shape != (3,) or not np.isfinite(lever).all():
+            raise ModelError(
+                f"{self.source}: base com must be 3 finite numbers (x, y, z) [m] in the root "
+                f"frame, got {com!r}; give [x, y, z] (0 for a planar robot's z)"
+            )
         if rot.ndim == 0:
             rot = float(rot) * np.eye(3)
         elif rot.shape == (3,):
             rot = np.diag(rot)
-        if rot.shape != (3, 3) or not np.allclose(rot, rot.T) or np.linalg.eigvalsh(rot)[0] <= 0:
+        if (
+            rot.shape != (3, 3)
+            or not np.isfinite(rot).all()
+            or not np.allclose(rot, rot.T)
+            or np.linalg.eigvalsh(rot)[0] <= 0
+        ):
             raise ModelError(
                 f"{self.source}: base inertia must be a positive number, three principal "
                 f"moments or a symmetric positive-definite 3×3 matrix [kg·m²], got {inertia!r}"
             )
-        lever = np.zeros(3) if com is None else np.asarray(com, dtype=float).reshape(3)
         self.model.inertias[1] = self.model.inertias[1] + pin.Inertia(float(mass), lever, rot)
 
     def _check_inertia(self) -> None:
@@ -210,7 +233,7 @@ class CyclicRobotModel:
                 return candidate
         return frames[-1]
 
-    def _set_actuation(self) -> None:
+    def _set_actuation(self, override: float | Sequence[float] | None) -> None:
         m = len(self.actuated)
         if m == 0:
             raise ModelError(
@@ -221,8 +244,11 @@ class CyclicRobotModel:
         S = np.zeros((self.k, self.nv))
         S[range(self.k), list(self.passive)] = 1.0
         self.B, self.S = _readonly(B), _readonly(S)
-        effort = np.asarray(self.model.effortLimit, dtype=float)[list(self.actuated)]
         names = self.actuated_names
+        if override is not None:
+            effort = torque_limit_override(override, names, self.source)
+        else:
+            effort = np.asarray(self.model.effortLimit, dtype=float)[list(self.actuated)]
         bad = [n for n, e in zip(names, effort, strict=True) if not (0 < e < 1e300)]
         if bad:
             raise ModelError(
@@ -237,6 +263,11 @@ class CyclicRobotModel:
     def n(self) -> int:
         """Number of velocity coordinates nv (the size of M)."""
         return self.nv
+
+    @property
+    def base_nq(self) -> int:
+        """Base configuration coordinates: 0 (fixed), 4 (planar: x, y, cos θ, sin θ), 7 (free)."""
+        return _BASE_NQ[self.base]
 
     @property
     def name(self) -> str:
@@ -268,7 +299,7 @@ class CyclicRobotModel:
         q = pin.neutral(self.model)
         if joints is not None:
             start = self.nq - len(joints)
-            base_nq = {"fixed": 0, "planar": 4, "free": 7}[self.base]
+            base_nq = self.base_nq
             if start != base_nq:
                 raise ModelError(
                     f"{self.source}: give {self.nq - base_nq} joint coordinates after the "
