@@ -175,12 +175,49 @@ def test_rig_key_friction_compensation_error() -> None:
         ControllerSpec(friction_compensation_error=0.0)
     assert "controller: friction_compensation_error" in str(info.value)
     config = load_rig(CONFIGS / "rigs" / "pa2_rig.yaml")
-    on = dataclasses.replace(
-        config, controller=dataclasses.replace(config.controller, friction_compensation=True)
-    )
-    wrapped = rig_controller(on, SetPoint(np.array([-0.25, -0.19])))
+    on = dataclasses.replace(config.controller, friction_compensation=True)
+    with pytest.raises(ConfigError) as info:  # pa2_rig.yaml's robot config has no friction:
+        dataclasses.replace(config, controller=on)
+    assert "controller.friction_compensation" in str(info.value)
+
+
+def test_rig_compensation_feeds_the_robot_configs_friction_only(tmp_path: Path) -> None:
+    """The emulator's friction (the twin's) is never fed forward: on hardware it
+    describes no real arm. Without the robot config's ``friction:`` the rig is refused."""
+    rig = yaml.safe_load((CONFIGS / "rigs" / "pa2_rig.yaml").read_text())
+    rig["robot"] = str(CONFIGS / "robots" / "pa2_rig.yaml")
+    rig["controller"]["friction_compensation"] = True
+    (tmp_path / "rig.yaml").write_text(yaml.safe_dump(rig))
+    with pytest.raises(ConfigError) as info:
+        load_rig(tmp_path / "rig.yaml")
+    message = str(info.value)
+    assert "controller.friction_compensation" in message and "no friction: key" in message
+    assert "pa-osc rig identify" in message  # the fix
+    # with the robot config's friction: that one, not emulator.friction, is fed forward
+    path = _known_friction_rig(tmp_path, True)
+    data = yaml.safe_load(path.read_text())
+    data["emulator"]["friction"] = {"viscous": 0.5, "coulomb": 0.5, "smoothing": 0.02}
+    path.write_text(yaml.safe_dump(data))
+    config = load_rig(path)
+    true = yaml.safe_load((CONFIGS / "robots" / "pa2_rig_true.yaml").read_text())["friction"]
+    wrapped = rig_controller(config, SetPoint(np.array([-0.25, -0.19])))
     assert isinstance(wrapped, FrictionFeedForward)
     assert wrapped.error_threshold == 0.01
+    np.testing.assert_allclose(wrapped.friction.viscous, true["viscous"])
+    np.testing.assert_allclose(wrapped.friction.coulomb, true["coulomb"])
+    assert config.compensation_friction() != config.emulator.friction
+
+
+def test_scenario_compensation_without_friction_is_refused(tmp_path: Path) -> None:
+    data = yaml.safe_load((CONFIGS / "scenarios" / "pa2_stabilization.yaml").read_text())
+    data.update(robot=str(CONFIGS / "robots" / "pa2_y_cw.yaml"), friction_compensation=True)
+    with pytest.raises(ConfigError) as info:
+        Scenario.from_mapping(data, source="test")
+    message = str(info.value)
+    assert "friction_compensation" in message and "no friction: key" in message
+    assert "add friction:" in message
+    data["friction_compensation"] = False  # off: no friction needed
+    assert Scenario.from_mapping(data, source="test").friction_compensation is False
 
 
 # the friction `pa-osc rig identify` found from a 20 s `rig excite` of the twin (14-bit

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import yaml
 
+from pa_osc import ConfigError
 from pa_osc.tools import identification_study as study
 from pa_osc.tools.study_runs import EXACT_COUNTS, TRIALS, rig_variant
 
@@ -29,12 +30,17 @@ def test_the_trials_are_the_convergence_tables() -> None:
 
 
 def test_rig_variant_makes_paths_absolute_and_encoders_exact(tmp_path: Path) -> None:
-    path = rig_variant(TWIN, tmp_path / "exact.yaml", exact_encoders=True, compensate=True)
+    true = ROOT / "configs" / "robots" / "pa2_rig_true.yaml"  # a robot config with friction:
+    path = rig_variant(
+        TWIN, tmp_path / "exact.yaml", robot=true, exact_encoders=True, compensate=True
+    )
     data = yaml.safe_load(path.read_text())
     assert Path(data["robot"]).is_absolute() and Path(data["emulator"]["plant"]).is_file()
     assert {j["encoder"]["counts_per_turn"] for j in data["joints"].values()} == {EXACT_COUNTS}
     assert data["emulator"]["encoder_latency"] == data["emulator"]["command_latency"] == 0.0
     assert data["controller"]["friction_compensation"] is True
+    with pytest.raises(ConfigError, match="controller.friction_compensation"):
+        rig_variant(TWIN, tmp_path / "estimate.yaml", compensate=True)  # no friction: key
 
 
 def test_quick_study_runs_and_prints_its_numbers(

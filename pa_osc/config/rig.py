@@ -22,8 +22,8 @@ Layout (every key is checked; an unknown key is refused with the allowed ones)::
       velocity_limit: {joint1: 20.0, joint2: 20.0, joint3: 20.0} # [rad/s]
       max_torque: {joint2: 0.3, joint3: 0.1}                     # [N·m]
     controller: {kp: [45, 60], kd: [30, 30], r: 1.0, qp_mode: paper}
-                # friction_compensation: true adds the model's friction (feed-forward)
-                # near the target (friction_compensation_error, default 0.01 m)
+                # friction_compensation: true adds the robot config's friction: (which
+                # it needs) near the target (friction_compensation_error, default 0.01 m)
     emulator: {...}                 # see :class:`EmulatorSpec`
 
 The twin's true plant (``emulator.plant``) may differ from the controller's model
@@ -35,8 +35,10 @@ The twin's true plant (``emulator.plant``) may differ from the controller's mode
 
 Without ``plant`` the twin simulates ``robot`` itself. The twin's friction is, key by key,
 ``emulator.friction.viscous`` / ``.coulomb`` when given, else the ``friction:`` of the
-twin's robot config (the plant's, or the robot's without a plant), else zero. The model's
-friction (preflight, feed-forward) is :meth:`RigConfig.model_friction`.
+twin's robot config (the plant's, or the robot's without a plant), else zero. The
+preflight plant's friction guess is :meth:`RigConfig.model_friction` (the robot config's,
+else the twin's when the twin is the robot); what compensation feeds forward is the robot
+config's ``friction:`` only (:meth:`RigConfig.compensation_friction`).
 
 :func:`load_rig` reads a file, loads the robot it names and maps each section to its
 spec (:mod:`pa_osc.config.rig_specs`). The specs check their values, and

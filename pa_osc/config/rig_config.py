@@ -24,6 +24,7 @@ from pa_osc.config.rig_specs import (
     SafetySpec,
 )
 from pa_osc.config.robot import Robot
+from pa_osc.config.scenario_checks import compensation_friction
 from pa_osc.core.model import RobotModel
 
 __all__ = ["RigConfig"]
@@ -127,6 +128,8 @@ class RigConfig:
                 "the twin's plant must be a Robot with the robot's joints "
                 f"({', '.join(self.robot.joint_names)}), got {self.plant!r}",
             )
+        if self.controller.friction_compensation:
+            compensation_friction(self.robot, "controller.friction_compensation")
         integer(self.spi_bus, "spi.bus", 0, 255)
         integer(self.spi_speed_hz, "spi.speed_hz", 1, 10**7)
         text(self.source, "source")
@@ -142,11 +145,13 @@ class RigConfig:
         return self.plant if self.plant is not None else self.robot
 
     def model_friction(self) -> JointFriction:
-        """The controller's friction estimate per joint (preflight model, feed-forward).
+        """The preflight plant's friction guess per joint (not what is fed forward).
 
         The robot config's ``friction:``; a rig whose robot config gives none (all zero)
         and whose twin is the robot itself (no ``emulator.plant``) falls back to
-        ``emulator.friction``, the twin's, as before robot configs had friction.
+        ``emulator.friction``, the twin's, as before robot configs had friction: the
+        preflight then simulates a plant with some friction rather than none. Friction
+        compensation never uses this fallback (:meth:`compensation_friction`).
         """
         config = self.robot.config
         own = config.friction if config is not None else None
@@ -154,6 +159,18 @@ class RigConfig:
         if not own.is_zero() or self.plant is not None:
             return own
         return self.emulator.friction
+
+    def compensation_friction(self) -> JointFriction:
+        """What ``controller.friction_compensation`` feeds forward: the robot config's
+        ``friction:`` only (on hardware the emulator's values describe no real arm).
+
+        Raises:
+            ConfigError: on ``controller.friction_compensation`` when the robot config has
+                no (or an all-zero) ``friction:`` (the constructor refuses such a rig
+                with compensation on).
+        """
+        with located(self.source or "rig config"):
+            return compensation_friction(self.robot, "controller.friction_compensation")
 
     @property
     def period(self) -> float:

@@ -223,8 +223,9 @@ class ControllerSpec:
             default); like ``null_space_damping``, no effect on the PD law.
         momentum: the law's momentum mode: ``"measured"`` (p1 = A q̇ from the filtered
             velocity, the default), ``"zero"`` (the paper's p1 = 0) or p1 [kg·m²/s].
-        friction_compensation: add the model's friction
-            (:meth:`~pa_osc.config.rig.RigConfig.model_friction`) on the active joints to
+        friction_compensation: add the robot config's ``friction:``
+            (:meth:`~pa_osc.config.rig.RigConfig.compensation_friction`; refused without
+            it) on the active joints to
             the QP's torques, clipped to the box
             (:class:`~pa_osc.simulation.compensation.FrictionFeedForward`); off by default.
         friction_compensation_error: e_c in [m]: the feed-forward in full while the task

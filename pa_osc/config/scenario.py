@@ -48,7 +48,6 @@ from pa_osc.config.coerce import (
     check_keys,
     expression,
     expressions,
-    flag,
     located,
     mapping,
     number,
@@ -62,13 +61,17 @@ from pa_osc.config.robot import Robot
 from pa_osc.config.rules import (
     ANGLE,
     COMPENSATION_ERROR,
-    COMPENSATION_ERROR_RANGE,
     GAIN,
     QP_WEIGHT,
     VELOCITY,
     check_gain,
 )
-from pa_osc.config.scenario_checks import check_secondary, check_timing, check_torque_limits
+from pa_osc.config.scenario_checks import (
+    check_compensation,
+    check_secondary,
+    check_timing,
+    check_torque_limits,
+)
 from pa_osc.config.scenario_momentum import (
     MOMENTUM as _MOMENTUM,
 )
@@ -220,11 +223,10 @@ class Scenario:
         with located("", "law_momentum"):
             object.__setattr__(self, "law_momentum", check_momentum_mode(self.law_momentum))
         one_of(self.law, LAWS, "law")
-        flag(self.friction_compensation, "friction_compensation")
-        if self.friction_compensation_error is not None:
-            where = "friction_compensation_error"
-            error = number(self.friction_compensation_error, where, COMPENSATION_ERROR_RANGE)
-            object.__setattr__(self, where, error)
+        error = check_compensation(
+            self.robot, self.friction_compensation, self.friction_compensation_error
+        )
+        object.__setattr__(self, "friction_compensation_error", error)
         object.__setattr__(self, "kp", check_gain(self.kp, "gains.kp"))
         object.__setattr__(self, "kd", check_gain(self.kd, "gains.kd"))
         if not isinstance(self.task, Task):

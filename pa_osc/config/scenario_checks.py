@@ -10,11 +10,18 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.config.coerce import FieldError, Range, number, vector
-from pa_osc.config.rules import DURATION, MAX_TORQUE
+from pa_osc.config.coerce import FieldError, Range, flag, number, vector
+from pa_osc.config.friction import JointFriction
+from pa_osc.config.rules import COMPENSATION_ERROR_RANGE, DURATION, MAX_TORQUE
 from pa_osc.core.tasks import JointRangeObjective, ManipulabilityObjective
 
-__all__ = ["check_secondary", "check_timing", "check_torque_limits"]
+__all__ = [
+    "check_compensation",
+    "check_secondary",
+    "check_timing",
+    "check_torque_limits",
+    "compensation_friction",
+]
 
 _U_MIN = Range(-MAX_TORQUE, 0.0, unit="N·m", fix="give u_min ≤ 0 (torque_limit > 0 bounds |u|)")
 _U_MAX = Range(0.0, MAX_TORQUE, unit="N·m", fix="give u_max ≥ 0 (torque_limit > 0 bounds |u|)")
@@ -39,6 +46,40 @@ def check_secondary(secondary: Any, law: str, n: int) -> None:
             f"the secondary task names joints {list(secondary.joints)} "
             f"(0-based), but the arm has joints 0..{n - 1}",
         )
+
+
+def check_compensation(robot: Any, compensate: Any, error: Any) -> float | None:
+    """The scenario's ``friction_compensation`` (a boolean, refused without the robot
+    config's ``friction:``, see :func:`compensation_friction`) and its e_c in [m] (or None).
+    """
+    if flag(compensate, "friction_compensation"):
+        compensation_friction(robot, "friction_compensation")
+    if error is None:
+        return None
+    return number(error, "friction_compensation_error", COMPENSATION_ERROR_RANGE)
+
+
+def compensation_friction(robot: Any, key: str) -> JointFriction:
+    """The robot config's ``friction:``, what friction compensation feeds forward.
+
+    Also used by :class:`~pa_osc.config.rig.RigConfig` (``key`` is
+    ``controller.friction_compensation`` there).
+
+    Raises:
+        FieldError: on ``key`` when the robot is a URDF or its config has no (or an all-zero)
+            ``friction:`` key: compensation would silently add nothing.
+    """
+    config = getattr(robot, "config", None)
+    friction = config.friction if config is not None else None
+    if friction is None or friction.is_zero():
+        what = "is a URDF (no robot config)" if config is None else "config has no friction: key"
+        raise FieldError(
+            key,
+            f"true, but the robot {what}, so there is no friction to feed forward; add "
+            "friction: (viscous, coulomb per joint) to the robot config, e.g. the one "
+            "`pa-osc rig identify` writes, or set it to false",
+        )
+    return friction
 
 
 def check_timing(duration: Any, dt: Any) -> tuple[float, float]:

@@ -100,8 +100,9 @@ def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> Any:
 
     An :class:`~pa_osc.core.controller.OperationalSpaceController`; with
     ``controller.friction_compensation`` it is wrapped in a
-    :class:`~pa_osc.simulation.compensation.FrictionFeedForward` of the model's friction
-    (so the preflight simulates the compensated run the rig makes).
+    :class:`~pa_osc.simulation.compensation.FrictionFeedForward` of the robot config's
+    ``friction:`` (:meth:`~pa_osc.config.rig.RigConfig.compensation_friction`; so the
+    preflight simulates the compensated run the rig makes).
     """
     spec = config.controller
     controller = OperationalSpaceController(
@@ -113,7 +114,7 @@ def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> Any:
     )
     if not spec.friction_compensation:
         return controller
-    model = config.model_friction()
+    model = config.compensation_friction()
     friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
     return FrictionFeedForward(
         controller, friction, config.torque_limits(), spec.friction_compensation_error

@@ -177,12 +177,11 @@ def simulate(
 
 def _compensated(scenario: Scenario, controller: Any) -> Any:
     """``controller`` with the robot config's friction fed forward on the active joints."""
+    from pa_osc.config.scenario_checks import compensation_friction
     from pa_osc.simulation.compensation import COMPENSATION_SMOOTHING, FrictionFeedForward
 
-    config = scenario.robot.config
-    model = config.friction if config is not None else None
-    if model is None:  # a URDF robot: no friction: key, nothing to compensate
-        return controller
+    # Scenario refuses friction_compensation without the robot config's friction:
+    model = compensation_friction(scenario.robot, "friction_compensation")
     friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
     return FrictionFeedForward(
         controller,
