@@ -200,3 +200,44 @@ def test_the_default_delay_is_the_rigs_latency_rounded_to_the_twins_physics_step
     emulator = load_rig(RIG).emulator  # 0.5 ms encoder, 0.2 ms command, 0.5 ms physics step
     assert rig_identify._default_delay(emulator, emulated=False) == pytest.approx(7e-4)
     assert rig_identify._default_delay(emulator, emulated=True) == pytest.approx(1e-3)
+
+
+def test_the_truth_takes_the_plants_own_lengths_and_identify_notes_a_difference(
+    excite_log: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A twin whose plant has other link lengths than the model: the truth is built with the
+    plant's lengths (meta['twin']['links'][i]['length']), and `rig identify` says that the
+    fit takes the model's lengths as known."""
+    from pa_osc.config.robot import LinkParams
+    from pa_osc.identification import link_parameters
+    from pa_osc.identification import logs as rig_logs
+
+    data = dict(np.load(excite_log))
+    meta = json.loads(str(data["meta"][()]))
+    longer = [0.22, 0.2, 0.15]
+    for link, length in zip(meta["twin"]["links"], longer, strict=True):
+        link["length"] = length
+    data["meta"] = np.array(json.dumps(meta))
+    log = tmp_path / "longer.npz"
+    np.savez(log, **data)
+    model_lengths = [0.2, 0.2, 0.15]
+    truth = rig_logs.truth_parameters(meta, model_lengths)
+    assert rig_logs.truth_lengths(meta) == longer
+    links = [
+        LinkParams(mass=lk["mass"], length=lk["length"], com=lk["com"], inertia=lk["inertia"])
+        for lk in meta["twin"]["links"]
+    ]
+    np.testing.assert_array_equal(truth[: -2 * len(links)], link_parameters(links))
+    # the full θ (per link, about its own joint) does not depend on the lengths: only the
+    # base combinations (Izz_1 + l_1² (m_2 + m_3), ...) do, and those take the model's
+    bare = {**meta["twin"], "links": [{k: v for k, v in lk.items() if k != "length"}
+                                      for lk in meta["twin"]["links"]]}  # fmt: skip
+    np.testing.assert_array_equal(truth, rig_logs.truth_parameters({"twin": bare}, model_lengths))
+    code, printed, err = _run([str(log), "--rig", str(RIG), "-o", str(tmp_path / "o.yaml")], capsys)
+    assert code == 0, err
+    assert "link lengths are taken as known" in printed and "differ by up to 20 mm" in printed
+    code, printed, err = _run(
+        [str(excite_log), "--rig", str(RIG), "-o", str(tmp_path / "p.yaml")], capsys
+    )
+    assert code == 0, err
+    assert "taken as known" not in printed  # no lengths recorded: the model's

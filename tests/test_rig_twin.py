@@ -145,5 +145,6 @@ def test_twin_logs_record_the_true_parameters(tmp_path: Path) -> None:
         assert link["mass"] == pytest.approx(params.mass, rel=1e-12)
         assert link["com"] == pytest.approx(params.com, rel=1e-12)
         assert link["inertia"] == pytest.approx(params.inertia, rel=1e-12)
+        assert link["length"] == pytest.approx(params.length, rel=1e-12)  # the plant's own
     assert twin["friction"]["smoothing"] == config.emulator.friction_smoothing
     assert meta["robot_urdf"] == config.robot.urdf  # the model, as before

@@ -173,6 +173,10 @@ def identify_command(args: argparse.Namespace) -> int:
         else None
     )
     base_truth = result.base.of(truth) if truth is not None else None
+    if base_truth is not None:
+        note = _length_note(rig_logs.truth_lengths(logs[0].meta), lengths)
+        if note:
+            print(note)
     for line in fit_lines(result, base_truth):
         print(line)
     fit = fit_links(result.base, result.estimate, estimate.links, bound=args.bound)
@@ -185,3 +189,17 @@ def identify_command(args: argparse.Namespace) -> int:
     else:
         print(f"wrote {written.path}")
     return 0
+
+
+def _length_note(true: list[float] | None, lengths: list[float]) -> str | None:
+    """A note when the twin's true link lengths differ from the model's (None if equal)."""
+    if true is None or len(true) != len(lengths):
+        return None
+    gap = max(abs(a - b) for a, b in zip(true, lengths, strict=True))
+    if gap <= 1e-9:
+        return None
+    return (
+        f"note: link lengths are taken as known (the model's {', '.join(f'{v:g}' for v in lengths)}"
+        f" m); the truth's ({', '.join(f'{v:g}' for v in true)} m) differ by up to "
+        f"{1e3 * gap:.3g} mm, so the inertial errors vs truth include that"
+    )

@@ -162,7 +162,8 @@ class RigTwin:
 
         ``robot``: the true plant as a robot config mapping with the twin's friction
         (None for a URDF plant); ``links``: each link's mass [kg], COM along the link [m]
-        and inertia about the COM [kg·m²], read from the Pinocchio model; ``friction``:
+        and inertia about the COM [kg·m²], read from the Pinocchio model, and its length
+        [m] (joint to joint, the last to the tip); ``friction``:
         the twin's viscous [N·m·s/rad], Coulomb [N·m] and smoothing [rad/s] per joint;
         ``plant``: where the true plant came from.
         """
@@ -181,8 +182,9 @@ class RigTwin:
                 "mass": float(inertia.mass),
                 "com": float(inertia.lever[0]),
                 "inertia": float(inertia.inertia[2, 2]),
+                "length": float(length),
             }
-            for inertia in robot.model.inertias[1:]
+            for inertia, length in zip(robot.model.inertias[1:], robot.link_lengths(), strict=True)
         ]
         return {
             "twin": {

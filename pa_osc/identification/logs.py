@@ -42,6 +42,7 @@ __all__ = [
     "read_rig_log",
     "samples",
     "stack",
+    "truth_lengths",
     "truth_parameters",
 ]
 
@@ -206,8 +207,13 @@ def truth_parameters(meta: Mapping[str, Any], lengths: Sequence[float]) -> np.nd
     """The true full parameters θ (12 N) an emulated twin's log records, or None.
 
     Read from ``meta["twin"]`` (:meth:`pa_osc.hardware.emulator.RigTwin.truth_meta`):
-    ``links`` (each link's mass [kg], COM [m] and inertia about the COM [kg·m²]) with the
-    given link ``lengths`` [m], and ``friction`` (``viscous``, ``coulomb`` per joint).
+    ``links`` (each link's mass [kg], COM [m], inertia about the COM [kg·m²] and the
+    plant's own ``length`` [m]; logs without it take the given ``lengths``), and
+    ``friction`` (``viscous``, ``coulomb`` per joint). θ itself (per link, about its own
+    joint) does not depend on the lengths; its base combinations do (Izz_1 + l_1² (m_2 +
+    m_3), ...), and they are formed with the model's, which the fit takes as known: when
+    the plant's lengths differ (:func:`truth_lengths`; ``rig identify`` notes it), the
+    inertial errors vs truth include that difference.
     """
     twin = meta.get("twin")
     if not isinstance(twin, Mapping) or not isinstance(twin.get("links"), list):
@@ -216,7 +222,12 @@ def truth_parameters(meta: Mapping[str, Any], lengths: Sequence[float]) -> np.nd
     if len(links) != len(lengths):
         return None
     true_links = [
-        LinkParams(mass=lk["mass"], length=float(length), com=lk["com"], inertia=lk["inertia"])
+        LinkParams(
+            mass=lk["mass"],
+            length=float(lk.get("length", length)),
+            com=lk["com"],
+            inertia=lk["inertia"],
+        )
         for lk, length in zip(links, lengths, strict=True)
     ]
     friction = twin.get("friction") or {}
@@ -224,3 +235,13 @@ def truth_parameters(meta: Mapping[str, Any], lengths: Sequence[float]) -> np.nd
     viscous = np.asarray(friction.get("viscous", np.zeros(n)), dtype=float)
     coulomb = np.asarray(friction.get("coulomb", np.zeros(n)), dtype=float)
     return np.concatenate([link_parameters(true_links), viscous, coulomb])
+
+
+def truth_lengths(meta: Mapping[str, Any]) -> list[float] | None:
+    """The twin's true link lengths [m] (``meta["twin"]["links"][i]["length"]``), or None
+    when the log records none (not a twin's, or an older log)."""
+    twin = meta.get("twin")
+    links = twin.get("links") if isinstance(twin, Mapping) else None
+    if not isinstance(links, list) or not all("length" in lk for lk in links):
+        return None
+    return [float(lk["length"]) for lk in links]
