@@ -39,7 +39,7 @@ def test_rig_variant_makes_paths_absolute_and_encoders_exact(tmp_path: Path) -> 
     assert {j["encoder"]["counts_per_turn"] for j in data["joints"].values()} == {EXACT_COUNTS}
     assert data["emulator"]["encoder_latency"] == data["emulator"]["command_latency"] == 0.0
     assert data["controller"]["friction_compensation"] is True
-    with pytest.raises(ConfigError, match="controller.friction_compensation"):
+    with pytest.raises(ConfigError, match=r"controller\.friction_compensation"):
         rig_variant(TWIN, tmp_path / "estimate.yaml", compensate=True)  # no friction: key
 
 
