@@ -45,6 +45,7 @@ MODULES = [
     "pa_osc.simulation",
     "pa_osc.simulation.cyclic",
     "pa_osc.identification",
+    "pa_osc.tools.cyclic_bench",
     "pa_osc.viz",
     "pa_osc.viz.mesh_visuals",
     "pa_osc.viz.model_scene",
