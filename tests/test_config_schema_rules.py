@@ -10,7 +10,7 @@ from typing import Any
 import pytest
 import yaml
 
-from pa_osc import ConfigError, PaOscError, RobotConfig, Scenario
+from pa_osc import RobotConfig, Scenario
 from pa_osc.config.rig import (
     BusSpec,
     ControllerSpec,
@@ -24,25 +24,8 @@ from pa_osc.config.robot import LinkParams
 from pa_osc.config.sweep import SweepSpec
 from pa_osc.core.tasks import SetPoint
 
+from config_rules_support import PA2_STAB, PA3_STAB, RIG, ROBOTS, ROD, refused
 from test_config_robot_rules import robot_config, robot_data
-
-ROOT = Path(__file__).resolve().parent.parent
-ROBOTS = ROOT / "configs" / "robots"
-PA2_STAB = ROOT / "configs" / "scenarios" / "pa2_stabilization.yaml"
-PA3_STAB = ROOT / "configs" / "scenarios" / "pa3_stabilization.yaml"
-RIG = ROOT / "configs" / "rigs" / "pa2_rig.yaml"
-ROD: dict[str, Any] = {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia": 0.08}
-
-
-def refused(call: Any, *fragments: str) -> str:
-    """Run ``call``; it must raise a ConfigError (a PaOscError) containing every fragment."""
-    with pytest.raises(ConfigError) as info:
-        call()
-    assert isinstance(info.value, PaOscError)
-    message = str(info.value)
-    for fragment in fragments:
-        assert fragment in message, message
-    return message
 
 
 # ---------------------------------------------------------------- scenario schema
