@@ -36,7 +36,10 @@ from pa_osc.viz.scene_commands import (
     INSTALL_HINT,
     ROOT,
     SceneCommands,
+    animation_command,
+    pose_clip,
     require_meshcat,
+    reveal_clips,
     translation,
 )
 from pa_osc.viz.scene_commands import animation_clip as _clip
@@ -159,35 +162,15 @@ def _animation(
     play: bool,
 ) -> dict[str, Any]:
     """The ``set_animation`` command: link poses, the moving target, trace visibility."""
-    import pinocchio as pin
-
-    animations: list[dict[str, Any]] = []
-    for name in arm.links:
-        positions, quaternions = [], []
-        for pose in poses[name]:
-            positions.append([float(v) for v in pose[:3, 3]])
-            quat = pin.Quaternion(pose[:3, :3])
-            quaternions.append([float(quat.x), float(quat.y), float(quat.z), float(quat.w)])
-        tracks = [
-            _track(".position", "vector3", frame_index, positions),
-            _track(".quaternion", "quaternion", frame_index, quaternions),
-        ]
-        animations.append(_clip(f"{ROOT}/robot/{name}", fps, tracks))
+    animations = [
+        pose_clip(f"{ROOT}/robot/{name}", fps, frame_index, poses[name]) for name in arm.links
+    ]
     if target_frames is not None:
         positions = [[float(a), float(b), 0.0] for a, b in target_frames]
         track = _track(".position", "vector3", frame_index, positions)
         animations.append(_clip(f"{ROOT}/target", fps, [track]))
-    for c, frame in enumerate(chunk_frames):
-        if c == 0:
-            continue
-        track = _track(".visible", "boolean", [0.0, frame], [False, True])
-        animations.append(_clip(f"{ROOT}/trace/chunk_{c:02d}", fps, [track]))
-    return {
-        "type": "set_animation",
-        "path": "",
-        "animations": animations,
-        "options": {"play": bool(play), "repetitions": 1},
-    }
+    animations += reveal_clips(ROOT, fps, chunk_frames)
+    return animation_command(animations, play)
 
 
 def build_replay_scene(

@@ -39,9 +39,10 @@ from pa_osc.viz.meshcat_scene import FIELD_OF_VIEW_DEG, MAX_TRACE_CHUNKS, TRACE_
 from pa_osc.viz.scene_commands import (
     ROOT,
     SceneCommands,
-    animation_clip,
-    animation_track,
+    animation_command,
+    pose_clip,
     require_meshcat,
+    reveal_clips,
     rgb_int,
     rot_x,
 )
@@ -311,30 +312,10 @@ def _animation(
     play: bool,
 ) -> dict[str, Any]:
     """The ``set_animation`` command: every visual's pose, the trace's visibility."""
-    import pinocchio as pin
-
     frame_index = [float(v) for v in (times - t0) / speed * fps]  # in [frames]
-    animations: list[dict[str, Any]] = []
-    for visual, track_poses in zip(visuals.visuals, poses, strict=True):
-        positions = [[float(v) for v in pose[:3, 3]] for pose in track_poses]
-        quaternions = []
-        for pose in track_poses:
-            quat = pin.Quaternion(pose[:3, :3])
-            quaternions.append([float(quat.x), float(quat.y), float(quat.z), float(quat.w)])
-        tracks = [
-            animation_track(".position", "vector3", frame_index, positions),
-            animation_track(".quaternion", "quaternion", frame_index, quaternions),
-        ]
-        animations.append(animation_clip(f"{ROOT}/visuals/{visual.name}", fps, tracks))
-    for c, start in enumerate(chunk_starts):
-        if c == 0:
-            continue
-        frame = (start - t0) / speed * fps
-        track = animation_track(".visible", "boolean", [0.0, frame], [False, True])
-        animations.append(animation_clip(f"{ROOT}/trace/chunk_{c:02d}", fps, [track]))
-    return {
-        "type": "set_animation",
-        "path": "",
-        "animations": animations,
-        "options": {"play": bool(play), "repetitions": 1},
-    }
+    animations = [
+        pose_clip(f"{ROOT}/visuals/{visual.name}", fps, frame_index, track_poses)
+        for visual, track_poses in zip(visuals.visuals, poses, strict=True)
+    ]
+    chunk_frames = [(start - t0) / speed * fps for start in chunk_starts]
+    return animation_command(animations + reveal_clips(ROOT, fps, chunk_frames), play)

@@ -19,9 +19,12 @@ __all__ = [
     "ROOT",
     "SceneCommands",
     "animation_clip",
+    "animation_command",
     "animation_track",
     "draw_on_top",
+    "pose_clip",
     "require_meshcat",
+    "reveal_clips",
     "rgb_int",
     "rot_x",
     "translation",
@@ -186,4 +189,43 @@ def animation_track(
         "name": name,
         "type": kind,
         "keys": [{"time": float(f), "value": v} for f, v in zip(frames, values, strict=True)],
+    }
+
+
+def pose_clip(
+    path: str, fps: float, frames: Sequence[float], poses: Sequence[np.ndarray]
+) -> dict[str, Any]:
+    """The clip moving object ``path`` through homogeneous ``poses`` (4×4) at ``frames``."""
+    import pinocchio as pin
+
+    positions, quaternions = [], []
+    for pose in poses:
+        positions.append([float(v) for v in pose[:3, 3]])
+        quat = pin.Quaternion(pose[:3, :3])
+        quaternions.append([float(quat.x), float(quat.y), float(quat.z), float(quat.w)])
+    tracks = [
+        animation_track(".position", "vector3", frames, positions),
+        animation_track(".quaternion", "quaternion", frames, quaternions),
+    ]
+    return animation_clip(path, fps, tracks)
+
+
+def reveal_clips(root: str, fps: float, chunk_frames: Sequence[float]) -> list[dict[str, Any]]:
+    """Clips showing each trace chunk ``root/trace/chunk_NN`` (but the first) at its frame."""
+    clips = []
+    for c, frame in enumerate(chunk_frames):
+        if c == 0:
+            continue
+        track = animation_track(".visible", "boolean", [0.0, frame], [False, True])
+        clips.append(animation_clip(f"{root}/trace/chunk_{c:02d}", fps, [track]))
+    return clips
+
+
+def animation_command(animations: list[dict[str, Any]], play: bool) -> dict[str, Any]:
+    """The ``set_animation`` command playing ``animations`` once (paused unless ``play``)."""
+    return {
+        "type": "set_animation",
+        "path": "",
+        "animations": animations,
+        "options": {"play": bool(play), "repetitions": 1},
     }
