@@ -26,7 +26,7 @@ from pa_osc.core.tasks import Task
 from pa_osc.errors import PaOscError
 from pa_osc.hardware.mapping import VelocityFilter
 from pa_osc.simulation import Friction, Plant
-from pa_osc.simulation.compensation import COMPENSATION_SMOOTHING, FrictionFeedForward
+from pa_osc.simulation.compensation import FrictionFeedForward
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 __all__ = ["LAWS", "SINGULAR_SIGMA", "Verdict", "make_law", "rig_controller", "simulate_run"]
@@ -114,10 +114,11 @@ def rig_controller(config: RigConfig, task: Task, law: str = "pd") -> Any:
     )
     if not spec.friction_compensation:
         return controller
-    model = config.compensation_friction()
-    friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
-    return FrictionFeedForward(
-        controller, friction, config.torque_limits(), spec.friction_compensation_error
+    return FrictionFeedForward.of(
+        controller,
+        config.compensation_friction(),
+        config.torque_limits(),
+        spec.friction_compensation_error,
     )
 
 

@@ -74,6 +74,20 @@ class FrictionFeedForward:
         self._u = np.zeros(len(self.lower))
         self._saturated = np.zeros(len(self.lower), dtype=bool)
 
+    @classmethod
+    def of(
+        cls,
+        controller: Any,
+        friction: Any,
+        torque_limits: tuple[np.ndarray, np.ndarray],
+        error_threshold: float | None = None,
+    ) -> FrictionFeedForward:
+        """The feed-forward of a robot config's ``friction:`` (a
+        :class:`~pa_osc.config.friction.JointFriction`), with v_s = :data:`COMPENSATION_SMOOTHING`.
+        """
+        model = Friction(friction.viscous, friction.coulomb, COMPENSATION_SMOOTHING)
+        return cls(controller, model, torque_limits, error_threshold)
+
     def __getattr__(self, name: str) -> Any:
         # robot, task, law, qp_settings, ...: the wrapped controller's
         return getattr(self.controller, name)

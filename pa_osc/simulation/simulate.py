@@ -11,7 +11,7 @@ import numpy as np
 
 from pa_osc.core.model import RobotModel
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
-from pa_osc.simulation.plant import Friction, Plant
+from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 if TYPE_CHECKING:
@@ -178,16 +178,12 @@ def simulate(
 def _compensated(scenario: Scenario, controller: Any) -> Any:
     """``controller`` with the robot config's friction fed forward on the active joints."""
     from pa_osc.config.scenario_checks import compensation_friction
-    from pa_osc.simulation.compensation import COMPENSATION_SMOOTHING, FrictionFeedForward
+    from pa_osc.simulation.compensation import FrictionFeedForward
 
     # Scenario refuses friction_compensation without the robot config's friction:
     model = compensation_friction(scenario.robot, "friction_compensation")
-    friction = Friction(model.viscous, model.coulomb, COMPENSATION_SMOOTHING)
-    return FrictionFeedForward(
-        controller,
-        friction,
-        controller.torque_limits,
-        error_threshold=scenario.friction_compensation_error,
+    return FrictionFeedForward.of(
+        controller, model, controller.torque_limits, scenario.friction_compensation_error
     )
 
 
