@@ -52,6 +52,11 @@ def test_the_projection_identities_hold(base: str, seed: int) -> None:
     assert np.abs(state.A @ state.Nc).max() < 1e-11
     # N_c is the inverse of P M P on the range of P: P M̄⁻¹ P = N_c
     np.testing.assert_allclose(P @ np.linalg.inv(state.Mbar) @ P, state.Nc, rtol=0, atol=1e-10)
+    # the whole inverse, as the ID law uses it: M̄⁻¹ = N_c + (I − P)
+    identity = np.eye(P.shape[0])
+    np.testing.assert_allclose(
+        np.linalg.inv(state.Mbar), state.Nc + identity - P, rtol=0, atol=1e-10
+    )
     assert np.linalg.eigvalsh(state.Mbar)[0] > 0
 
 

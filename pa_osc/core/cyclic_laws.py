@@ -141,7 +141,10 @@ class CyclicIDLaw(CyclicLaw):
         terms = state.terms
         Jx, v = terms.Jx, terms.dq
         Lambda, _ = self.mobility(state)
-        bias = Jx.dot(np.linalg.solve(state.Mbar, state.cbar)) - terms.dJx.dot(v)
+        # M̄⁻¹ = N_c + (I − P) (M̄ = PMP + (I − P), N_c = (PMP)⁺): no solve with M̄
+        cbar = state.cbar
+        mbar_inv_cbar = state.Nc.dot(cbar) + cbar - state.P.dot(cbar)
+        bias = Jx.dot(mbar_inv_cbar) - terms.dJx.dot(v)
         e = ref.x - state.x
         de = ref.dx - Jx.dot(v)
         F = Lambda.dot(ref.ddx + self.kd.dot(de) + self.kp.dot(e) + bias)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pa_osc.core.model import Terms, inverse_inertia
+from pa_osc.core.model import Terms
 
 __all__ = ["CyclicProjectedState", "project_cyclic"]
 
@@ -107,7 +107,7 @@ def project_cyclic(terms: Terms, passive: Sequence[int]) -> CyclicProjectedState
     cbar = P.dot(h) + g - P.dot(M.dot(g))
     J = Jx.dot(P)
     Jdot = terms.dJx.dot(P) + Jx.dot(Pdot)
-    Minv = inverse_inertia(M)
+    Minv = terms.Minv  # the terms' own (Cholesky of M), computed once
     Nc = Minv.copy()
     Nc[np.ix_(rows, rows)] -= np.linalg.inv(M[np.ix_(rows, rows)])  # − Sᵀ(SMSᵀ)⁻¹S
     Nc = 0.5 * (Nc + Nc.T)
