@@ -47,3 +47,53 @@ def test_a_wrong_active_set_is_refused_by_both(n: int) -> None:
     g_far = -5.0 * np.ones(n)  # optimum beyond the upper bound: free guess lands outside
     for guess in (active_set.guess_floats, active_set.guess_arrays):
         assert guess(H, g_far, (lower, upper), _band(lower, upper), free_outside, 1.0) is None
+
+
+def _rank_one_problem(rng: np.random.Generator, n: int, paper: bool):
+    """A torque QP's H = α I − β w wᵀ from a random unit normal (P = I − n nᵀ), as the
+    QP builds it in both modes."""
+    normal = rng.normal(size=n + 1)
+    normal /= np.linalg.norm(normal)
+    P = np.eye(n + 1) - np.outer(normal, normal)
+    r = 0.7
+    H = np.eye(n) + 2 * r * P[1:, 1:] if paper else P[1:, 1:].copy()
+    structure = active_set.RankOne(1 + 2 * r, 2 * r, normal[1:]) if paper else None
+    structure = structure or active_set.RankOne(1.0, 1.0, normal[1:])
+    g = 3.0 * rng.normal(size=n)
+    upper = rng.uniform(0.1, 2.0, n)
+    lower = -rng.uniform(0.1, 2.0, n)
+    return H, g, lower, upper, structure
+
+
+@pytest.mark.parametrize("paper", [False, True])
+@pytest.mark.parametrize("n", [1, 2, 5, 7])
+@pytest.mark.parametrize("seed", range(6))
+def test_rank_one_guess_returns_the_enumerated_minimizer(paper: bool, n: int, seed: int) -> None:
+    rng = np.random.default_rng(1000 * n + seed + (500 if paper else 0))
+    H, g, lower, upper, structure = _rank_one_problem(rng, n, paper)
+    exact = _enumerate(H, g, lower, upper)
+    width = upper - lower
+    near = exact + np.where(exact <= lower, 2e-5, 0.0) * width
+    near -= np.where(exact >= upper, 2e-5, 0.0) * width
+    u = active_set.guess_rank_one(H, g, (lower, upper), _band(lower, upper), near, 1.0, structure)
+    assert u is not None
+    np.testing.assert_allclose(u, exact, rtol=0, atol=1e-12 * (1 + np.abs(exact).max()))
+    on_bound = (exact <= lower) | (exact >= upper)
+    assert np.array_equal(u[on_bound], exact[on_bound])  # exactly on the bound
+    # the dispatcher takes the same path above FLOAT_LIMIT and agrees below it
+    routed = active_set.guess(H, g, (lower, upper), _band(lower, upper), near, 1.0, structure)
+    assert routed is not None
+    np.testing.assert_allclose(routed, u, rtol=0, atol=1e-12 * (1 + np.abs(u).max()))
+
+
+def test_rank_one_guess_refuses_a_wrong_structure_and_a_wrong_active_set() -> None:
+    rng = np.random.default_rng(3)
+    n = 6
+    H, g, lower, upper, structure = _rank_one_problem(rng, n, paper=False)
+    exact = _enumerate(H, g, lower, upper)
+    assert ((exact > lower) & (exact < upper)).any()  # a free entry: the structure matters
+    band = _band(lower, upper)
+    wrong_w = active_set.RankOne(1.0, 1.0, structure.w[::-1].copy())
+    assert active_set.guess_rank_one(H, g, (lower, upper), band, exact, 1.0, wrong_w) is None
+    flipped = np.where(exact >= upper, lower, upper)  # every entry on the other bound
+    assert active_set.guess_rank_one(H, g, (lower, upper), band, flipped, 1.0, structure) is None

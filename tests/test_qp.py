@@ -260,10 +260,13 @@ def test_an_unscaled_problem_keeps_its_data() -> None:
 
 
 @pytest.mark.parametrize("mode", ["paper", "exact"])
-def test_a_solution_near_a_bound_is_polished_onto_it(mode: str) -> None:
-    """Boxes that bind: every entry the optimum puts on a bound equals it exactly."""
-    for P, tau, _ in random_cases("pa3", seed=23, count=6):
-        qp = TorqueQP(3, *box(3, 1.0), QPSettings(mode=mode, r=1.5))
+@pytest.mark.parametrize("name", ["pa3", "uniform7"])
+def test_a_solution_near_a_bound_is_polished_onto_it(mode: str, name: str) -> None:
+    """Boxes that bind: every entry the optimum puts on a bound equals it exactly (on
+    Python floats at 3 motors, by the rank-one guess at 6)."""
+    for P, tau, B in random_cases(name, seed=23, count=6):
+        n_active = B.shape[1]
+        qp = TorqueQP(n_active, *box(n_active, 1.0), QPSettings(mode=mode, r=1.5))
         result = qp(P, 5.0 * tau)
         problem = result.problem
         expected, active = solve_box_qp_by_enumeration(
@@ -343,3 +346,18 @@ def test_a_problem_with_other_limits_is_solved_within_its_own_box(mode: str) -> 
             )
             np.testing.assert_allclose(result.u, expected, atol=1e-7)
             assert active.any() == (problem is narrow)
+
+
+@pytest.mark.parametrize("mode", ["paper", "exact"])
+def test_the_rank_one_structure_read_off_p_is_the_hessian(mode: str) -> None:
+    """H = α I − β w wᵀ with w from P's first row: the polish's O(n) guess relies on it."""
+    for P, tau, B in random_cases("uniform7", seed=31, count=4):
+        n_active = B.shape[1]
+        qp = TorqueQP(n_active, *box(n_active, 1.0), QPSettings(mode=mode, r=1.5))
+        problem = qp.build(P, tau)
+        for scale in (1.0, 250.0):
+            structure = qp._rank_one(P, scale)
+            assert structure is not None
+            alpha, beta, w = structure
+            rebuilt = alpha * np.eye(n_active) - beta * np.outer(w, w)
+            np.testing.assert_allclose(rebuilt, problem.H / scale, rtol=0, atol=1e-14)

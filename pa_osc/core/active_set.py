@@ -13,16 +13,39 @@ with it.
 Two implementations of the same arithmetic: :func:`guess_floats` on Python floats (at
 N − 1 ≤ :data:`FLOAT_LIMIT` a numpy call on a short array costs more than the
 arithmetic) and :func:`guess_arrays` with boolean masks and one reduced solve.
+
+The torque QP's Hessian is the identity plus a rank-one term, H = α I − β w wᵀ
+(H = P[1:, 1:] with P = I − n nᵀ, so w = n[1:]; docs/mathematics.md, "Torque QP
+polish"). :func:`guess_rank_one` uses it: the reduced system is solved by
+Sherman–Morrison in O(n), with no submatrix of H formed, and the candidate is certified
+against the real H (every entry's KKT condition, the free ones' included), so a wrong
+structure is refused, never returned.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
-__all__ = ["FLOAT_LIMIT", "guess", "guess_arrays", "guess_floats"]
+__all__ = ["FLOAT_LIMIT", "RankOne", "guess", "guess_arrays", "guess_floats", "guess_rank_one"]
 
 FLOAT_LIMIT = 4
 """Up to this many motors the guess runs on Python floats, above it on arrays."""
+
+
+class RankOne(NamedTuple):
+    """The structure H = α I − β w wᵀ of a box QP's Hessian (α > 0, α − β‖w‖² > 0).
+
+    Attributes:
+        alpha: α.
+        beta: β.
+        w: w, (n,).
+    """
+
+    alpha: float
+    beta: float
+    w: np.ndarray
 
 
 def guess(
@@ -32,6 +55,7 @@ def guess(
     band: tuple[np.ndarray, np.ndarray],
     u: np.ndarray,
     unit: float,
+    structure: RankOne | None = None,
 ) -> np.ndarray | None:
     """The minimizer on ``u``'s active set if KKT holds there, else None.
 
@@ -44,9 +68,13 @@ def guess(
         u: ProxQP's (clipped) answer, (n,).
         unit: the multipliers' scale |H|·|u|max; the KKT tolerance is
             1e-12 (max|g| + unit).
+        structure: H = α I − β w wᵀ, if known: above :data:`FLOAT_LIMIT` entries the
+            O(n) :func:`guess_rank_one` is used.
     """
     if u.shape[0] <= FLOAT_LIMIT:
         return guess_floats(H, g, limits, band, u, unit)
+    if structure is not None:
+        return guess_rank_one(H, g, limits, band, u, unit, structure)
     return guess_arrays(H, g, limits, band, u, unit)
 
 
@@ -76,7 +104,10 @@ def guess_floats(
     if free:
         fixed = [i for i, side in enumerate(sides) if side != 0]
         rhs = -g[free] - H[np.ix_(free, fixed)].dot(v[fixed])
-        v[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
+        if len(free) <= 2:
+            v[free] = _solve_small(H, free, rhs.tolist())
+        else:
+            v[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
     r = (H.dot(v) + g).tolist()
     tol = 1e-12 * (max(map(abs, g.tolist())) + unit)
     for i, side in enumerate(sides):
@@ -120,6 +151,52 @@ def guess_arrays(
     tol = 1e-12 * (max(g.max().item(), -g.min().item()) + unit)
     if (r[on_lower] < -tol).any() or (r[on_upper] > tol).any():
         return None  # a bound that pulls the wrong way: not the optimum
+    return v
+
+
+def guess_rank_one(
+    H: np.ndarray,
+    g: np.ndarray,
+    limits: tuple[np.ndarray, np.ndarray],
+    band: tuple[np.ndarray, np.ndarray],
+    u: np.ndarray,
+    unit: float,
+    structure: RankOne,
+) -> np.ndarray | None:
+    """:func:`guess` for H = α I − β w wᵀ: the reduced solve in O(n), certified on ``H``.
+
+    On the free entries f, with the fixed ones v_b on their bounds,
+    (α I − β w_f w_fᵀ) v_f = −g_f + β w_f (w_b · v_b), whose solution by Sherman–Morrison
+    is v_f = ρ/α + w_f (β (w_f · ρ) / (α (α − β‖w_f‖²))) for the right-hand side ρ.
+    Then r = H v + g from the real ``H``: every free |r_i| and every fixed entry's
+    multiplier sign must pass the tolerance, so the answer is the minimizer of the QP
+    given, whatever ``structure`` claimed.
+    """
+    alpha, beta, w = structure
+    lower, upper = limits
+    on_lower = u < band[0]
+    on_upper = u > band[1]
+    fixed = on_lower | on_upper
+    v = np.where(on_lower, lower, u)
+    np.copyto(v, upper, where=on_upper)
+    w_free = np.where(fixed, 0.0, w)  # w on the free entries, 0 on the fixed ones
+    w_fixed = w - w_free
+    rho = w_free * (beta * w_fixed.dot(v))
+    rho -= g  # ρ on the free entries (the fixed ones are overwritten below)
+    denominator = alpha - beta * w_free.dot(w_free)
+    v_free = rho * (1.0 / alpha)
+    v_free += w_free * (beta * w_free.dot(rho) / (alpha * denominator))
+    np.copyto(v, v_free, where=~fixed)
+    if (v < lower).any() or (v > upper).any():
+        return None  # a free entry outside the box
+    r = H.dot(v)
+    r += g
+    tol = 1e-12 * (max(g.max().item(), -g.min().item()) + unit)
+    # the violation of each entry's condition: −r on a lower bound, r on an upper,
+    # |r| when free
+    violation = np.where(on_lower, -r, np.where(on_upper, r, np.abs(r)))
+    if violation.max().item() > tol:
+        return None
     return v
 
 

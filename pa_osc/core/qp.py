@@ -235,7 +235,7 @@ class TorqueQP:
         if self._in_band(x, lower, upper, own_limits):
             u = np.maximum(x, lower)  # a fresh array, clipped in place
             np.minimum(u, upper, out=u)
-            return self._polish(H, g, lower, upper, u, scale)
+            return self._polish(H, g, lower, upper, u, scale, P)
         self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
         return x.copy()  # every entry inside the band, so inside the box
 
@@ -296,6 +296,7 @@ class TorqueQP:
         upper: np.ndarray,
         u: np.ndarray,
         scale: float,
+        P: np.ndarray,
     ) -> np.ndarray:
         """The exact minimizer from ProxQP's ``u``; ProxQP's u if that fails.
 
@@ -304,7 +305,7 @@ class TorqueQP:
         when every entry is on a bound, the common case at a corner. Only when that
         guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate.
         """
-        exact = self._active_set_guess(H, g, lower, upper, u)
+        exact = self._active_set_guess(H, g, lower, upper, u, self._rank_one(P, scale))
         if exact is None:
             solution = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
             exact = np.array(solution.u) if solution.converged else None
@@ -314,15 +315,40 @@ class TorqueQP:
         self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, u)
         return exact
 
+    def _rank_one(self, P: np.ndarray, scale: float) -> active_set.RankOne | None:
+        """H = α I − β w wᵀ as the mode builds it from ``P`` (None above no use for it).
+
+        With P = I − n nᵀ (:func:`~pa_osc.core.projection.projector`), P[1:, 1:] =
+        I − w wᵀ for w = n[1:] = −P[0, 1:]/n₀ and n₀² = 1 − P₀₀. If ``P`` is another
+        matrix the structure is wrong and the guess's certificate on the real H refuses
+        it.
+        """
+        if self.n_active <= active_set.FLOAT_LIMIT:
+            return None
+        n0_sq = 1.0 - P.item(0, 0)
+        if not n0_sq > 0.0:
+            return None
+        w = P[0, 1:] * (-1.0 / math.sqrt(n0_sq))
+        beta = (2.0 * self.settings.r if self._paper else 1.0) / scale
+        return active_set.RankOne(1.0 / scale + beta if self._paper else beta, beta, w)
+
     def _active_set_guess(
-        self, H: np.ndarray, g: np.ndarray, lower: np.ndarray, upper: np.ndarray, u: np.ndarray
+        self,
+        H: np.ndarray,
+        g: np.ndarray,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        u: np.ndarray,
+        structure: active_set.RankOne | None,
     ) -> np.ndarray | None:
         """The minimizer on the active set of ``u``'s band entries if KKT holds there, else None."""
         if lower is self.lower and upper is self.upper:
-            return active_set.guess(H, g, (lower, upper), self._band_arrays, u, self._scale_unit)
-        width = POLISH_BAND * (upper - lower)
-        unit = float(np.abs(H).max()) * float(max(np.abs(lower).max(), np.abs(upper).max()))
-        return active_set.guess(H, g, (lower, upper), (lower + width, upper - width), u, unit)
+            band, unit = self._band_arrays, self._scale_unit
+        else:
+            width = POLISH_BAND * (upper - lower)
+            band = (lower + width, upper - width)
+            unit = float(np.abs(H).max()) * float(max(np.abs(lower).max(), np.abs(upper).max()))
+        return active_set.guess(H, g, (lower, upper), band, u, unit, structure)
 
     def _fallback(
         self,
