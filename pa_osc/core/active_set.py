@@ -24,6 +24,7 @@ structure is refused, never returned.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import NamedTuple
 
 import numpy as np
@@ -32,6 +33,10 @@ __all__ = ["FLOAT_LIMIT", "RankOne", "guess", "guess_arrays", "guess_floats", "g
 
 FLOAT_LIMIT = 4
 """Up to this many motors the guess runs on Python floats, above it on arrays."""
+
+
+Floats = np.ndarray | Sequence[float]
+"""A vector as an array or as a sequence of Python floats."""
 
 
 class RankOne(NamedTuple):
@@ -81,41 +86,59 @@ def guess(
 def guess_floats(
     H: np.ndarray,
     g: np.ndarray,
-    limits: tuple[np.ndarray, np.ndarray],
-    band: tuple[np.ndarray, np.ndarray],
+    limits: tuple[Floats, Floats],
+    band: tuple[Floats, Floats],
     u: np.ndarray,
     unit: float,
 ) -> np.ndarray | None:
-    """:func:`guess` on Python floats (small n)."""
+    """:func:`guess` on Python floats (small n): ``limits`` and ``band`` may be given as
+    float lists (the torque QP keeps its own so); H and g are read once, and the loops
+    are written out (at n ≤ 4 a generator or a numpy call costs more than the sums)."""
     values = u.tolist()
-    low, high = limits[0].tolist(), limits[1].tolist()
-    band_lower, band_upper = band[0].tolist(), band[1].tolist()
-    sides = []
-    for i, value in enumerate(values):
+    low, high = _floats(limits[0]), _floats(limits[1])
+    band_lower, band_upper = _floats(band[0]), _floats(band[1])
+    rows, gradient = H.tolist(), g.tolist()
+    n = len(values)
+    sides = [0] * n  # −1 on the lower bound, +1 on the upper, 0 free
+    free = []
+    for i in range(n):
+        value = values[i]
         if value < band_lower[i]:
-            values[i], side = low[i], -1
+            values[i], sides[i] = low[i], -1
         elif value > band_upper[i]:
-            values[i], side = high[i], 1
+            values[i], sides[i] = high[i], 1
         else:
-            side = 0
-        sides.append(side)
-    v = np.array(values)
-    free = [i for i, side in enumerate(sides) if side == 0]
+            free.append(i)
     if free:
-        fixed = [i for i, side in enumerate(sides) if side != 0]
-        rhs = -g[free] - H[np.ix_(free, fixed)].dot(v[fixed])
+        rhs = []  # −g_f − H_fb v_b
+        for i in free:
+            row, acc = rows[i], -gradient[i]
+            for j in range(n):
+                if sides[j]:
+                    acc -= row[j] * values[j]
+            rhs.append(acc)
         if len(free) <= 2:
-            v[free] = _solve_small(H, free, rhs.tolist())
+            solved = _solve_small(H, free, rhs)
         else:
-            v[free] = np.linalg.solve(H[np.ix_(free, free)], rhs)
-    r = (H.dot(v) + g).tolist()
-    tol = 1e-12 * (max(map(abs, g.tolist())) + unit)
-    for i, side in enumerate(sides):
-        if (side < 0 and r[i] < -tol) or (side > 0 and r[i] > tol):
-            return None  # a bound that pulls the wrong way: not the optimum
-        if side == 0 and not low[i] <= v[i] <= high[i]:
-            return None  # a free entry outside the box
-    return v
+            solved = np.linalg.solve(H[np.ix_(free, free)], rhs).tolist()
+        for i, value in zip(free, solved, strict=True):
+            if not low[i] <= value <= high[i]:
+                return None  # a free entry outside the box
+            values[i] = value
+    tol = 1e-12 * (max(max(gradient), -min(gradient)) + unit)
+    for i in range(n):
+        side = sides[i]
+        if side:
+            row, r = rows[i], gradient[i]
+            for j in range(n):
+                r += row[j] * values[j]
+            if (side < 0 and r < -tol) or (side > 0 and r > tol):
+                return None  # a bound that pulls the wrong way: not the optimum
+    return np.array(values)
+
+
+def _floats(values: Floats) -> Sequence[float]:
+    return values.tolist() if isinstance(values, np.ndarray) else values
 
 
 def guess_arrays(

@@ -59,6 +59,9 @@ class SelectionTorqueQP(TorqueQP):
             np.negative(g, out=g)
         return g
 
+    def _lean_data(self, P: np.ndarray, tau_osc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._H, self._fill(P, tau_osc, self._H)
+
     def realized(self, P: np.ndarray, u: np.ndarray, tau_osc: np.ndarray) -> np.ndarray:
         """P(Bu − τ_osc) [N·m], (nv,): zero when the law is realized exactly."""
         Bu = np.zeros(P.shape[0])

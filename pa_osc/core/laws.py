@@ -231,19 +231,19 @@ class InverseDynamicsLaw(Law):
         M⁻¹ is the terms' (:attr:`Terms.Minv <pa_osc.core.model.Terms.Minv>`).
         """
         arrays = StepArrays.of_state(state, minverse=True)
-        tau, JM, Lambda, truncated = self._task_force(arrays, ref)
+        tau, (JM, h), Lambda, truncated = self._task_force(arrays, ref)
         if self._skips_null_space(state.terms.q.shape[0], truncated):
             return tau
-        return self._null_space(tau, arrays, JM, Lambda)
+        return self._null_space(tau, arrays, JM, h, Lambda)
 
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 20 (+ eq. 22) on the step's arrays, with the M⁻¹ of the step's pass."""
-        tau, JM, Lambda, truncated = self._task_force(arrays, ref)
+        tau, (JM, h), Lambda, truncated = self._task_force(arrays, ref)
         if self.secondary is None and (
             self._damping == 0.0 or (not truncated and arrays.q.shape[0] == 3)
         ):
             return tau  # _skips_null_space, inline
-        return self._null_space(tau, arrays, JM, Lambda)
+        return self._null_space(tau, arrays, JM, h, Lambda)
 
     def _skips_null_space(self, n: int, truncated: bool) -> bool:
         """τ0 = 0 (no secondary objective, no damping), or damping alone at N = 3 where
@@ -286,9 +286,9 @@ class InverseDynamicsLaw(Law):
 
     def _task_force(
         self, arrays: StepArrays, ref: Reference
-    ) -> tuple[np.ndarray, np.ndarray, tuple[float, float, float, float], bool]:
-        """Jᵀ F of eq. 20 (τ0 = 0), Jx M⁻¹ and Λ for the null-space term, and whether
-        the robust inverse truncated Λ.
+    ) -> tuple[np.ndarray, tuple[np.ndarray, np.ndarray], tuple[float, float, float, float], bool]:
+        """Jᵀ F of eq. 20 (τ0 = 0), (Jx M⁻¹, h = C q̇) and Λ for the null-space term, and
+        whether the robust inverse truncated Λ.
 
         M̄⁻¹ is never formed. Because A = e₁ᵀM, the constrained inverse inertia
         N_c = M⁻¹ − e₁e₁ᵀ/M₁₁ satisfies A N_c = 0, N_c = P N_c P and M̄ N_c b = b for
@@ -332,7 +332,9 @@ class InverseDynamicsLaw(Law):
         else:
             Lambda = inverse_2x2(g00, g01, g10, g11)
         l00, l01, l10, l11 = Lambda
-        k = (C.dot(w).item(0) + w.dot(C).item(0) - h.item(0)) * inv_m11  # (Ȧ w − h₁)/M₁₁
+        # (Ȧ w − h₁)/M₁₁ with Ȧ w = (C w)₁ + (Cᵀ w)₁; for w = q̇ (C w)₁ is h₁
+        cw = 0.0 if w is dq else C[0].dot(w).item() - h.item(0)
+        k = (cw + C[:, 0].dot(w).item()) * inv_m11
         bx, by = JM.dot(h).tolist()  # Jx M⁻¹ h
         djx, djy = arrays.dJx.dot(w).tolist()  # J̇x w
         vx, vy = Jx.dot(w).tolist()  # ẋ = Jx w
@@ -346,13 +348,14 @@ class InverseDynamicsLaw(Law):
         fx = ax + kd00 * dex + kd01 * dey + kp00 * ex + kp01 * ey + bx - djx + jx * k
         fy = ay + kd10 * dex + kd11 * dey + kp10 * ex + kp11 * ey + by - djy + jy * k
         tau = arrays.J.T.dot((l00 * fx + l01 * fy, l10 * fx + l11 * fy))  # Jᵀ Λ (…)
-        return tau, JM, Lambda, truncated
+        return tau, (JM, h), Lambda, truncated
 
     def _null_space(
         self,
         tau: np.ndarray,
         arrays: StepArrays,
         JM: np.ndarray,
+        h: np.ndarray,
         Lambda: tuple[float, float, float, float],
     ) -> np.ndarray:
         """τ + (I − Jᵀ J^T#) τ0 with τ0 = M̄ q̈0 + c̄ and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c.
@@ -370,7 +373,6 @@ class InverseDynamicsLaw(Law):
                 ddq0 = ddq0 + k_n * (dq0 - dq)
         else:
             ddq0 = dq * -k_n  # q̇0 = 0: damp the self-motion
-        h = C.dot(dq)
         a = M[0]
         adot_dq = h.item(0) + C[:, 0].dot(dq)  # Ȧ q̇ = (C q̇)₁ + (Cᵀ q̇)₁
         a_pinv_s = a * (adot_dq / a.dot(a))  # A⁺ (Ȧ q̇)

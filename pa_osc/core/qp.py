@@ -120,7 +120,7 @@ class TorqueQP:
         self._tol = 10 * self.settings.eps_abs + 1e-12
         self._saturation_bounds = (self.lower + self._tol, self.upper - self._tol)
         self._H = np.empty((n_active, n_active))  # the lean path's Hessian, filled in place
-        self._lean: tuple[np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0),) * 3
+        self._lean: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0),) * 4
         # |H| entries are ≤ 1 (exact: H = P[1:, 1:], P an orthogonal projector) or
         # ≤ 1 + 2r (paper); with |u| ≤ u_abs, scale when gᵀg > _scale_threshold
         u_abs = float(max(np.abs(self.lower).max(), np.abs(self.upper).max()))
@@ -129,6 +129,7 @@ class TorqueQP:
         self._scale_threshold = (SCALE_RATIO * self._scale_unit) ** 2
         self._band = self._polish_band(self.lower, self.upper)
         self._band_arrays = (np.array(self._band[0]), np.array(self._band[1]))
+        self._limit_lists = (self.lower.tolist(), self.upper.tolist())
         # the last solve's (status, refinement, ProxQP status, scale, ProxQP's clipped u
         # when the polish or the fallback replaced it: None for a non-finite iterate)
         self._report: tuple[str, str, str, float, Any] = _PROXQP_REPORT
@@ -179,15 +180,23 @@ class TorqueQP:
         Raises:
             QPError: non-finite data; carries the problem.
         """
-        H = self._H
-        g = self._fill(P, tau_osc, H)
-        self._lean = (g, P, tau_osc)
+        H, g = self._lean_data(P, tau_osc)
+        self._lean = (H, g, P, tau_osc)
         return self._solve(H, g, self.lower, self.upper, P, tau_osc, None)
+
+    def _lean_data(self, P: np.ndarray, tau_osc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """H and g of the lean path: :meth:`_fill` into the work array, except that the
+        exact mode's H is P[1:, 1:] itself (a view, which ProxQP copies on update)."""
+        if self._paper:
+            return self._H, self._fill(P, tau_osc, self._H)
+        g = P[1:].dot(tau_osc)
+        np.negative(g, out=g)
+        return P[1:, 1:], g
 
     def last_result(self, u: np.ndarray) -> QPResult:
         """The :class:`QPResult` of the last :meth:`solve_u`, whose solution was ``u``."""
-        g, P, tau_osc = self._lean
-        return self.result(u, self._problem(self._H, g, P, tau_osc))
+        H, g, P, tau_osc = self._lean
+        return self.result(u, self._problem(H, g, P, tau_osc))
 
     def _solve(
         self,
@@ -202,13 +211,20 @@ class TorqueQP:
         # a NaN or inf anywhere in H or g reaches gᵀHg: a cheap screen before the exact
         # test. On the lean path H and g come from the same P (g = ±c P[1:] τ), and a
         # non-finite entry of H = c P[1:, 1:] (+ I) or of τ makes g non-finite: gᵀg is enough.
-        screen = g.dot(g) if problem is None else g.dot(H.dot(g))
-        if not math.isfinite(screen):
-            self._check_finite(H, g, P, tau_osc, problem)
         scale = 1.0
-        own_limits = lower is self.lower and upper is self.upper
-        gg = screen if problem is None else g.dot(g)
-        if not gg <= self._scale_threshold or not own_limits:
+        if problem is None:  # the lean path: own limits; gᵀg is the screen and the scale test
+            own_limits = True
+            gg = g.dot(g)
+            checks = not gg <= self._scale_threshold  # large, inf or NaN
+            if checks and not math.isfinite(gg):
+                self._check_finite(H, g, P, tau_osc, problem)
+        else:
+            if not math.isfinite(g.dot(H.dot(g))):
+                self._check_finite(H, g, P, tau_osc, problem)
+            own_limits = lower is self.lower and upper is self.upper
+            gg = g.dot(g)
+            checks = not gg <= self._scale_threshold or not own_limits
+        if checks:
             # far outside the box: divide by s so that ProxQP's absolute tolerance can
             # be met (the same minimizer)
             scale = self._scale(g, gg, lower, upper, own_limits)
@@ -233,9 +249,7 @@ class TorqueQP:
             u = np.minimum(np.maximum(x, lower), upper)
             return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
         if self._in_band(x, lower, upper, own_limits):
-            u = np.maximum(x, lower)  # a fresh array, clipped in place
-            np.minimum(u, upper, out=u)
-            return self._polish(H, g, lower, upper, u, scale, P)
+            return self._polish(H, g, lower, upper, x.copy(), scale, P, own_limits)
         self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
         return x.copy()  # every entry inside the band, so inside the box
 
@@ -294,25 +308,34 @@ class TorqueQP:
         g: np.ndarray,
         lower: np.ndarray,
         upper: np.ndarray,
-        u: np.ndarray,
+        x: np.ndarray,
         scale: float,
         P: np.ndarray,
+        own_limits: bool,
     ) -> np.ndarray:
-        """The exact minimizer from ProxQP's ``u``; ProxQP's u if that fails.
+        """The exact minimizer from ProxQP's answer ``x`` (a copy, unclipped); ProxQP's
+        clipped x if that fails.
 
-        First the active set read off ``u`` (entries in the band on their bound), the
+        First the active set read off ``x`` (entries in the band on their bound), the
         reduced system solved, the KKT conditions checked: one matrix-vector product
         when every entry is on a bound, the common case at a corner. Only when that
-        guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate.
+        guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate, from x
+        clipped to the box.
         """
-        exact = self._active_set_guess(H, g, lower, upper, u, self._rank_one(P, scale))
+        if own_limits and self.n_active <= active_set.FLOAT_LIMIT:  # limits as float lists
+            exact = active_set.guess_floats(
+                H, g, self._limit_lists, self._band, x, self._scale_unit
+            )
+        else:
+            exact = self._active_set_guess(H, g, lower, upper, x, self._rank_one(P, scale))
         if exact is None:
+            u = np.minimum(np.maximum(x, lower), upper)
             solution = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
-            exact = np.array(solution.u) if solution.converged else None
-        if exact is None:
-            self._report = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", scale, 0)
-            return u
-        self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, u)
+            if not solution.converged:
+                self._report = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", scale, 0)
+                return u
+            exact = np.array(solution.u)
+        self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, x)
         return exact
 
     def _rank_one(self, P: np.ndarray, scale: float) -> active_set.RankOne | None:
@@ -393,8 +416,9 @@ class TorqueQP:
         """The :class:`QPResult` of the last solve, whose solution is ``u``, for ``problem``."""
         info = self._solver.results.info
         status, refinement, proxqp_status, scale, raw = self._report
-        if isinstance(raw, np.ndarray):
-            shift = float(np.abs(u - raw).max())
+        if isinstance(raw, np.ndarray):  # ProxQP's answer, clipped to the box
+            clipped = np.minimum(np.maximum(raw, problem.lower), problem.upper)
+            shift = float(np.abs(u - clipped).max())
         else:
             shift = math.inf if raw is None else 0.0
         if problem.lower is self.lower and problem.upper is self.upper:

@@ -132,9 +132,10 @@ class Integrator:
         self._most = 0
 
     def _balance(self, q: np.ndarray, dq: np.ndarray) -> tuple[float, float, float]:
+        """(p1, E, Σ|M₁ⱼ q̇ⱼ|) at (q, q̇): the momentum, the kinetic energy, p1's rounding scale."""
         mass = pin.crba(self._model, self._data, q)
-        row = mass[0] * dq
-        return row.sum().item(), 0.5 * dq.dot(mass.dot(dq)).item(), np.abs(row).sum().item()
+        row = (mass[0] * dq).tolist()
+        return sum(row), 0.5 * dq.dot(mass.dot(dq)).item(), sum(map(abs, row))
 
     def advance(
         self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, t: float
@@ -170,7 +171,7 @@ class Integrator:
                 f"{n} RK4 substeps; the torques or the speeds were too large for the "
                 "integrator: lower the gains or the torque limits, or shorten dt"
             )
-        self._account(t, n, p1, energy, impulse, dissipated, float(u @ (q1[1:] - q[1:])))
+        self._account(t, n, p1, energy, impulse, dissipated, u.dot(q1[1:] - q[1:]).item())
         self._p1, self._energy, self._scale = p1, energy, scale
         self.last_substeps = n
         return q1, dq1

@@ -32,6 +32,7 @@ from pa_osc.errors import OutputError, RolloutError
 
 if TYPE_CHECKING:
     from pa_osc.config.outputs import Written
+    from pa_osc.core.controller import StepDiagnostics
 
 __all__ = ["CHANNELS", "FORMAT", "Rollout", "RolloutBuffer"]
 
@@ -313,6 +314,30 @@ class RolloutBuffer:
             "step_time": np.zeros(steps),
         }
         self._extra = {name: np.zeros((steps, *shape)) for name, shape in (extra or {}).items()}
+        self._columns = tuple(self._arrays.values())  # in CHANNELS order, for append_step
+        self._length = steps
+
+    def append_step(self, q: np.ndarray, dq: np.ndarray, d: StepDiagnostics, **extra: Any) -> None:
+        """Store one row from a control step's diagnostics ``d`` and the state it saw.
+
+        The same row as :meth:`append` with the channels taken from ``d`` (its
+        ``compute_time`` as ``step_time``), written without the keyword dictionary:
+        the rollout's per-period path.
+        """
+        k = self.size
+        if k >= self._length:
+            raise RolloutError("rollout buffer is full: allocate more steps")
+        t, q_, dq_, u, tau, x, x_des, err, p1, sigma, iters, status, saturated, time_ = (
+            self._columns
+        )
+        t[k], q_[k], dq_[k], u[k], tau[k], x[k], x_des[k] = d.t, q, dq, d.u, d.tau_osc, d.x, d.x_des
+        err[k], p1[k], sigma[k], iters[k], status[k] = (
+            d.err, d.p1, d.sigma_min, d.qp_iterations, d.qp_status
+        )  # fmt: skip
+        saturated[k], time_[k] = d.saturated, d.compute_time
+        for name, value in extra.items():
+            self._extra[name][k] = value
+        self.size = k + 1
 
     def append(self, **row: Any) -> None:
         """Store one row; every channel of :data:`CHANNELS` must be given, extras optional."""

@@ -121,23 +121,7 @@ def simulate(
                 except Exception as exc:  # recorded in meta, warned below
                     failure = exc
                 used = integrator.last_substeps
-            buffer.append(
-                t=t,
-                q=q,
-                dq=dq,
-                u=u,
-                tau_osc=d.tau_osc,
-                x=d.x,
-                x_des=d.x_des,
-                err=d.err,
-                p1=d.p1,
-                sigma_min=d.sigma_min,
-                qp_iters=d.qp_iterations,
-                qp_status=d.qp_status,
-                saturated=d.saturated,
-                step_time=d.compute_time,
-                substeps=used,
-            )
+            buffer.append_step(q, dq, d, substeps=used)
             if on_step is not None:
                 step = controller.last  # built on demand from what torques() kept
                 if step is not None:
