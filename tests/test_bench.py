@@ -14,7 +14,9 @@ import numpy as np
 import pytest
 
 from pa_osc.cli import main
+from pa_osc.config.scenario import Scenario
 from pa_osc.errors import ConfigError
+from pa_osc.simulation.rollout import Rollout
 from pa_osc.tools import bench
 
 CASE_KEYS = {
@@ -32,6 +34,8 @@ CASE_KEYS = {
     "ratio",
     "full_step_median",
     "full_ratio",
+    "bare_median",
+    "bare_ratio",
 }
 
 
@@ -110,6 +114,53 @@ def test_floor_makes_the_same_pinocchio_calls_as_the_lean_step(law: str) -> None
         np.testing.assert_array_equal(Minv, arrays.Minv)
     else:
         assert Minv is None and arrays.Minv is None
+
+
+@pytest.mark.parametrize("law", ["pd", "id"])
+def test_the_bare_step_computes_the_controllers_torques(law: str) -> None:
+    """Where the controller neither polishes nor truncates Λ (N = 3: no null-space term),
+    the bare step's u is the controller's: it times the same arithmetic, cut short."""
+    from pa_osc.tools.bench_bare import BareStep
+
+    scenario = bench.case_scenario(3, law, duration=2.0)
+    rollout = simulate_quietly(scenario)
+    robot = scenario.robot
+    lower, upper = robot.torque_limits
+    kp, kd = float(scenario.kp[0, 0]), float(scenario.kd[0, 0])
+    bare = BareStep(robot, law, kp, kd, scenario.task, scenario.qp, lower, upper)
+    controller = scenario.make_controller()
+    compared = 0
+    for t, q, dq in zip(rollout.t, rollout.q, rollout.dq, strict=True):
+        u = controller.torques(float(t), q, dq)
+        seconds, bare_u = bare(float(t), q, dq)
+        assert seconds > 0.0
+        if controller.diagnostics().qp_refinement == "":
+            np.testing.assert_allclose(bare_u, u, rtol=0, atol=1e-9)
+            compared += 1
+    assert compared > len(rollout) // 4
+
+
+def simulate_quietly(scenario: Scenario) -> Rollout:
+    import warnings
+
+    from pa_osc.simulation import simulate
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return simulate(scenario)
+
+
+def test_bench_bare_adds_its_table(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--quick", "--iterations", "5", "--sizes", "3", "--bare"]) == 0
+    printed = capsys.readouterr().out
+    assert "| N | law | bare step [µs] | bare ratio | step − bare [µs] |" in printed
+    report = bench.run(5, sizes=(3,), laws=("pd",), rollout_duration=0.01, bare=True)
+    (case,) = report.cases
+    assert math.isfinite(case.bare_median) and case.bare_median > 0
+    assert case.to_dict()["bare_ratio"] == pytest.approx(case.bare_median / case.floor_median)
+    plain = bench.run(5, sizes=(3,), laws=("pd",), rollout_duration=0.01)
+    assert plain.cases[0].to_dict()["bare_median"] is None
+    assert "bare step" not in bench.format_table(plain)
 
 
 def test_a_bad_scenario_fails_before_any_timing(capsys: pytest.CaptureFixture[str]) -> None:

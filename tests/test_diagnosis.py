@@ -18,6 +18,7 @@ from pa_osc.simulation.diagnosis import (
     momentum_drift,
     reported_error,
 )
+from pa_osc.simulation.integration import IntegrationWarning
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 from pa_osc.simulation.simulate import simulate
 
@@ -123,4 +124,6 @@ def test_the_shipped_case_at_1_ms_does_not_drift(
     coarse = reference_scenario("pa2_stabilization").with_overrides(
         duration=1.0, dt=0.05, substeps=1
     )
-    assert "shorten dt" in momentum_drift(simulate(coarse))
+    with pytest.warns(IntegrationWarning, match="drifted"):
+        coarse_run = simulate(coarse)
+    assert "shorten dt" in momentum_drift(coarse_run)

@@ -51,6 +51,13 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--repeats", type=int, default=3, help="complete rollouts timed (default 3)"
     )
+    parser.add_argument(
+        "--bare",
+        action="store_true",
+        help="also time the bare step of each case: the floor's calls plus the fewest "
+        "numpy operations the law needs (no checks, polish or diagnostics), a lower bound "
+        "for the step",
+    )
     parser.set_defaults(func=run)
 
 
@@ -80,6 +87,7 @@ def run(args: argparse.Namespace) -> int:
         rollout_repeats=1 if args.quick else max(1, args.repeats),
         rollout_duration=QUICK_ROLLOUT_DURATION if args.quick else None,
         progress=lambda message: print(f"bench: {message}", file=sys.stderr, flush=True),
+        bare=bool(args.bare),
     )
     print(bench.format_table(report))
     if args.json is not None:

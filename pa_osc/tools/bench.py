@@ -16,7 +16,10 @@ For each joint count N and each law the benchmark
    calls, on the same QP data (H, g) in the same order (so the floor's warm starts
    follow the controller's), with nothing else;
 4. times the lean step split into its stages (terms, projection, law, QP, and the rest:
-   the reference and the record handed to the law, timed directly, so never negative).
+   the reference and the record handed to the law, timed directly, so never negative);
+5. with ``bare``, times the bare step (:class:`~pa_osc.tools.bench_bare.BareStep`):
+   the floor's calls plus the fewest numpy operations a step of the law needs, a lower
+   bound for any Python step that keeps those calls.
 
 The ratio is median(step) / median(floor), both measured in the same run, sample by
 sample, so that load on the machine affects both alike. Finally the wall time of a whole
@@ -41,6 +44,7 @@ import pinocchio as pin
 
 from pa_osc.config.reference import resolve
 from pa_osc.errors import ConfigError
+from pa_osc.tools.bench_bare import BareStep
 from pa_osc.tools.bench_floor import Floor
 from pa_osc.tools.bench_report import (
     STAGES,
@@ -128,7 +132,7 @@ def _us(seconds: float) -> float:
 class _CaseRun:
     """One (N, law) case: its states, its QP data, and the samples timed so far."""
 
-    def __init__(self, n: int, law: str, iterations: int, warmup: int) -> None:
+    def __init__(self, n: int, law: str, iterations: int, warmup: int, bare: bool = False) -> None:
         from pa_osc.core.projection import projector
         from pa_osc.core.qp import TorqueQP
         from pa_osc.core.step_work import StepArrays
@@ -186,11 +190,29 @@ class _CaseRun:
 
         self.stage_split = stage_split
         self.stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
+        self.bare = (
+            BareStep(
+                robot,
+                law,
+                float(scenario.kp[0, 0]),
+                float(scenario.kd[0, 0]),
+                task,
+                scenario.qp,
+                lower,
+                upper,
+            )
+            if bare
+            else None
+        )
         for k in range(min(warmup, len(self.times))):  # warm caches, untimed
             self.controller.torques(self.times[k], self.qs[k], self.dqs[k])
             self.full_controller.step(self.times[k], self.qs[k], self.dqs[k])
             self.floor(self.qs[k], self.dqs[k], self.problems[k].H, self.problems[k].g)
             stage_split(self.times[k], self.qs[k], self.dqs[k])
+            if self.bare is not None:
+                self.bare(self.times[k], self.qs[k], self.dqs[k])
+        if self.bare is not None:
+            self.bare.reset()
         self.controller.reset()
         self.full_controller.reset()
         self.floor.reset()
@@ -202,6 +224,7 @@ class _CaseRun:
         self.qp_times: list[float] = []
         self.iterations: list[int] = []
         self.stage_times: dict[str, list[float]] = {name: [] for name in STAGES}
+        self.bare_times: list[float] = []
 
     def sample(self, count: int) -> None:
         """Time the next ``count`` states: step, full step, floor, stages interleaved."""
@@ -227,6 +250,8 @@ class _CaseRun:
             self.qp_times.append(qp_time)
             for name, value in zip(STAGES, self.stage_split(t, q, dq), strict=True):
                 self.stage_times[name].append(value)
+            if self.bare is not None:
+                self.bare_times.append(self.bare(t, q, dq)[0])
         self.next = stop
 
     def timing(self) -> CaseTiming:
@@ -245,10 +270,13 @@ class _CaseRun:
             qp_iterations=float(np.mean(self.iterations)),
             stages={name: _us(statistics.median(v)) for name, v in self.stage_times.items()},
             full_step_median=_us(statistics.median(self.full_times)),
+            bare_median=_us(statistics.median(self.bare_times)) if self.bare_times else math.nan,
         )
 
 
-def measure_case(n: int, law: str, iterations: int = 2000, warmup: int = 200) -> CaseTiming:
+def measure_case(
+    n: int, law: str, iterations: int = 2000, warmup: int = 200, bare: bool = False
+) -> CaseTiming:
     """Time the control step and its floor for N joints and a law.
 
     Args:
@@ -258,7 +286,7 @@ def measure_case(n: int, law: str, iterations: int = 2000, warmup: int = 200) ->
             1 ms periods); the floor is sampled as often.
         warmup: untimed replays of the first states before timing.
     """
-    case = _CaseRun(n, law, iterations, warmup)
+    case = _CaseRun(n, law, iterations, warmup, bare)
     case.sample(iterations)
     return case.timing()
 
@@ -324,6 +352,7 @@ def run(
     rollout_repeats: int = 3,
     rollout_duration: float | None = None,
     progress: Callable[[str], None] | None = None,
+    bare: bool = False,
 ) -> BenchReport:
     """Measure every case and the reference rollout in one process.
 
@@ -338,6 +367,8 @@ def run(
         rollout_repeats: complete rollouts timed.
         rollout_duration: override the rollout's duration [s] (None: the file's).
         progress: called with a short message before each measurement.
+        bare: also time the bare step (:class:`~pa_osc.tools.bench_bare.BareStep`) of
+            each case, interleaved with the others.
     """
     scenario = rollout_scenario(rollout_path, rollout_duration)
     runs = []
@@ -345,7 +376,7 @@ def run(
         for law in laws:
             if progress is not None:
                 progress(f"N = {n}, {law}: closed-loop states")
-            runs.append(_CaseRun(n, law, iterations, warmup=min(200, iterations)))
+            runs.append(_CaseRun(n, law, iterations, warmup=min(200, iterations), bare=bare))
     # every case in turn, in rounds of 100 states: a burst of load on a shared
     # machine lands on all cases alike instead of on one
     if progress is not None:

@@ -38,6 +38,8 @@ class CaseTiming:
         stages: median time of each stage of the lean step (see :data:`STAGES`).
         full_step_median: median wall time of the step with every diagnostic
             (:meth:`~pa_osc.core.controller.OperationalSpaceController.step`).
+        bare_median: median wall time of the bare step
+            (:class:`~pa_osc.tools.bench_bare.BareStep`), NaN when not measured.
     """
 
     n: int
@@ -52,6 +54,7 @@ class CaseTiming:
     qp_iterations: float
     stages: dict[str, float] = field(default_factory=dict)
     full_step_median: float = math.nan
+    bare_median: float = math.nan
 
     @property
     def ratio(self) -> float:
@@ -63,9 +66,18 @@ class CaseTiming:
         """median(full step) / median(floor)."""
         return self.full_step_median / self.floor_median
 
+    @property
+    def bare_ratio(self) -> float:
+        """median(bare step) / median(floor) (NaN when the bare step was not measured)."""
+        return self.bare_median / self.floor_median
+
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready mapping (times in µs)."""
-        return {**dataclasses.asdict(self), "ratio": self.ratio, "full_ratio": self.full_ratio}
+        """A JSON-ready mapping (times in µs; the bare step's None when not measured)."""
+        fields = {**dataclasses.asdict(self), "ratio": self.ratio, "full_ratio": self.full_ratio}
+        measured = math.isfinite(self.bare_median)
+        fields["bare_median"] = self.bare_median if measured else None
+        fields["bare_ratio"] = self.bare_ratio if measured else None
+        return fields
 
 
 @dataclass(frozen=True)
@@ -202,6 +214,18 @@ def format_table(report: BenchReport) -> str:
     for c in report.cases:
         cells = " | ".join(f"{c.stages.get(name, math.nan):.1f}" for name in STAGES)
         lines.append(f"| {c.n} | {c.law} | {cells} |")
+    bare = [c for c in report.cases if math.isfinite(c.bare_median)]
+    if bare:
+        lines += [
+            "",
+            "| N | law | bare step [µs] | bare ratio | step − bare [µs] |",
+            "|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {c.n} | {c.law} | {c.bare_median:.1f} | {c.bare_ratio:.2f}× | "
+            f"{c.step_median - c.bare_median:.1f} |"
+            for c in bare
+        ]
     r = report.rollout
     walls = ", ".join(f"{w:.3f}" for w in r.wall_times)
     lines += [
