@@ -17,9 +17,9 @@ arithmetic) and :func:`guess_arrays` with boolean masks and one reduced solve.
 The torque QP's Hessian is the identity plus a rank-one term, H = α I − β w wᵀ
 (H = P[1:, 1:] with P = I − n nᵀ, so w = n[1:]; docs/mathematics.md, "Torque QP
 polish"). :func:`guess_rank_one` uses it: the reduced system is solved by
-Sherman–Morrison in O(n), with no submatrix of H formed, and the candidate is certified
-against the real H (every entry's KKT condition, the free ones' included), so a wrong
-structure is refused, never returned.
+Sherman–Morrison in O(n) on Python floats, with no submatrix of H formed, and the
+candidate is certified against the real H (every entry's KKT condition, the free ones'
+included), so a wrong structure is refused, never returned.
 """
 
 from __future__ import annotations
@@ -180,8 +180,8 @@ def guess_arrays(
 def guess_rank_one(
     H: np.ndarray,
     g: np.ndarray,
-    limits: tuple[np.ndarray, np.ndarray],
-    band: tuple[np.ndarray, np.ndarray],
+    limits: tuple[Floats, Floats],
+    band: tuple[Floats, Floats],
     u: np.ndarray,
     unit: float,
     structure: RankOne,
@@ -189,37 +189,63 @@ def guess_rank_one(
     """:func:`guess` for H = α I − β w wᵀ: the reduced solve in O(n), certified on ``H``.
 
     On the free entries f, with the fixed ones v_b on their bounds,
-    (α I − β w_f w_fᵀ) v_f = −g_f + β w_f (w_b · v_b), whose solution by Sherman–Morrison
-    is v_f = ρ/α + w_f (β (w_f · ρ) / (α (α − β‖w_f‖²))) for the right-hand side ρ.
-    Then r = H v + g from the real ``H``: every free |r_i| and every fixed entry's
-    multiplier sign must pass the tolerance, so the answer is the minimizer of the QP
-    given, whatever ``structure`` claimed.
+    (α I − β w_f w_fᵀ) v_f = ρ with ρ = −g_f + β w_f (w_b · v_b), whose solution by
+    Sherman–Morrison is v_f = ρ/α + w_f β (w_f · ρ) / (α (α − β‖w_f‖²)): sums over the
+    entries, on Python floats, with no submatrix of H. Then r = H v + g from the real
+    ``H`` (one product): every free |r_i| and every fixed entry's multiplier sign must
+    pass the tolerance, so the answer is the minimizer of the QP given, whatever
+    ``structure`` claimed.
     """
     alpha, beta, w = structure
-    lower, upper = limits
-    on_lower = u < band[0]
-    on_upper = u > band[1]
-    fixed = on_lower | on_upper
-    v = np.where(on_lower, lower, u)
-    np.copyto(v, upper, where=on_upper)
-    w_free = np.where(fixed, 0.0, w)  # w on the free entries, 0 on the fixed ones
-    w_fixed = w - w_free
-    rho = w_free * (beta * w_fixed.dot(v))
-    rho -= g  # ρ on the free entries (the fixed ones are overwritten below)
-    denominator = alpha - beta * w_free.dot(w_free)
-    v_free = rho * (1.0 / alpha)
-    v_free += w_free * (beta * w_free.dot(rho) / (alpha * denominator))
-    np.copyto(v, v_free, where=~fixed)
-    if (v < lower).any() or (v > upper).any():
-        return None  # a free entry outside the box
-    r = H.dot(v)
-    r += g
-    tol = 1e-12 * (max(g.max().item(), -g.min().item()) + unit)
-    # the violation of each entry's condition: −r on a lower bound, r on an upper,
-    # |r| when free
-    violation = np.where(on_lower, -r, np.where(on_upper, r, np.abs(r)))
-    if violation.max().item() > tol:
-        return None
+    values, ws, gradient = u.tolist(), w.tolist(), g.tolist()
+    low, high = _floats(limits[0]), _floats(limits[1])
+    band_lower, band_upper = _floats(band[0]), _floats(band[1])
+    n = len(values)
+    sides = [0] * n  # −1 on the lower bound, +1 on the upper, 0 free
+    free = []
+    fixed_dot = 0.0  # w_b · v_b
+    for i in range(n):
+        value = values[i]
+        if value < band_lower[i]:
+            value = values[i] = low[i]
+            sides[i] = -1
+            fixed_dot += ws[i] * value
+        elif value > band_upper[i]:
+            value = values[i] = high[i]
+            sides[i] = 1
+            fixed_dot += ws[i] * value
+        else:
+            free.append(i)
+    if free:
+        pull = beta * fixed_dot
+        rho = [pull * ws[i] - gradient[i] for i in free]
+        w_rho = w_sq = 0.0
+        for i, r in zip(free, rho, strict=True):
+            w_i = ws[i]
+            w_rho += w_i * r
+            w_sq += w_i * w_i
+        along = beta * w_rho / (alpha * (alpha - beta * w_sq))
+        inverse = 1.0 / alpha
+        for i, r in zip(free, rho, strict=True):
+            value = r * inverse + ws[i] * along
+            if not low[i] <= value <= high[i]:
+                return None  # a free entry outside the box
+            values[i] = value
+    v = np.array(values)
+    r_array = H.dot(v)
+    r_array += g
+    residual = r_array.tolist()
+    tol = 1e-12 * (max(max(gradient), -min(gradient)) + unit)
+    for i in range(n):
+        side, r = sides[i], residual[i]
+        if side < 0:
+            if r < -tol:
+                return None  # a bound that pulls the wrong way: not the optimum
+        elif side > 0:
+            if r > tol:
+                return None
+        elif r > tol or r < -tol:
+            return None  # a free entry off its stationary point: the structure is wrong
     return v
 
 

@@ -361,11 +361,14 @@ class InverseDynamicsLaw(Law):
         """τ + (I − Jᵀ J^T#) τ0 with τ0 = M̄ q̈0 + c̄ and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c.
 
         q̈0 = d/dt q̇0 + k_n (q̇0 − q̇): the secondary objective's q̇0 (eq. 22), or 0.
-        M̄ and c̄ are never formed: with A⁺s = Aᵀ (Ȧ q̇)/(A Aᵀ) (the measured velocity,
-        every momentum mode), M̄ q̈0 + c̄ = P (M (P q̈0 − A⁺s) + h) + (I − P) q̈0 + A⁺s,
-        where Ȧ q̇ = h₁ + (Cᵀ q̇)₁ (Ṁ = C + Cᵀ): matrix-vector products only.
+        M̄, c̄ and P are never used as matrices. With a = Aᵀ (M's first row, = M e₁),
+        s = Ȧ q̇ = h₁ + (Cᵀ q̇)₁ (the measured velocity, every momentum mode; Ṁ = C + Cᵀ)
+        and σ = (a·q̈0 + s)/‖a‖²: M̄ q̈0 + c̄ = P (M (P q̈0 − A⁺s) + h) + (I − P) q̈0 + A⁺s
+        = ι + a (σ − a·ι/‖a‖²) with ι = M q̈0 − σ M a + h, since P q̈0 − A⁺s = q̈0 − σ a.
+        Jx N_c annihilates a (N_c M e₁ = 0), so J^T# τ0 = Λ Jx N_c ι, and
+        Jx N_c ι = Jx M⁻¹ ι − Jx e₁ ι₁/M₁₁: matrix-vector products and 2-vector floats.
         """
-        dq, Jx, M, C, P = arrays.dq, arrays.Jx, arrays.M, arrays.C, arrays.P
+        dq, M = arrays.dq, arrays.M
         k_n = self._damping
         if self.secondary is not None:
             dq0, ddq0 = self.secondary.desired_motion(arrays.q, dq)
@@ -374,19 +377,21 @@ class InverseDynamicsLaw(Law):
         else:
             ddq0 = dq * -k_n  # q̇0 = 0: damp the self-motion
         a = M[0]
-        adot_dq = h.item(0) + C[:, 0].dot(dq)  # Ȧ q̇ = (C q̇)₁ + (Cᵀ q̇)₁
-        a_pinv_s = a * (adot_dq / a.dot(a))  # A⁺ (Ȧ q̇)
-        p_ddq0 = P.dot(ddq0)
-        inner = M.dot(p_ddq0 - a_pinv_s)
-        inner += h
-        tau0 = P.dot(inner)  # P (M (P q̈0 − A⁺s) + h)
-        tau0 += ddq0
-        tau0 -= p_ddq0  # + (I − P) q̈0
-        tau0 += a_pinv_s
-        JN = JM.copy()
-        JN[:, 0] -= Jx[:, 0] * (1.0 / M.item(0, 0))  # Jx N_c
-        L = np.array(Lambda).reshape(2, 2)
-        return tau + tau0 - arrays.J.T.dot(L.dot(JN.dot(tau0)))
+        a_sq = a.dot(a).item()
+        s = h.item(0) + arrays.C[:, 0].dot(dq).item()  # Ȧ q̇ = (C q̇)₁ + (Cᵀ q̇)₁
+        sigma = (a.dot(ddq0).item() + s) / a_sq
+        inner = M.dot(ddq0)
+        inner -= M.dot(a) * sigma
+        inner += h  # ι = M (P q̈0 − A⁺s) + h
+        tau0 = a * (sigma - a.dot(inner).item() / a_sq)
+        tau0 += inner  # M̄ q̈0 + c̄
+        bx, by = JM.dot(inner).tolist()
+        first = inner.item(0) / M.item(0, 0)
+        jx, jy = bx - arrays.Jx.item(0, 0) * first, by - arrays.Jx.item(1, 0) * first
+        l00, l01, l10, l11 = Lambda
+        tau0 -= arrays.J.T.dot((l00 * jx + l01 * jy, l10 * jx + l11 * jy))  # (I − Jᵀ J^T#) τ0
+        tau0 += tau
+        return tau0
 
 
 _ZERO_REF = Reference(np.zeros(2), np.zeros(2), np.zeros(2))

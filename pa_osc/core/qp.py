@@ -322,12 +322,17 @@ class TorqueQP:
         guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate, from x
         clipped to the box.
         """
-        if own_limits and self.n_active <= active_set.FLOAT_LIMIT:  # limits as float lists
+        structure = None if self.n_active <= active_set.FLOAT_LIMIT else self._rank_one(P, scale)
+        if own_limits and structure is not None:  # the limits as float lists
+            exact = active_set.guess_rank_one(
+                H, g, self._limit_lists, self._band, x, self._scale_unit, structure
+            )
+        elif own_limits and self.n_active <= active_set.FLOAT_LIMIT:
             exact = active_set.guess_floats(
                 H, g, self._limit_lists, self._band, x, self._scale_unit
             )
         else:
-            exact = self._active_set_guess(H, g, lower, upper, x, self._rank_one(P, scale))
+            exact = self._active_set_guess(H, g, lower, upper, x, structure)
         if exact is None:
             u = np.minimum(np.maximum(x, lower), upper)
             solution = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
@@ -339,15 +344,13 @@ class TorqueQP:
         return exact
 
     def _rank_one(self, P: np.ndarray, scale: float) -> active_set.RankOne | None:
-        """H = α I − β w wᵀ as the mode builds it from ``P`` (None above no use for it).
+        """H = α I − β w wᵀ as the mode builds it from ``P`` (None if P₀₀ ≥ 1).
 
         With P = I − n nᵀ (:func:`~pa_osc.core.projection.projector`), P[1:, 1:] =
         I − w wᵀ for w = n[1:] = −P[0, 1:]/n₀ and n₀² = 1 − P₀₀. If ``P`` is another
         matrix the structure is wrong and the guess's certificate on the real H refuses
         it.
         """
-        if self.n_active <= active_set.FLOAT_LIMIT:
-            return None
         n0_sq = 1.0 - P.item(0, 0)
         if not n0_sq > 0.0:
             return None
