@@ -261,8 +261,13 @@ def test_lean_torques_and_full_step_agree_to_the_bit(n: int, law: str) -> None:
             assert record.qp_status == step.qp.status_code == 0
             np.testing.assert_array_equal(record.saturated, step.qp.saturated)
         np.testing.assert_array_equal(last.tau_osc, step.tau_osc)
-        assert last.sigma_min == step.sigma_min == step.state.sigma_min()
-        assert last.p1 == pytest.approx(step.state.p1, abs=0)
+        assert last.sigma_min == step.sigma_min
+        assert last.p1 == step.p1
+        # the state's P and J are arrays built on demand; at N = 3 the step ran on floats
+        # (core/pa2_kernel.py), so its σ_min and p1 agree with them to round-off
+        exact = n != 3
+        assert step.sigma_min == pytest.approx(step.state.sigma_min(), rel=0 if exact else 1e-12)
+        assert step.p1 == pytest.approx(step.state.p1, rel=0 if exact else 1e-12, abs=1e-15)
         np.testing.assert_array_equal(last.state.P, step.state.P)
         np.testing.assert_array_equal(step.qp.realized, step.qp.realized)
         assert not step.x.flags.writeable and not step.state.J.flags.writeable

@@ -26,7 +26,10 @@ def test_guess_at_the_optimum_returns_the_enumerated_minimizer(n: int, seed: int
     near = exact + np.where(exact <= lower, 2e-5, 0.0) * width
     near -= np.where(exact >= upper, 2e-5, 0.0) * width
     unit = float(np.abs(H).max()) * float(max(np.abs(lower).max(), upper.max()))
-    for guess in (active_set.guess_floats, active_set.guess_arrays, active_set.guess):
+    guesses = [active_set.guess_floats, active_set.guess_arrays, active_set.guess]
+    if n == 2:
+        guesses.append(active_set.guess_two)
+    for guess in guesses:
         u = guess(H, g, (lower, upper), _band(lower, upper), near, unit)
         assert u is not None, guess.__name__
         np.testing.assert_allclose(u, exact, rtol=0, atol=1e-9 * (1 + np.abs(exact).max()))
@@ -41,11 +44,14 @@ def test_a_wrong_active_set_is_refused_by_both(n: int) -> None:
     g = -0.5 * np.ones(n)  # optimum u = 0.5 inside the box [-1, 1]
     lower, upper = -np.ones(n), np.ones(n)
     wrong = np.full(n, 0.99999)  # every entry near the upper bound: KKT fails there
-    for guess in (active_set.guess_floats, active_set.guess_arrays):
+    guesses = [active_set.guess_floats, active_set.guess_arrays]
+    if n == 2:
+        guesses.append(active_set.guess_two)
+    for guess in guesses:
         assert guess(H, g, (lower, upper), _band(lower, upper), wrong, 1.0) is None
     free_outside = rng.uniform(-0.5, 0.5, n)
     g_far = -5.0 * np.ones(n)  # optimum beyond the upper bound: free guess lands outside
-    for guess in (active_set.guess_floats, active_set.guess_arrays):
+    for guess in guesses:
         assert guess(H, g_far, (lower, upper), _band(lower, upper), free_outside, 1.0) is None
 
 
@@ -97,3 +103,25 @@ def test_rank_one_guess_refuses_a_wrong_structure_and_a_wrong_active_set() -> No
     assert active_set.guess_rank_one(H, g, (lower, upper), band, exact, 1.0, wrong_w) is None
     flipped = np.where(exact >= upper, lower, upper)  # every entry on the other bound
     assert active_set.guess_rank_one(H, g, (lower, upper), band, flipped, 1.0, structure) is None
+
+
+def test_the_two_entry_guess_matches_the_general_one_on_every_side() -> None:
+    """Every pair of sides (lower, free, upper) for each entry, random SPD problems: the
+    written-out guess gives the general guess's answer, or refuses with it."""
+    rng = np.random.default_rng(11)
+    lower, upper = np.array([-1.0, -2.0]), np.array([1.5, 1.0])
+    band = _band(lower, upper)
+    agreed = refused = 0
+    for _ in range(1000):
+        H, g, _, _ = _random_problem(rng, 2, g_scale=2.0)
+        u = rng.choice([-1.0, 0.0, 1.0], size=2)
+        near = np.where(u < 0, lower, np.where(u > 0, upper, rng.uniform(lower, upper)))
+        general = active_set.guess_floats(H, g, (lower, upper), band, near, 1.0)
+        two = active_set.guess_two(H, g, (lower, upper), band, near, 1.0)
+        assert (general is None) == (two is None)
+        if general is None:
+            refused += 1
+        else:
+            np.testing.assert_allclose(two, general, rtol=0, atol=1e-12 * (1 + np.abs(g).max()))
+            agreed += 1
+    assert agreed > 30 and refused > 30

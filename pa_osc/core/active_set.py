@@ -29,7 +29,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["FLOAT_LIMIT", "RankOne", "guess", "guess_arrays", "guess_floats", "guess_rank_one"]
+__all__ = [
+    "FLOAT_LIMIT",
+    "RankOne",
+    "guess",
+    "guess_arrays",
+    "guess_floats",
+    "guess_rank_one",
+    "guess_two",
+]
 
 FLOAT_LIMIT = 4
 """Up to this many motors the guess runs on Python floats, above it on arrays."""
@@ -135,6 +143,49 @@ def guess_floats(
             if (side < 0 and r < -tol) or (side > 0 and r > tol):
                 return None  # a bound that pulls the wrong way: not the optimum
     return np.array(values)
+
+
+def guess_two(
+    H: np.ndarray,
+    g: np.ndarray,
+    limits: tuple[Floats, Floats],
+    band: tuple[Floats, Floats],
+    u: np.ndarray,
+    unit: float,
+) -> np.ndarray | None:
+    """:func:`guess_floats` for two entries (the PA²'s motors), written out: the same
+    candidate and certificate without loops or lists (at least one entry is in the
+    band, as where the torque QP polishes)."""
+    (h00, h01), (h10, h11) = H.tolist()
+    g0, g1 = g.tolist()
+    x0, x1 = u.tolist()
+    (low0, low1), (high0, high1) = _floats(limits[0]), _floats(limits[1])
+    (band_low0, band_low1), (band_high0, band_high1) = _floats(band[0]), _floats(band[1])
+    side0 = -1 if x0 < band_low0 else (1 if x0 > band_high0 else 0)
+    side1 = -1 if x1 < band_low1 else (1 if x1 > band_high1 else 0)
+    v0 = low0 if side0 < 0 else high0
+    v1 = low1 if side1 < 0 else high1
+    if not side0 and not side1:  # both free: the unconstrained minimizer
+        det = h00 * h11 - h01 * h10
+        v0, v1 = (h01 * g1 - h11 * g0) / det, (h10 * g0 - h00 * g1) / det
+        if not (low0 <= v0 <= high0 and low1 <= v1 <= high1):
+            return None
+    elif not side0:  # H_00 v_0 = −g_0 − H_01 v_1
+        v0 = -(g0 + h01 * v1) / h00
+        if not low0 <= v0 <= high0:
+            return None  # a free entry outside the box
+    elif not side1:
+        v1 = -(g1 + h10 * v0) / h11
+        if not low1 <= v1 <= high1:
+            return None
+    tol = 1e-12 * (max(g0, -g0, g1, -g1) + unit)
+    r0 = h00 * v0 + h01 * v1 + g0
+    r1 = h10 * v0 + h11 * v1 + g1
+    if (side0 < 0 and r0 < -tol) or (side0 > 0 and r0 > tol):
+        return None  # a bound that pulls the wrong way: not the optimum
+    if (side1 < 0 and r1 < -tol) or (side1 > 0 and r1 > tol):
+        return None
+    return np.array((v0, v1))
 
 
 def _floats(values: Floats) -> Sequence[float]:

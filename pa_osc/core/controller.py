@@ -24,9 +24,10 @@ import pinocchio as pin
 
 from pa_osc.core.laws import Law
 from pa_osc.core.model import RobotModel, Terms
-from pa_osc.core.projection import ProjectedState, projector, sigma_min
+from pa_osc.core.pa2_kernel import pa2_kernel
+from pa_osc.core.projection import ProjectedState, projector
 from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
-from pa_osc.core.step_work import StepArrays
+from pa_osc.core.step_work import PA2StepArrays, StepArrays
 from pa_osc.core.tasks import Reference, Task
 
 __all__ = ["ControlStep", "OperationalSpaceController", "StepDiagnostics"]
@@ -150,6 +151,8 @@ class OperationalSpaceController:
         self._data = robot.model.createData()
         self._ee = robot.ee_frame_id
         self._shape = (robot.n,)
+        # a PA² with a law in its default form: the step on floats (core/pa2_kernel.py)
+        self._pa2 = pa2_kernel(law, self._qp, robot.n)
         self._record: tuple[Any, ...] | None = None
         self._last: ControlStep | None = None
 
@@ -203,17 +206,18 @@ class OperationalSpaceController:
             raise RuntimeError("no control step yet: call torques() or step() first")
         t, arrays, ref, tau, u, elapsed = self._record
         xx, xy = arrays.xx, arrays.xy
-        xdx, xdy = ref.x.tolist()
+        x_des = _desired(arrays, ref)
+        xdx, xdy = x_des.tolist()
         iterations, status_code, saturated = self._qp.last_report(u)
         return StepDiagnostics(
             t,
             u,
             tau,
             np.array((xx, xy)),
-            ref.x,
+            x_des,
             math.hypot(xdx - xx, xdy - xy),
-            sigma_min(arrays.J),
-            float(arrays.M[0].dot(arrays.dq)),
+            arrays.sigma_min(),
+            arrays.momentum(),
             iterations,
             status_code,
             saturated,
@@ -247,8 +251,9 @@ class OperationalSpaceController:
 
     def _compute(
         self, t: float, q: np.ndarray, dq: np.ndarray
-    ) -> tuple[StepArrays, Reference, np.ndarray, np.ndarray]:
-        """The lean step: Pinocchio pass, P and J, the law's kernel, the QP's u."""
+    ) -> tuple[StepArrays | PA2StepArrays, Reference | None, np.ndarray, np.ndarray]:
+        """The lean step: Pinocchio pass, P and J, the law's kernel, the QP's u (on floats
+        for a PA² where :mod:`~pa_osc.core.pa2_kernel` covers the state)."""
         q = np.array(q, dtype=float)  # own copies: the step's arrays outlive the call
         dq = np.array(dq, dtype=float)
         if q.shape != self._shape or dq.shape != self._shape:
@@ -262,31 +267,50 @@ class OperationalSpaceController:
         dJx = pin.getFrameJacobianTimeVariation(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
         # after the Jacobian reads: computeMinverse runs a pass of its own on the data
         Minv = pin.computeMinverse(model, data, q) if self._inverse_inertia else None
+        if self._pa2 is not None:
+            values = self.task.reference_values(t)
+            done = self._pa2(M, C, Jx, dJx, Minv, dq, xx, xy, values)
+            if done is not None:
+                u = self._qp.solve_data(done.H, done.g, done.tau)
+                floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, done.p1, values)
+                return floats, None, done.tau, u
+        ref = self.task.reference(t)
         P = projector(M)[0]
         arrays = StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, P, Jx.dot(P))
-        ref = self.task.reference(t)
         tau = self.law.tau_osc_arrays(arrays, ref)
         return arrays, ref, tau, self._qp.solve_u(P, tau)
 
     def _diagnose(
         self,
         t: float,
-        arrays: StepArrays,
-        ref: Reference,
+        record: StepArrays | PA2StepArrays,
+        ref: Reference | None,
         tau: np.ndarray,
         u: np.ndarray,
         elapsed: float | None,
         start: float = 0.0,
     ) -> ControlStep:
         """The :class:`ControlStep` of a step whose QP was the last one solved."""
+        arrays = record.full()
         xx, xy = arrays.xx, arrays.xy
-        xdx, xdy = ref.x.tolist()
+        x_des = _desired(record, ref)
+        xdx, xdy = x_des.tolist()
         err = math.hypot(xdx - xx, xdy - xy)
-        sigma = sigma_min(arrays.J)
-        p1 = float(arrays.M[0].dot(arrays.dq))
-        result = self._qp.last_result(u)
+        sigma = record.sigma_min()
+        p1 = record.momentum()
+        result = self._qp.last_result(u, arrays.P)
         x = np.array((xx, xy))
         x.setflags(write=False)
         if elapsed is None:
             elapsed = time.perf_counter() - start
-        return ControlStep(t, u, tau, x, ref.x, err, sigma, p1, result, elapsed, arrays)
+        return ControlStep(t, u, tau, x, x_des, err, sigma, p1, result, elapsed, arrays)
+
+
+def _desired(record: StepArrays | PA2StepArrays, ref: Reference | None) -> np.ndarray:
+    """x_d of a step: its :class:`Reference`'s, or from the float step's reference values."""
+    if ref is not None:
+        return ref.x
+    assert isinstance(record, PA2StepArrays)  # only the float step keeps no Reference
+    x_des = np.array(record.reference[:2])
+    x_des.setflags(write=False)
+    return x_des

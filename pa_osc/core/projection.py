@@ -47,6 +47,11 @@ def sigma_min(J: np.ndarray) -> float:
     σ_min ≳ 1e-8 σ_max, far below any singularity threshold).
     """
     (a, b), (_, d) = J.dot(J.T).tolist()
+    return sigma_min_of_gram(a, b, d)
+
+
+def sigma_min_of_gram(a: float, b: float, d: float) -> float:
+    """σ_min of a 2×N J from its Gram matrix J Jᵀ = [[a, b], [b, d]] (see :func:`sigma_min`)."""
     lam_max = 0.5 * (a + d) + math.hypot(0.5 * (a - d), b)
     if lam_max <= 0.0:
         return 0.0

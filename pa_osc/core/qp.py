@@ -120,7 +120,9 @@ class TorqueQP:
         self._tol = 10 * self.settings.eps_abs + 1e-12
         self._saturation_bounds = (self.lower + self._tol, self.upper - self._tol)
         self._H = np.empty((n_active, n_active))  # the lean path's Hessian, filled in place
-        self._lean: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] = (np.zeros(0),) * 4
+        self._lean: tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray] = (
+            np.zeros(0),
+        ) * 4
         # |H| entries are ≤ 1 (exact: H = P[1:, 1:], P an orthogonal projector) or
         # ≤ 1 + 2r (paper); with |u| ≤ u_abs, scale when gᵀg > _scale_threshold
         u_abs = float(max(np.abs(self.lower).max(), np.abs(self.upper).max()))
@@ -184,6 +186,21 @@ class TorqueQP:
         self._lean = (H, g, P, tau_osc)
         return self._solve(H, g, self.lower, self.upper, P, tau_osc, None)
 
+    def solve_data(self, H: np.ndarray, g: np.ndarray, tau_osc: np.ndarray) -> np.ndarray:
+        """u (N−1,) in [N·m] for H and g that the caller built as this QP's mode builds them.
+
+        The lean path of :class:`~pa_osc.core.pa2_kernel.PA2Kernel`, which computes H
+        and g on floats: the data must be finite with gᵀg below :attr:`scale_threshold`
+        (the kernel checks it). :meth:`last_result` then needs the step's P.
+        """
+        self._lean = (H, g, None, tau_osc)
+        return self._solve(H, g, self.lower, self.upper, None, tau_osc, None)
+
+    @property
+    def scale_threshold(self) -> float:
+        """The gᵀg above which the data is scaled before ProxQP (see :data:`SCALE_RATIO`)."""
+        return self._scale_threshold
+
     def _lean_data(self, P: np.ndarray, tau_osc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """H and g of the lean path: :meth:`_fill` into the work array, except that the
         exact mode's H is P[1:, 1:] itself (a view, which ProxQP copies on update)."""
@@ -193,10 +210,14 @@ class TorqueQP:
         np.negative(g, out=g)
         return P[1:, 1:], g
 
-    def last_result(self, u: np.ndarray) -> QPResult:
-        """The :class:`QPResult` of the last :meth:`solve_u`, whose solution was ``u``."""
-        H, g, P, tau_osc = self._lean
-        return self.result(u, self._problem(H, g, P, tau_osc))
+    def last_result(self, u: np.ndarray, P: np.ndarray | None = None) -> QPResult:
+        """The :class:`QPResult` of the last :meth:`solve_u` or :meth:`solve_data`, whose
+        solution was ``u`` (after :meth:`solve_data`, ``P`` is the step's projector)."""
+        H, g, lean_P, tau_osc = self._lean
+        projector = lean_P if lean_P is not None else P
+        if projector is None:
+            raise ValueError("last_result after solve_data needs the step's projector P")
+        return self.result(u, self._problem(H, g, projector, tau_osc))
 
     def _solve(
         self,
@@ -204,7 +225,7 @@ class TorqueQP:
         g: np.ndarray,
         lower: np.ndarray,
         upper: np.ndarray,
-        P: np.ndarray,
+        P: np.ndarray | None,
         tau_osc: np.ndarray,
         problem: TorqueQPProblem | None,
     ) -> np.ndarray:
@@ -269,7 +290,7 @@ class TorqueQP:
         self,
         H: np.ndarray,
         g: np.ndarray,
-        P: np.ndarray,
+        P: np.ndarray | None,
         tau_osc: np.ndarray,
         problem: TorqueQPProblem | None,
     ) -> None:
@@ -280,7 +301,7 @@ class TorqueQP:
             "the torque QP has non-finite data (τ_osc or P contains NaN or inf); "
             "the state or the law diverged: check the gains, the time step and "
             "whether the arm passed through a singularity",
-            problem=problem or self._problem(H, g, P, tau_osc),
+            problem=problem or (None if P is None else self._problem(H, g, P, tau_osc)),
             status="INVALID_DATA",
         )
 
@@ -310,7 +331,7 @@ class TorqueQP:
         upper: np.ndarray,
         x: np.ndarray,
         scale: float,
-        P: np.ndarray,
+        P: np.ndarray | None,
         own_limits: bool,
     ) -> np.ndarray:
         """The exact minimizer from ProxQP's answer ``x`` (a copy, unclipped); ProxQP's
@@ -322,11 +343,16 @@ class TorqueQP:
         guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate, from x
         clipped to the box.
         """
-        structure = None if self.n_active <= active_set.FLOAT_LIMIT else self._rank_one(P, scale)
+        # P is None only on the PA² kernel's path (two motors: no structure needed)
+        structure = None
+        if P is not None and self.n_active > active_set.FLOAT_LIMIT:
+            structure = self._rank_one(P, scale)
         if own_limits and structure is not None:  # the limits as float lists
             exact = active_set.guess_rank_one(
                 H, g, self._limit_lists, self._band, x, self._scale_unit, structure
             )
+        elif own_limits and self.n_active == 2:  # the PA²'s two motors, written out
+            exact = active_set.guess_two(H, g, self._limit_lists, self._band, x, self._scale_unit)
         elif own_limits and self.n_active <= active_set.FLOAT_LIMIT:
             exact = active_set.guess_floats(
                 H, g, self._limit_lists, self._band, x, self._scale_unit

@@ -13,9 +13,9 @@ from typing import NamedTuple
 import numpy as np
 
 from pa_osc.core.model import Terms
-from pa_osc.core.projection import ProjectedState
+from pa_osc.core.projection import ProjectedState, projector, sigma_min, sigma_min_of_gram
 
-__all__ = ["StepArrays"]
+__all__ = ["PA2StepArrays", "StepArrays"]
 
 
 class StepArrays(NamedTuple):
@@ -66,6 +66,18 @@ class StepArrays(NamedTuple):
             state.J,
         )
 
+    def full(self) -> StepArrays:
+        """The step's arrays with P and J (these are: the numpy path's record)."""
+        return self
+
+    def sigma_min(self) -> float:
+        """σ_min(J) of the step."""
+        return sigma_min(self.J)
+
+    def momentum(self) -> float:
+        """p1 = A q̇ in [kg·m²/s]."""
+        return float(self.M[0].dot(self.dq))
+
     def terms(self) -> Terms:
         """The step's :class:`~pa_osc.core.model.Terms` (arrays flagged read-only)."""
         x = np.array((self.xx, self.xy))
@@ -79,3 +91,62 @@ class StepArrays(NamedTuple):
         self.P.setflags(write=False)
         self.J.setflags(write=False)
         return ProjectedState(terms, self.P, self.J, float(self.M[0].dot(self.dq)))
+
+
+class PA2StepArrays(NamedTuple):
+    """What a PA² step on floats (:mod:`pa_osc.core.pa2_kernel`) kept: the Pinocchio
+    pass, p1 and the reference it tracked; :meth:`full` builds the :class:`StepArrays`
+    (with P and J) on demand.
+
+    Attributes:
+        q: joint angles in [rad], (3,).
+        dq: joint velocities in [rad/s], (3,).
+        M: inertia matrix in [kg·m²], (3, 3).
+        C: Coriolis matrix, (3, 3).
+        xx: end-effector x in [m].
+        xy: end-effector y in [m].
+        Jx: translational Jacobian in [m/rad], (2, 3).
+        dJx: its time derivative, (2, 3).
+        Minv: M⁻¹ when the law reads it, else None.
+        p1: momentum A q̇ in [kg·m²/s].
+        reference: the task's reference values (x_d, y_d, ẋ_d, ẏ_d, ẍ_d, ÿ_d).
+    """
+
+    q: np.ndarray
+    dq: np.ndarray
+    M: np.ndarray
+    C: np.ndarray
+    xx: float
+    xy: float
+    Jx: np.ndarray
+    dJx: np.ndarray
+    Minv: np.ndarray | None
+    p1: float
+    reference: tuple[float, float, float, float, float, float]
+
+    def full(self) -> StepArrays:
+        """The :class:`StepArrays` of the step, with P from
+        :func:`~pa_osc.core.projection.projector` and J = Jx P as arrays (the kernel's
+        floats agree with them to round-off)."""
+        P = projector(self.M)[0]
+        return StepArrays(
+            self.q, self.dq, self.M, self.C, self.xx, self.xy, self.Jx, self.dJx, self.Minv,
+            P, self.Jx.dot(P),
+        )  # fmt: skip
+
+    def sigma_min(self) -> float:
+        """σ_min(J) from J Jᵀ = Jx Jxᵀ − (Jx a)(Jx a)ᵀ/‖a‖² (J = Jx P, a = M's first row)."""
+        (j00, j01, j02), (j10, j11, j12) = self.Jx.tolist()
+        a0, a1, a2 = self.M[0].tolist()
+        s = 1.0 / (a0 * a0 + a1 * a1 + a2 * a2)
+        b0 = j00 * a0 + j01 * a1 + j02 * a2
+        b1 = j10 * a0 + j11 * a1 + j12 * a2
+        return sigma_min_of_gram(
+            j00 * j00 + j01 * j01 + j02 * j02 - b0 * b0 * s,
+            j00 * j10 + j01 * j11 + j02 * j12 - b0 * b1 * s,
+            j10 * j10 + j11 * j11 + j12 * j12 - b1 * b1 * s,
+        )
+
+    def momentum(self) -> float:
+        """p1 = A q̇ in [kg·m²/s]."""
+        return self.p1

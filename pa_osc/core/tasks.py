@@ -63,6 +63,13 @@ class Task(ABC):
     def reference(self, t: float) -> Reference:
         """x_d, ẋ_d, ẍ_d at time ``t`` [s]."""
 
+    def reference_values(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """:meth:`reference` as six floats (x_d, y_d, ẋ_d, ẏ_d, ẍ_d, ÿ_d) in [m], [m/s],
+        [m/s²]: what the PA² float step reads (tasks may compute them without arrays)."""
+        x, dx, ddx = self.reference(t)
+        (x0, x1), (v0, v1), (a0, a1) = x.tolist(), dx.tolist(), ddx.tolist()
+        return x0, x1, v0, v1, a0, a1
+
     @property
     def is_setpoint(self) -> bool:
         """True for a constant target (a stabilization task)."""
@@ -83,15 +90,23 @@ class SetPoint(Task):
 
     target: np.ndarray
     _reference: Reference = field(init=False, repr=False, compare=False)
+    _values: tuple[float, float, float, float, float, float] = field(
+        init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         target = _vec2(self.target, "set-point target")
         object.__setattr__(self, "target", target)
         object.__setattr__(self, "_reference", Reference(target, _ZERO2, _ZERO2))
+        object.__setattr__(self, "_values", (*target.tolist(), 0.0, 0.0, 0.0, 0.0))
 
     def reference(self, t: float) -> Reference:
         """The constant target (the same read-only record at every ``t``)."""
         return self._reference
+
+    def reference_values(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """The constant target and zeros, as floats."""
+        return self._values
 
     @property
     def is_setpoint(self) -> bool:
@@ -130,15 +145,16 @@ class Sinusoid(Task):
     def reference(self, t: float) -> Reference:
         """Position, velocity and acceleration of the sinusoid at ``t`` [s]."""
         # on Python floats: three small arrays built once cost less than six numpy ops
+        x0, x1, v0, v1, a0, a1 = self.reference_values(t)
+        return Reference(np.array((x0, x1)), np.array((v0, v1)), np.array((a0, a1)))
+
+    def reference_values(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """:meth:`reference` on floats."""
         cx, cy, ax, ay = self._floats
         w, arg = self.omega, self.omega * t + self.phase
         s, c = math.sin(arg), math.cos(arg)
         wc, wws = w * c, -w * w * s
-        return Reference(
-            np.array((cx + ax * s, cy + ay * s)),
-            np.array((ax * wc, ay * wc)),
-            np.array((ax * wws, ay * wws)),
-        )
+        return cx + ax * s, cy + ay * s, ax * wc, ay * wc, ax * wws, ay * wws
 
 
 @dataclass(frozen=True)
