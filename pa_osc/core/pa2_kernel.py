@@ -110,13 +110,48 @@ class PA2Kernel:
         kp00, kp01, kp10, kp11, kd00, kd01, kd10, kd11 = self.gains
         s = 1.0 / (a0 * a0 + a1 * a1 + a2 * a2)
         if self.inverse_dynamics:
-            force = self._inverse_dynamics(
-                C, dJx, Minv, (a0, a1, a2, m11, m12, m22, s), (j00, j01, j02, j10, j11, j12),
-                (d0, d1, d2), (dxdx - vx, dxdy - vy, ex, ey, ax, ay),
-            )  # fmt: skip
-            if force is None:
+            # eq. 20, the arithmetic of InverseDynamicsLaw._task_force: G = Jx N_c Jxᵀ
+            # with N_c = M⁻¹ − e₁e₁ᵀ/M₁₁, the bias Jx M⁻¹ h − J̇x q̇ + Jx e₁ (Cᵀ q̇)₁/M₁₁
+            if Minv is None:
                 return None
-            fx, fy = force
+            (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = C.tolist()
+            (n00, n01, n02), (_, n11, n12), (_, _, n22) = Minv.tolist()
+            h0 = c00 * d0 + c01 * d1 + c02 * d2  # h = C q̇
+            h1 = c10 * d0 + c11 * d1 + c12 * d2
+            h2 = c20 * d0 + c21 * d1 + c22 * d2
+            k00 = j00 * n00 + j01 * n01 + j02 * n02  # Jx M⁻¹ (M⁻¹ symmetric)
+            k01 = j00 * n01 + j01 * n11 + j02 * n12
+            k02 = j00 * n02 + j01 * n12 + j02 * n22
+            k10 = j10 * n00 + j11 * n01 + j12 * n02
+            k11 = j10 * n01 + j11 * n11 + j12 * n12
+            k12 = j10 * n02 + j11 * n12 + j12 * n22
+            inv_m11 = 1.0 / a0
+            g00 = k00 * j00 + k01 * j01 + k02 * j02 - j00 * j00 * inv_m11
+            g01 = k00 * j10 + k01 * j11 + k02 * j12 - j00 * j10 * inv_m11
+            g10 = k10 * j00 + k11 * j01 + k12 * j02 - j10 * j00 * inv_m11
+            g11 = k10 * j10 + k11 * j11 + k12 * j12 - j10 * j10 * inv_m11
+            if self.sigma0_sq > 0.0:
+                # truncated where μ₂(G) < μ₀ = σ₀²/tr(PM), tr(PM) = tr(M) − aᵀMa s: the
+                # numpy path's robust inverse answers there
+                mu1 = 0.5 * (g00 + g11) + math.hypot(0.5 * (g00 - g11), 0.5 * (g01 + g10))
+                ma1 = a0 * a1 + m11 * a1 + m12 * a2  # M a; (M a)₀ = a·a
+                ma2 = a0 * a2 + m12 * a1 + m22 * a2
+                trace = a0 + m11 + m22 - (a0 / s + a1 * ma1 + a2 * ma2) * s
+                det = g00 * g11 - g01 * g10
+                if not det >= self.sigma0_sq / trace * mu1:
+                    return None
+                # μ₂ ≥ μ₀ > 0: G is safely invertible, the plain 2×2 inverse
+                l00, l01, l10, l11 = g11 / det, -g01 / det, -g10 / det, g00 / det
+            else:  # σ₀ = 0: the paper's inverse, the pseudo-inverse where G is singular
+                l00, l01, l10, l11 = inverse_2x2(g00, g01, g10, g11)
+            k = (c00 * d0 + c10 * d1 + c20 * d2) * inv_m11  # (Ȧ q̇ − h₁)/M₁₁ = (Cᵀq̇)₁/M₁₁
+            (e00, e01, e02), (e10, e11, e12) = dJx.tolist()
+            bx = k00 * h0 + k01 * h1 + k02 * h2 - (e00 * d0 + e01 * d1 + e02 * d2) + j00 * k
+            by = k10 * h0 + k11 * h1 + k12 * h2 - (e10 * d0 + e11 * d1 + e12 * d2) + j10 * k
+            dex, dey = dxdx - vx, dxdy - vy  # ė = ẋ_d − Jx q̇
+            fx = ax + kd00 * dex + kd01 * dey + kp00 * ex + kp01 * ey + bx
+            fy = ay + kd10 * dex + kd11 * dey + kp10 * ex + kp11 * ey + by
+            fx, fy = l00 * fx + l01 * fy, l10 * fx + l11 * fy  # Λ (…)
         else:  # eq. 15: Kp e − Kd Jx q̇
             fx = kp00 * ex + kp01 * ey - (kd00 * vx + kd01 * vy)
             fy = kp10 * ex + kp11 * ey - (kd10 * vx + kd11 * vy)
@@ -135,61 +170,3 @@ class PA2Kernel:
         )
         p1 = a0 * d0 + a1 * d1 + a2 * d2
         return PA2Result(np.array((t0, t1, t2)), H, np.array((g1, g2)), p1)
-
-    def _inverse_dynamics(
-        self,
-        C: np.ndarray,
-        dJx: np.ndarray,
-        Minv: np.ndarray | None,
-        inertia: tuple[float, ...],
-        jacobian: tuple[float, ...],
-        velocity: tuple[float, float, float],
-        motion: tuple[float, float, float, float, float, float],
-    ) -> tuple[float, float] | None:
-        """Λ (ẍ_d + Kd ė + Kp e + Jx M̄⁻¹ c̄ − J̇x q̇) of eq. 20, or None where Λ is truncated.
-
-        The arithmetic of :meth:`InverseDynamicsLaw._task_force
-        <pa_osc.core.laws.InverseDynamicsLaw>`: G = Jx N_c Jxᵀ with
-        N_c = M⁻¹ − e₁e₁ᵀ/M₁₁, the bias Jx M⁻¹ h − J̇x q̇ + Jx e₁ (Cᵀ q̇)₁/M₁₁, and
-        tr(PM) = tr(M) − aᵀ M a s for the robust inverse's threshold.
-        """
-        if Minv is None:
-            return None
-        a0, a1, a2, m11, m12, m22, s = inertia
-        j00, j01, j02, j10, j11, j12 = jacobian
-        d0, d1, d2 = velocity
-        dex, dey, ex, ey, ax, ay = motion
-        (c00, c01, c02), (c10, c11, c12), (c20, c21, c22) = C.tolist()
-        (n00, n01, n02), (_, n11, n12), (_, _, n22) = Minv.tolist()
-        h0 = c00 * d0 + c01 * d1 + c02 * d2  # h = C q̇
-        h1 = c10 * d0 + c11 * d1 + c12 * d2
-        h2 = c20 * d0 + c21 * d1 + c22 * d2
-        k00 = j00 * n00 + j01 * n01 + j02 * n02  # Jx M⁻¹ (M⁻¹ symmetric)
-        k01 = j00 * n01 + j01 * n11 + j02 * n12
-        k02 = j00 * n02 + j01 * n12 + j02 * n22
-        k10 = j10 * n00 + j11 * n01 + j12 * n02
-        k11 = j10 * n01 + j11 * n11 + j12 * n12
-        k12 = j10 * n02 + j11 * n12 + j12 * n22
-        inv_m11 = 1.0 / a0
-        g00 = k00 * j00 + k01 * j01 + k02 * j02 - j00 * j00 * inv_m11
-        g01 = k00 * j10 + k01 * j11 + k02 * j12 - j00 * j10 * inv_m11
-        g10 = k10 * j00 + k11 * j01 + k12 * j02 - j10 * j00 * inv_m11
-        g11 = k10 * j10 + k11 * j11 + k12 * j12 - j10 * j10 * inv_m11
-        if self.sigma0_sq > 0.0:
-            # truncated where μ₂(G) < μ₀ = σ₀²/tr(PM): the numpy path's robust inverse
-            mu1 = 0.5 * (g00 + g11) + math.hypot(0.5 * (g00 - g11), 0.5 * (g01 + g10))
-            ma0 = a0 * a0 + a1 * a1 + a2 * a2  # (M a)₀ = a·a (a is M's first row)
-            ma1 = a0 * a1 + m11 * a1 + m12 * a2
-            ma2 = a0 * a2 + m12 * a1 + m22 * a2
-            trace = a0 + m11 + m22 - (a0 * ma0 + a1 * ma1 + a2 * ma2) * s
-            if not g00 * g11 - g01 * g10 >= self.sigma0_sq / trace * mu1:
-                return None
-        l00, l01, l10, l11 = inverse_2x2(g00, g01, g10, g11)
-        k = (c00 * d0 + c10 * d1 + c20 * d2) * inv_m11  # (Ȧ q̇ − h₁)/M₁₁ = (Cᵀ q̇)₁/M₁₁
-        (e00, e01, e02), (e10, e11, e12) = dJx.tolist()
-        bx = k00 * h0 + k01 * h1 + k02 * h2 - (e00 * d0 + e01 * d1 + e02 * d2) + j00 * k
-        by = k10 * h0 + k11 * h1 + k12 * h2 - (e10 * d0 + e11 * d1 + e12 * d2) + j10 * k
-        kp00, kp01, kp10, kp11, kd00, kd01, kd10, kd11 = self.gains
-        fx = ax + kd00 * dex + kd01 * dey + kp00 * ex + kp01 * ey + bx
-        fy = ay + kd10 * dex + kd11 * dey + kp10 * ex + kp11 * ey + by
-        return l00 * fx + l01 * fy, l10 * fx + l11 * fy

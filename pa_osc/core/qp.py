@@ -132,6 +132,7 @@ class TorqueQP:
         self._band = self._polish_band(self.lower, self.upper)
         self._band_arrays = (np.array(self._band[0]), np.array(self._band[1]))
         self._limit_lists = (self.lower.tolist(), self.upper.tolist())
+        self._band_pairs = tuple(zip(*self._band, strict=True))  # (low, high) per motor
         # the last solve's (status, refinement, ProxQP status, scale, ProxQP's clipped u
         # when the polish or the fallback replaced it: None for a non-finite iterate)
         self._report: tuple[str, str, str, float, Any] = _PROXQP_REPORT
@@ -194,7 +195,7 @@ class TorqueQP:
         (the kernel checks it). :meth:`last_result` then needs the step's P.
         """
         self._lean = (H, g, None, tau_osc)
-        return self._solve(H, g, self.lower, self.upper, None, tau_osc, None)
+        return self._solve(H, g, self.lower, self.upper, None, tau_osc, None, screened=True)
 
     @property
     def scale_threshold(self) -> float:
@@ -228,12 +229,15 @@ class TorqueQP:
         P: np.ndarray | None,
         tau_osc: np.ndarray,
         problem: TorqueQPProblem | None,
+        screened: bool = False,
     ) -> np.ndarray:
         # a NaN or inf anywhere in H or g reaches gᵀHg: a cheap screen before the exact
         # test. On the lean path H and g come from the same P (g = ±c P[1:] τ), and a
         # non-finite entry of H = c P[1:, 1:] (+ I) or of τ makes g non-finite: gᵀg is enough.
         scale = 1.0
-        if problem is None:  # the lean path: own limits; gᵀg is the screen and the scale test
+        if screened:  # finite, with gᵀg below the threshold: the caller checked
+            own_limits, checks = True, False
+        elif problem is None:  # the lean path: own limits; gᵀg is the screen and the scale test
             own_limits = True
             gg = g.dot(g)
             checks = not gg <= self._scale_threshold  # large, inf or NaN
@@ -280,8 +284,11 @@ class TorqueQP:
             band_lower, band_upper = self._band_arrays if own else self._polish_band(lower, upper)
             return bool((u < band_lower).any() or (u > band_upper).any())
         # on Python floats: at small N cheaper than two numpy compares
-        band = self._band if own else self._polish_band(lower, upper)
-        for value, low, high in zip(u.tolist(), *band, strict=True):
+        pairs = (
+            self._band_pairs if own else tuple(zip(*self._polish_band(lower, upper), strict=True))
+        )
+        # a loop, not any(...): a generator costs more than the two compares
+        for value, (low, high) in zip(u.tolist(), pairs, strict=True):
             if value < low or value > high:
                 return True
         return False
