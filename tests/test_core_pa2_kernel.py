@@ -73,12 +73,13 @@ def test_the_float_step_is_the_numpy_paths_to_round_off(
         if arrays.sigma_min() < 0.05:
             continue  # Λ is ill-conditioned there: round-off, not the formula, would differ
         problem = qp.build(P, tau)
+        tau_floats, H, g, p1 = done
         scale = 1e-12 * (1.0 + float(np.abs(tau).max()))
-        np.testing.assert_allclose(done.tau, tau, rtol=0, atol=scale)
-        np.testing.assert_allclose(done.H, problem.H, rtol=0, atol=1e-12 * np.abs(problem.H).max())
-        np.testing.assert_allclose(done.g, problem.g, rtol=0, atol=scale * (1 + 2 * 3.0))
-        assert done.p1 == pytest.approx(float(M[0].dot(dq)), rel=1e-12, abs=1e-14)
-        floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, done.p1, (0.0,) * 6)
+        np.testing.assert_allclose(tau_floats, tau, rtol=0, atol=scale)
+        np.testing.assert_allclose(H, problem.H, rtol=0, atol=1e-12 * np.abs(problem.H).max())
+        np.testing.assert_allclose(g, problem.g, rtol=0, atol=scale * (1 + 2 * 3.0))
+        assert p1 == pytest.approx(float(M[0].dot(dq)), rel=1e-12, abs=1e-14)
+        floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, p1, (0.0,) * 6)
         full = floats.full()
         assert floats.sigma_min() == pytest.approx(full.sigma_min(), rel=1e-9, abs=1e-12)
         np.testing.assert_array_equal(full.P, P)

@@ -271,9 +271,10 @@ class OperationalSpaceController:
             values = self.task.reference_values(t)
             done = self._pa2(M, C, Jx, dJx, Minv, dq, xx, xy, values)
             if done is not None:
-                u = self._qp.solve_data(done.H, done.g, done.tau)
-                floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, done.p1, values)
-                return floats, None, done.tau, u
+                tau, H, g, p1 = done
+                u = self._qp.solve_data(H, g, tau)
+                floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, p1, values)
+                return floats, None, tau, u
         ref = self.task.reference(t)
         P = projector(M)[0]
         arrays = StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, P, Jx.dot(P))

@@ -20,7 +20,6 @@ then takes its numpy path, which is the reference the tests hold this one to
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -31,20 +30,9 @@ from pa_osc.core.task_inverse import inverse_2x2
 __all__ = ["PA2Kernel", "PA2Result", "pa2_kernel"]
 
 
-class PA2Result(NamedTuple):
-    """What the float step computed besides the Pinocchio pass.
-
-    Attributes:
-        tau: τ_osc in [N·m], (3,).
-        H: the QP's Hessian, (2, 2).
-        g: the QP's gradient, (2,).
-        p1: the momentum A q̇ in [kg·m²/s].
-    """
-
-    tau: np.ndarray
-    H: np.ndarray
-    g: np.ndarray
-    p1: float
+PA2Result = tuple[np.ndarray, np.ndarray, np.ndarray, float]
+"""What the float step computed besides the Pinocchio pass: (τ_osc [N·m] (3,), the QP's
+H (2, 2) — the kernel's work array, valid until its next call —, g (2,), p1 [kg·m²/s])."""
 
 
 def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:
@@ -80,6 +68,7 @@ class PA2Kernel:
         self.c = 2.0 * qp.settings.r if paper else 1.0
         self.d = 1.0 if paper else 0.0
         self.threshold = qp.scale_threshold
+        self._H = np.empty((2, 2))
 
     def __call__(
         self,
@@ -164,9 +153,8 @@ class PA2Kernel:
         g1, g2 = -c * t1, -c * t2
         if not g1 * g1 + g2 * g2 <= self.threshold:
             return None  # far outside the box, or not finite: the QP's scaling and checks
-        h12 = -c * a1 * a2 * s  # c P[1:, 1:] + d I
-        H = np.array(
-            ((c * (1.0 - a1 * a1 * s) + self.d, h12), (h12, c * (1.0 - a2 * a2 * s) + self.d))
-        )
-        p1 = a0 * d0 + a1 * d1 + a2 * d2
-        return PA2Result(np.array((t0, t1, t2)), H, np.array((g1, g2)), p1)
+        H = self._H  # c P[1:, 1:] + d I, in place (ProxQP copies it)
+        H[0, 0] = c * (1.0 - a1 * a1 * s) + self.d
+        H[0, 1] = H[1, 0] = -c * a1 * a2 * s
+        H[1, 1] = c * (1.0 - a2 * a2 * s) + self.d
+        return np.array((t0, t1, t2)), H, np.array((g1, g2)), a0 * d0 + a1 * d1 + a2 * d2

@@ -274,7 +274,7 @@ class TorqueQP:
             u = np.minimum(np.maximum(x, lower), upper)
             return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
         if self._in_band(x, lower, upper, own_limits):
-            return self._polish(H, g, lower, upper, x.copy(), scale, P, own_limits)
+            return self._polish(H, g, lower, upper, x, scale, P, own_limits)
         self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
         return x.copy()  # every entry inside the band, so inside the box
 
@@ -341,8 +341,9 @@ class TorqueQP:
         P: np.ndarray | None,
         own_limits: bool,
     ) -> np.ndarray:
-        """The exact minimizer from ProxQP's answer ``x`` (a copy, unclipped); ProxQP's
-        clipped x if that fails.
+        """The exact minimizer from ProxQP's answer ``x`` (unclipped; the solver's own
+        array, kept for :meth:`result` until the next solve); ProxQP's clipped x if that
+        fails.
 
         First the active set read off ``x`` (entries in the band on their bound), the
         reduced system solved, the KKT conditions checked: one matrix-vector product
