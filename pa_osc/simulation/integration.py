@@ -151,7 +151,8 @@ class Integrator:
         p1, energy, scale = self._balance(q1, dq1)
         jump = abs(p1 - self._p1 + impulse)
         if self.auto:
-            while not jump <= self._tolerance(scale) and n < MAX_SUBSTEPS:
+            tolerance = self._tolerance(scale)
+            while not jump <= tolerance and n < MAX_SUBSTEPS:
                 n *= 2
                 self._redone += 1
                 finer = self.plant.integrate(q, dq, u, self.dt, n)
@@ -160,9 +161,10 @@ class Integrator:
                 converging = not math.isfinite(jump) or jump_f < 0.5 * jump
                 q1, dq1, impulse, dissipated = finer
                 p1, energy, scale, jump = p1_f, energy_f, scale_f, jump_f
+                tolerance = self._tolerance(scale)
                 if not converging:  # rounding, not truncation: more substeps do not help
                     break
-            relax = jump < _RELAX * self._tolerance(scale) and n > 1
+            relax = jump < _RELAX * tolerance and n > 1
             self.substeps = n // 2 if relax else n
         if not (math.isfinite(energy) and math.isfinite(p1)):  # E, p1 see every q, q̇
             raise NonFiniteStateError(

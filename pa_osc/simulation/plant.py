@@ -103,6 +103,9 @@ class Plant:
         """
         h = dt / substeps
         tau = self._input(u)
+        if self.friction is None and self.robot.n == 3:
+            q, dq = self._integrate_pa2(q, dq, tau, h, substeps)
+            return q, dq, 0.0, 0.0
         full, half, sixth = np.array(h), np.array(0.5 * h), np.array(h / 6.0)
         two = _TWO
         if self.friction is None:
@@ -119,6 +122,43 @@ class Plant:
                 dq = dq + sixth * (k1v + two * k2v + two * k3v + k4v)
             return q, dq, 0.0, 0.0
         return self._integrate_with_friction(self.friction, q, dq, tau, h, substeps)
+
+    def _integrate_pa2(
+        self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray, h: float, substeps: int
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """RK4 of :meth:`integrate` for a PA² without friction, the stages on floats.
+
+        The same stages and weights as the general loop; only the combinations of
+        3-vectors are written out (at N = 3 a numpy operation costs more than its
+        arithmetic), so the result agrees with it to round-off.
+        """
+        model, data, aba = self.robot.model, self._data, pin.aba
+        q0, q1, q2 = q.tolist()
+        v0, v1, v2 = dq.tolist()
+        half, sixth = 0.5 * h, h / 6.0
+        for _ in range(substeps):
+            a0, a1, a2 = aba(
+                model, data, np.array((q0, q1, q2)), np.array((v0, v1, v2)), tau
+            ).tolist()
+            # stage 2 at (q + h/2 q̇, q̇ + h/2 k1v)
+            w0, w1, w2 = v0 + half * a0, v1 + half * a1, v2 + half * a2
+            stage = (q0 + half * v0, q1 + half * v1, q2 + half * v2)
+            b0, b1, b2 = aba(model, data, np.array(stage), np.array((w0, w1, w2)), tau).tolist()
+            # stage 3 at (q + h/2 k2q, q̇ + h/2 k2v), k2q = w
+            x0, x1, x2 = v0 + half * b0, v1 + half * b1, v2 + half * b2
+            stage = (q0 + half * w0, q1 + half * w1, q2 + half * w2)
+            c0, c1, c2 = aba(model, data, np.array(stage), np.array((x0, x1, x2)), tau).tolist()
+            # stage 4 at (q + h k3q, q̇ + h k3v), k3q = x
+            y0, y1, y2 = v0 + h * c0, v1 + h * c1, v2 + h * c2
+            stage = (q0 + h * x0, q1 + h * x1, q2 + h * x2)
+            d0, d1, d2 = aba(model, data, np.array(stage), np.array((y0, y1, y2)), tau).tolist()
+            q0 += sixth * (v0 + 2.0 * w0 + 2.0 * x0 + y0)
+            q1 += sixth * (v1 + 2.0 * w1 + 2.0 * x1 + y1)
+            q2 += sixth * (v2 + 2.0 * w2 + 2.0 * x2 + y2)
+            v0 += sixth * (a0 + 2.0 * b0 + 2.0 * c0 + d0)
+            v1 += sixth * (a1 + 2.0 * b1 + 2.0 * c1 + d1)
+            v2 += sixth * (a2 + 2.0 * b2 + 2.0 * c2 + d2)
+        return np.array((q0, q1, q2)), np.array((v0, v1, v2))
 
     def _integrate_with_friction(
         self,
