@@ -24,6 +24,7 @@ from pa_osc.simulation import (
     simulate,
 )
 from pa_osc.simulation.integration import P1_DRIFT_BOUND, P1_PERIOD_TOL
+from pa_osc.tools.campaign import RANGES, make_robot
 
 DT = 0.01  # [s]: a long period, so that one RK4 step cannot follow the fast state
 State = tuple[Robot, np.ndarray, np.ndarray, np.ndarray]
@@ -159,3 +160,30 @@ def test_a_sweep_may_fix_substeps_to_auto() -> None:
     assert fixed_value("substeps", 4, "overrides.substeps") == 4
     with pytest.raises(ConfigError, match=r"overrides\.substeps"):
         fixed_value("substeps", "fast", "overrides.substeps")
+
+
+@pytest.mark.parametrize("substeps", [1, 3])
+def test_the_pa2_rk4_on_floats_is_the_general_rk4(substeps: int) -> None:
+    """The PA²'s written-out RK4 against a plain one on Plant.acceleration (the same
+    stages and weights), at random states and torques, to round-off."""
+    rng = np.random.default_rng(substeps)
+    for seed in range(20):
+        links = [tuple(rng.uniform(*RANGES[name]) for name in RANGES) for _ in range(3)]
+        plant = Plant(make_robot(links, 10.0))
+        q, dq, u = rng.uniform(-3, 3, 3), rng.uniform(-5, 5, 3), rng.uniform(-5, 5, 2)
+        h = 1e-3 / substeps
+        qr, vr = q.copy(), dq.copy()
+        for _ in range(substeps):
+            k1q, k1v = vr, plant.acceleration(qr, vr, u)
+            k2q, k2v = vr + h / 2 * k1v, plant.acceleration(qr + h / 2 * k1q, vr + h / 2 * k1v, u)
+            k3q, k3v = vr + h / 2 * k2v, plant.acceleration(qr + h / 2 * k2q, vr + h / 2 * k2v, u)
+            k4q, k4v = vr + h * k3v, plant.acceleration(qr + h * k3q, vr + h * k3v, u)
+            qr = qr + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+            vr = vr + h / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+        q1, dq1, impulse, dissipated = plant.integrate(q, dq, u, 1e-3, substeps)
+        np.testing.assert_allclose(q1, qr, rtol=1e-14, atol=1e-14, err_msg=str(seed))
+        np.testing.assert_allclose(dq1, vr, rtol=1e-13, atol=1e-12, err_msg=str(seed))
+        assert impulse == dissipated == 0.0
+        np.testing.assert_array_equal(
+            plant.mass_matrix(q), pin.crba(plant.robot.model, plant.robot.model.createData(), q)
+        )

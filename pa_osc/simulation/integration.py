@@ -5,8 +5,9 @@ row of M times q̇) is conserved, less the friction impulse on joint 1; the kine
 energy E = ½ q̇ᵀ M q̇ changes over a period with held u by exactly uᵀ Δq_active, less
 what friction dissipates (both friction terms are RK4 quadratures on the integrator's
 own stages, so they are approximate to the integrator's order). An :class:`Integrator`
-evaluates M once per period (one ``pinocchio.crba``, at the period's end; the start's
-values are cached from the period before) and measures both balances.
+evaluates M once per period (one ``pinocchio.crba`` through
+:meth:`Plant.mass_matrix <pa_osc.simulation.plant.Plant.mass_matrix>`, at the period's
+end; the start's values are cached from the period before) and measures both balances.
 
 With ``substeps="auto"`` it also chooses the RK4 substeps of each period a posteriori:
 integrate, and if the period's p1 jump exceeds :data:`P1_PERIOD_TOL` (or the rounding
@@ -22,7 +23,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import pinocchio as pin
 
 from pa_osc.errors import PaOscError
 from pa_osc.simulation.plant import Plant
@@ -122,8 +122,6 @@ class Integrator:
         self.auto = substeps == AUTO
         self.substeps = 1 if self.auto else int(substeps)
         self.last_substeps = self.substeps
-        self._model = plant.robot.model
-        self._data = self._model.createData()
         self._p1, self._energy, self._scale = self._balance(q, dq)
         self._p1_origin, self._energy_origin = self._p1, self._energy
         self._impulse = self._work = 0.0
@@ -133,7 +131,7 @@ class Integrator:
 
     def _balance(self, q: np.ndarray, dq: np.ndarray) -> tuple[float, float, float]:
         """(p1, E, Σ|M₁ⱼ q̇ⱼ|) at (q, q̇): the momentum, the kinetic energy, p1's rounding scale."""
-        mass = pin.crba(self._model, self._data, q)
+        mass = self.plant.mass_matrix(q)
         row = (mass[0] * dq).tolist()
         return sum(row), 0.5 * dq.dot(mass.dot(dq)).item(), sum(map(abs, row))
 

@@ -62,6 +62,11 @@ class Plant:
         self.friction = None if friction is None or friction.is_zero() else friction
         self._data = robot.model.createData()
 
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """M(q) of the true plant in [kg·m²], (N, N): ``pinocchio.crba`` on the plant's own
+        data (the one its RK4 stages use, so that a period touches one Pinocchio data)."""
+        return pin.crba(self.robot.model, self._data, q)
+
     def acceleration(self, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
         """q̈ in [rad/s²] under motor torques ``u`` [N·m] (length N−1)."""
         return self._aba(q, dq, self._input(u))
