@@ -235,3 +235,50 @@ def test_metadata_that_is_not_json_is_refused_with_rollout_error(
     with pytest.raises(RolloutError, match="cannot be stored as JSON"):
         odd.save(tmp_path / "odd.npz")
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(("name", "duration"), [("pa2_tracking", 0.6), ("pa3_stabilization", 0.4)])
+def test_the_lean_records_give_the_diagnostics_numbers(
+    reference_scenario: Callable[[str], Scenario], name: str, duration: float
+) -> None:
+    """simulate records σ_min, ‖e‖ and the saturation for the whole run at once
+    (RolloutBuffer.append_record + complete_records): the same numbers as each step's
+    diagnostics, replayed through a fresh controller."""
+    scenario = reference_scenario(name).with_overrides(duration=duration)
+    rollout = simulate(scenario)
+    controller = scenario.make_controller()
+    saturated_steps = 0
+    for k in range(len(rollout)):
+        t = float(rollout.t[k])
+        u = controller.torques(t, rollout.q[k], rollout.dq[k])
+        d = controller.diagnostics()
+        np.testing.assert_array_equal(u, rollout.u[k])
+        assert rollout.err[k] == pytest.approx(d.err, rel=1e-12, abs=1e-15)
+        # σ_min's closed form loses ~ε σ_max²/σ_min to cancellation in either order of sums
+        assert rollout.sigma_min[k] == pytest.approx(d.sigma_min, rel=1e-6, abs=1e-10)
+        np.testing.assert_array_equal(rollout.saturated[k], d.saturated)
+        assert (rollout.p1[k], rollout.qp_iters[k], rollout.qp_status[k]) == (
+            d.p1,
+            d.qp_iterations,
+            d.qp_status,
+        )
+        np.testing.assert_array_equal(rollout.x_des[k], d.x_des)
+        saturated_steps += bool(d.saturated.any())
+    assert saturated_steps > 0  # the saturation mask was exercised
+
+
+def test_a_buffer_with_pending_records_refuses_to_freeze() -> None:
+    from pa_osc.core.controller import StepRecord
+
+    buffer = RolloutBuffer(3, 3)
+    record = StepRecord(
+        0.0, np.zeros(2), np.zeros(3), (1.0, 0.0), (1.0, 0.5), 0.0, 1, 0, 1e-5,
+        np.ones((2, 3)), np.array([2.0, 1.0, 0.5]),
+    )  # fmt: skip
+    buffer.append_record(np.zeros(3), np.zeros(3), record)
+    with pytest.raises(RolloutError, match="complete_records"):
+        buffer.freeze()
+    buffer.complete_records(lambda u: np.abs(u) >= 1.0)
+    rollout = buffer.freeze()
+    assert rollout.err[0] == pytest.approx(0.5)
+    assert rollout.sigma_min[0] == pytest.approx(0.0, abs=1e-12)  # Jx's rows are equal

@@ -30,7 +30,7 @@ from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
 from pa_osc.core.step_work import PA2StepArrays, StepArrays
 from pa_osc.core.tasks import Reference, Task
 
-__all__ = ["ControlStep", "OperationalSpaceController", "StepDiagnostics"]
+__all__ = ["ControlStep", "OperationalSpaceController", "StepDiagnostics", "StepRecord"]
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -117,6 +117,42 @@ class StepDiagnostics(NamedTuple):
     saturated: np.ndarray
     compute_time: float
     qp_refinement: str = ""
+
+
+class StepRecord(NamedTuple):
+    """A step's numbers as a rollout stores them, before what it computes for all steps at
+    once (:meth:`OperationalSpaceController.record`; a hot record).
+
+    σ_min(J), the saturation mask and ‖e‖ are left out: they follow from ``Jx`` and ``a``
+    (:func:`~pa_osc.core.projection.sigma_min_batch`), from u
+    (:meth:`OperationalSpaceController.saturated`) and from x and x_des, for a whole run
+    at once.
+
+    Attributes:
+        t: time in [s].
+        u: motor torques in [N·m], (N−1,).
+        tau_osc: the law's desired generalized force in [N·m], (N,).
+        x: end-effector position (x, y) in [m].
+        x_des: reference position (x, y) in [m].
+        p1: momentum A q̇ in [kg·m²/s].
+        qp_iterations: ProxQP iterations.
+        qp_status: QP status code (0 solved).
+        compute_time: wall time of the step in [s].
+        Jx: translational Jacobian in [m/rad], (2, N) (the step's own array).
+        a: the first row of M in [kg·m²], (N,) (a view of the step's M).
+    """
+
+    t: float
+    u: np.ndarray
+    tau_osc: np.ndarray
+    x: tuple[float, float]
+    x_des: tuple[float, float]
+    p1: float
+    qp_iterations: int
+    qp_status: int
+    compute_time: float
+    Jx: np.ndarray
+    a: np.ndarray
 
 
 class OperationalSpaceController:
@@ -228,6 +264,37 @@ class OperationalSpaceController:
             elapsed,
             self._qp.last_refinement,
         )
+
+    def record(self) -> StepRecord:
+        """The last :meth:`torques` step as a :class:`StepRecord` (the rollout's lean path).
+
+        Raises:
+            RuntimeError: no :meth:`torques` step was made since the controller was
+                built or reset.
+        """
+        if self._record is None:
+            raise RuntimeError("no control step yet: call torques() first")
+        t, arrays, ref, tau, u, elapsed = self._record
+        # the PA² float step keeps its reference values, the numpy path its Reference
+        x_des = arrays.reference[:2] if ref is None else tuple(ref.x.tolist())
+        iterations, status_code = self._qp.last_counts()
+        return StepRecord(
+            t,
+            u,
+            tau,
+            (arrays.xx, arrays.xy),
+            x_des,
+            arrays.momentum(),
+            iterations,
+            status_code,
+            elapsed,
+            arrays.Jx,
+            arrays.M[0],
+        )
+
+    def saturated(self, u: np.ndarray) -> np.ndarray:
+        """Which torques of ``u`` (..., N−1) sit at a limit, within the QP's tolerance."""
+        return self._qp.saturated(u)
 
     def torques(self, t: float, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """Motor torques u (N−1,) in [N·m] at time ``t`` [s], state ``q`` [rad], ``dq`` [rad/s].

@@ -16,7 +16,14 @@ import numpy as np
 
 from pa_osc.core.model import Terms
 
-__all__ = ["ProjectedState", "project", "projector", "sigma_min"]
+__all__ = [
+    "ProjectedState",
+    "project",
+    "projector",
+    "sigma_min",
+    "sigma_min_batch",
+    "sigma_min_of_gram",
+]
 
 
 @functools.cache
@@ -48,6 +55,28 @@ def sigma_min(J: np.ndarray) -> float:
     """
     (a, b), (_, d) = J.dot(J.T).tolist()
     return sigma_min_of_gram(a, b, d)
+
+
+def sigma_min_batch(Jx: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """σ_min(J) of many states at once, J = Jx P with P = I − a aᵀ/‖a‖² (a = A = M's first row).
+
+    J Jᵀ = Jx Jxᵀ − (Jx a)(Jx a)ᵀ/‖a‖², then :func:`sigma_min`'s closed form per state.
+
+    Args:
+        Jx: translational Jacobians, (T, 2, N).
+        a: first rows of M, (T, N).
+
+    Returns:
+        σ_min per state, (T,).
+    """
+    b = np.einsum("tij,tj->ti", Jx, a)  # Jx a
+    s = 1.0 / np.einsum("tj,tj->t", a, a)
+    gram = np.einsum("tij,tkj->tik", Jx, Jx) - b[:, :, None] * b[:, None, :] * s[:, None, None]
+    g00, g01, g11 = gram[:, 0, 0], gram[:, 0, 1], gram[:, 1, 1]
+    lam_max = 0.5 * (g00 + g11) + np.hypot(0.5 * (g00 - g11), g01)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lam_min = np.where(lam_max > 0.0, (g00 * g11 - g01 * g01) / lam_max, 0.0)
+    return np.sqrt(np.maximum(lam_min, 0.0))
 
 
 def sigma_min_of_gram(a: float, b: float, d: float) -> float:

@@ -444,6 +444,16 @@ class TorqueQP:
             (u <= lower_tol) | (u >= upper_tol),
         )
 
+    def last_counts(self) -> tuple[int, int]:
+        """(iterations, status code) of the last solve: :meth:`last_report` without the
+        saturation mask (which :meth:`saturated` gives for many u at once)."""
+        return int(self._solver.results.info.iter), _STATUS_CODES.get(self._report[0], -1)
+
+    def saturated(self, u: np.ndarray) -> np.ndarray:
+        """Which torques sit at a limit (within the QP's tolerance): ``u`` (..., N−1) → bool."""
+        lower_tol, upper_tol = self._saturation_bounds
+        return (u <= lower_tol) | (u >= upper_tol)
+
     @property
     def last_refinement(self) -> str:
         """How the last solve's u was obtained: ``""``, ``"polished"`` or ``"fallback"``."""

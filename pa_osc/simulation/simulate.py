@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.model import RobotModel
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
@@ -103,13 +104,18 @@ def simulate(
         from tqdm import tqdm
 
         bar = tqdm(total=steps + 1, unit="step", desc=scenario.name, mininterval=0.5)
+    # the operational-space controller itself hands over a lean record (σ_min, ‖e‖ and
+    # the saturation follow for the whole run at once); wrappers give diagnostics
+    lean = type(controller) is OperationalSpaceController
+    take: Callable[[], Any] = controller.record if lean else controller.diagnostics
+    store: Callable[..., None] = buffer.append_record if lean else buffer.append_step
     wall = time.perf_counter()
     try:
         for k in range(steps + 1):
             t = k * dt
             try:
                 u = controller.torques(t, q, dq)  # the lean step; its numbers follow
-                d = controller.diagnostics()
+                d = take()
             except Exception as exc:  # recorded in meta, warned below
                 error = _error(exc, t)
                 break
@@ -121,7 +127,7 @@ def simulate(
                 except Exception as exc:  # recorded in meta, warned below
                     failure = exc
                 used = integrator.last_substeps
-            buffer.append_step(q, dq, d, substeps=used)
+            store(q, dq, d, substeps=used)
             if on_step is not None:
                 step = controller.last  # built on demand from what torques() kept
                 if step is not None:
@@ -136,6 +142,8 @@ def simulate(
     finally:
         if bar is not None:
             bar.close()
+    if lean:
+        buffer.complete_records(controller.saturated)
     report = integrator.report()
     meta = _meta(scenario, time.perf_counter() - wall)
     meta.update(report.as_meta())
