@@ -133,6 +133,7 @@ class _CaseRun:
     """One (N, law) case: its states, its QP data, and the samples timed so far."""
 
     def __init__(self, n: int, law: str, iterations: int, warmup: int, bare: bool = False) -> None:
+        from pa_osc.core.pa2_kernel import pa2_kernel
         from pa_osc.core.projection import projector
         from pa_osc.core.qp import TorqueQP
         from pa_osc.core.step_work import StepArrays
@@ -168,7 +169,8 @@ class _CaseRun:
 
         def stage_split(t: float, q: np.ndarray, dq: np.ndarray) -> tuple[float, ...]:
             # the lean step's library calls one by one, on a pipeline of its own (same
-            # warm-start path): terms, project, law, qp, and the rest (reference, record)
+            # warm-start path): terms, project, law, qp, and the rest (reference, record);
+            # a PA² runs on floats: project and law are one kernel call, timed as "law"
             t0 = perf()
             q = np.array(q, dtype=float)
             dq = np.array(dq, dtype=float)
@@ -176,6 +178,16 @@ class _CaseRun:
             xx, xy, _ = x.tolist()
             Minv = pin.computeMinverse(model, data, q) if minverse else None
             t1 = perf()
+            kernel = self.stage_kernel
+            if kernel is not None:
+                values = task.reference_values(t)
+                t2 = perf()
+                done = kernel(M, C, Jx, dJx, Minv, dq, xx, xy, values)
+                t3 = perf()
+                if done is not None:
+                    self.stage_qp.solve_data(done[1], done[2], done[0])
+                    t4 = perf()
+                    return t1 - t0, 0.0, t3 - t2, t4 - t3, t2 - t1
             P = projector(M)[0]
             J = Jx.dot(P)
             t2 = perf()
@@ -190,6 +202,7 @@ class _CaseRun:
 
         self.stage_split = stage_split
         self.stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
+        self.stage_kernel = pa2_kernel(law_object, self.stage_qp, n)
         self.bare = (
             BareStep(
                 robot,
@@ -217,6 +230,7 @@ class _CaseRun:
         self.full_controller.reset()
         self.floor.reset()
         self.stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
+        self.stage_kernel = pa2_kernel(law_object, self.stage_qp, n)
         self.next = 0
         self.step_times: list[float] = []
         self.full_times: list[float] = []
