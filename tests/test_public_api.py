@@ -155,3 +155,15 @@ def test_robot_exposes_read_only_matrices(uniform_robot: Callable[..., Robot]) -
 def test_projected_arrays_do_not_alias_the_terms(state: ProjectedState) -> None:
     assert not np.shares_memory(state.A, state.terms.M)
     assert not np.shares_memory(state.Adot, state.terms.Mdot)
+
+
+@pytest.mark.parametrize("module", ["pa_osc", "pa_osc.cli"])
+def test_python_m_runs_the_command(module: str) -> None:
+    import subprocess
+    import sys
+
+    done = subprocess.run(
+        [sys.executable, "-m", module, "--help"], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: pa-osc")
