@@ -356,7 +356,7 @@ def test_the_rank_one_structure_read_off_p_is_the_hessian(mode: str) -> None:
         qp = TorqueQP(n_active, *box(n_active, 1.0), QPSettings(mode=mode, r=1.5))
         problem = qp.build(P, tau)
         for scale in (1.0, 250.0):
-            structure = qp._rank_one(P, scale)
+            structure = qp._box.rank_one(P, scale)
             assert structure is not None
             alpha, beta, w = structure
             rebuilt = alpha * np.eye(n_active) - beta * np.outer(w, w)

@@ -47,9 +47,8 @@ from typing import Any
 import numpy as np
 import proxsuite
 
-from pa_osc.core import active_set
-from pa_osc.core.box_qp import solve_box_qp
 from pa_osc.core.proxqp import proxqp_solver
+from pa_osc.core.qp_polish import POLISH_BAND, REFINEMENTS, BoxPolish
 from pa_osc.core.qp_values import (
     QP_MODES,
     STATUS_CODES,
@@ -73,15 +72,9 @@ __all__ = [
 ]
 
 _STATUS_CODES = STATUS_CODES  # the old name
-POLISH_BAND = 1e-3
-"""ProxQP's u is polished when an entry lies within this share of (u_max − u_min) of a
-bound (ProxQP's stopping test leaves u up to ~1e-5 of the box inside a bound)."""
 
 SCALE_RATIO = 1e3
 """The data is scaled when ‖g‖ exceeds this many times max|H|·max|u_limit|."""
-
-REFINEMENTS = ("", "polished", "fallback")
-"""How the returned u was obtained: ProxQP's alone, polished, or the box solver alone."""
 
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -129,19 +122,10 @@ class TorqueQP:
         h_abs = 1.0 + 2.0 * self.settings.r if self._paper else 1.0
         self._scale_unit = h_abs * u_abs
         self._scale_threshold = (SCALE_RATIO * self._scale_unit) ** 2
-        self._band = self._polish_band(self.lower, self.upper)
-        self._band_arrays = (np.array(self._band[0]), np.array(self._band[1]))
-        self._limit_lists = (self.lower.tolist(), self.upper.tolist())
-        self._band_pairs = tuple(zip(*self._band, strict=True))  # (low, high) per motor
+        self._box = BoxPolish(self.lower, self.upper, self.settings, self._scale_unit)
         # the last solve's (status, refinement, ProxQP status, scale, ProxQP's clipped u
         # when the polish or the fallback replaced it: None for a non-finite iterate)
         self._report: tuple[str, str, str, float, Any] = _PROXQP_REPORT
-
-    @staticmethod
-    def _polish_band(lower: np.ndarray, upper: np.ndarray) -> tuple[list[float], list[float]]:
-        """The inner edges of the polish band, (lower + w, upper − w) as float lists."""
-        width = POLISH_BAND * (upper - lower)
-        return (lower + width).tolist(), (upper - width).tolist()
 
     def _fill(self, P: np.ndarray, tau_osc: np.ndarray, H: np.ndarray) -> np.ndarray:
         """H of the mode into ``H`` (in place); g as a fresh array."""
@@ -270,28 +254,17 @@ class TorqueQP:
         solver.solve()
         results = solver.results
         x = results.x  # a view into the solver's storage: copied or clipped below
+        box = self._box
         if results.info.status != _SOLVED:
             u = np.minimum(np.maximum(x, lower), upper)
-            return self._fallback(H, g, lower, upper, u, results.info.status.name, scale)
-        if self._in_band(x, lower, upper, own_limits):
-            return self._polish(H, g, lower, upper, x, scale, P, own_limits)
+            u, self._report = box.fallback(H, g, lower, upper, u, results.info.status.name, scale)
+            return u
+        if box.in_band(x, lower, upper, own_limits):
+            # the solver's x is kept in the report for result() until the next solve
+            u, self._report = box.polish(H, g, lower, upper, x, scale, P, own_limits)
+            return u
         self._report = _PROXQP_REPORT if scale == 1.0 else (*_PROXQP_REPORT[:3], scale, 0)
         return x.copy()  # every entry inside the band, so inside the box
-
-    def _in_band(self, u: np.ndarray, lower: np.ndarray, upper: np.ndarray, own: bool) -> bool:
-        """Whether an entry of ``u`` lies within the polish band of its bound."""
-        if u.shape[0] > active_set.FLOAT_LIMIT:
-            band_lower, band_upper = self._band_arrays if own else self._polish_band(lower, upper)
-            return bool((u < band_lower).any() or (u > band_upper).any())
-        # on Python floats: at small N cheaper than two numpy compares
-        pairs = (
-            self._band_pairs if own else tuple(zip(*self._polish_band(lower, upper), strict=True))
-        )
-        # a loop, not any(...): a generator costs more than the two compares
-        for value, (low, high) in zip(u.tolist(), pairs, strict=True):
-            if value < low or value > high:
-                return True
-        return False
 
     def _check_finite(
         self,
@@ -329,104 +302,6 @@ class TorqueQP:
         if math.isfinite(gg):
             return math.sqrt(gg) / unit
         return float(np.abs(g).max()) / unit  # gᵀg overflowed
-
-    def _polish(
-        self,
-        H: np.ndarray,
-        g: np.ndarray,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        x: np.ndarray,
-        scale: float,
-        P: np.ndarray | None,
-        own_limits: bool,
-    ) -> np.ndarray:
-        """The exact minimizer from ProxQP's answer ``x`` (unclipped; the solver's own
-        array, kept for :meth:`result` until the next solve); ProxQP's clipped x if that
-        fails.
-
-        First the active set read off ``x`` (entries in the band on their bound), the
-        reduced system solved, the KKT conditions checked: one matrix-vector product
-        when every entry is on a bound, the common case at a corner. Only when that
-        guess is wrong does :func:`~pa_osc.core.box_qp.solve_box_qp` iterate, from x
-        clipped to the box.
-        """
-        # P is None only on the PA² kernel's path (two motors: no structure needed)
-        structure = None
-        if P is not None and self.n_active > active_set.FLOAT_LIMIT:
-            structure = self._rank_one(P, scale)
-        if own_limits and structure is not None:  # the limits as float lists
-            exact = active_set.guess_rank_one(
-                H, g, self._limit_lists, self._band, x, self._scale_unit, structure
-            )
-        elif own_limits and self.n_active == 2:  # the PA²'s two motors, written out
-            exact = active_set.guess_two(H, g, self._limit_lists, self._band, x, self._scale_unit)
-        elif own_limits and self.n_active <= active_set.FLOAT_LIMIT:
-            exact = active_set.guess_floats(
-                H, g, self._limit_lists, self._band, x, self._scale_unit
-            )
-        else:
-            exact = self._active_set_guess(H, g, lower, upper, x, structure)
-        if exact is None:
-            u = np.minimum(np.maximum(x, lower), upper)
-            solution = solve_box_qp(H, g, lower, upper, u, snap=POLISH_BAND)
-            if not solution.converged:
-                self._report = ("PROXQP_SOLVED", "", "PROXQP_SOLVED", scale, 0)
-                return u
-            exact = np.array(solution.u)
-        self._report = ("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, x)
-        return exact
-
-    def _rank_one(self, P: np.ndarray, scale: float) -> active_set.RankOne | None:
-        """H = α I − β w wᵀ as the mode builds it from ``P`` (None if P₀₀ ≥ 1).
-
-        With P = I − n nᵀ (:func:`~pa_osc.core.projection.projector`), P[1:, 1:] =
-        I − w wᵀ for w = n[1:] = −P[0, 1:]/n₀ and n₀² = 1 − P₀₀. If ``P`` is another
-        matrix the structure is wrong and the guess's certificate on the real H refuses
-        it.
-        """
-        n0_sq = 1.0 - P.item(0, 0)
-        if not n0_sq > 0.0:
-            return None
-        w = P[0, 1:] * (-1.0 / math.sqrt(n0_sq))
-        beta = (2.0 * self.settings.r if self._paper else 1.0) / scale
-        return active_set.RankOne(1.0 / scale + beta if self._paper else beta, beta, w)
-
-    def _active_set_guess(
-        self,
-        H: np.ndarray,
-        g: np.ndarray,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        u: np.ndarray,
-        structure: active_set.RankOne | None,
-    ) -> np.ndarray | None:
-        """The minimizer on the active set of ``u``'s band entries if KKT holds there, else None."""
-        if lower is self.lower and upper is self.upper:
-            band, unit = self._band_arrays, self._scale_unit
-        else:
-            width = POLISH_BAND * (upper - lower)
-            band = (lower + width, upper - width)
-            unit = float(np.abs(H).max()) * float(max(np.abs(lower).max(), np.abs(upper).max()))
-        return active_set.guess(H, g, (lower, upper), band, u, unit, structure)
-
-    def _fallback(
-        self,
-        H: np.ndarray,
-        g: np.ndarray,
-        lower: np.ndarray,
-        upper: np.ndarray,
-        u: np.ndarray,
-        proxqp_status: str,
-        scale: float,
-    ) -> np.ndarray:
-        """ProxQP failed: the exact box solver from ProxQP's clipped iterate (or none)."""
-        finite = bool(np.isfinite(u).all())
-        exact = solve_box_qp(H, g, lower, upper, u if finite else None, snap=POLISH_BAND)
-        status = "BOX_QP_SOLVED" if exact.converged else "BOX_QP_UNVERIFIED"
-        answer = np.array(exact.u)
-        self._report = (status, "fallback", proxqp_status, scale, u if finite else None)
-        return answer
 
     def _problem(
         self, H: np.ndarray, g: np.ndarray, P: np.ndarray, tau_osc: np.ndarray
