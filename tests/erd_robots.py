@@ -19,7 +19,12 @@ ROBOTS = {
 
 def erd_urdf(name: str) -> Path:
     """A URDF shipped by the example-robot-data wheel (skip when it is missing)."""
-    relative = ROBOTS[name][0]
+    return erd_file(ROBOTS[name][0])
+
+
+def erd_file(relative: str) -> Path:
+    """A file of the example-robot-data wheel whose path ends with ``relative`` (skip
+    when the wheel or the file is missing)."""
     try:
         files = importlib.metadata.files("example-robot-data") or []
     except importlib.metadata.PackageNotFoundError:

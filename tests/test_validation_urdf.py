@@ -14,6 +14,8 @@ import pytest
 from pa_osc import ConfigError, ModelError, PaOscError, Robot, RobotConfig
 from pa_osc.config.urdf import render_urdf
 
+from erd_robots import erd_file
+
 
 # ------------------------------------------------------------------------ URDFs
 @functools.cache
@@ -250,14 +252,7 @@ def test_every_library_error_has_one_root() -> None:
 # ------------------------------------------------------ third-party URDF models
 def example_robot_data(relative: str) -> Path:
     """A URDF shipped by the example-robot-data wheel (installed with the dev extras)."""
-    try:
-        files = importlib.metadata.files("example-robot-data") or []
-    except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install -e '.[dev]')")
-    for file in files:
-        if str(file).endswith(relative):
-            return Path(str(file.locate()))
-    pytest.skip(f"example-robot-data ships no {relative}")
+    return erd_file(relative)
 
 
 @pytest.mark.parametrize(
