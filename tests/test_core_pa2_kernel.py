@@ -137,3 +137,66 @@ def test_only_the_covered_laws_and_arms_get_the_kernel() -> None:
     assert pa2_kernel(InverseDynamicsLaw(kp, kd, momentum=0.1), qp, 3) is None
     secondary = JointRangeObjective((1, 2), (-2.0, -2.0), (2.0, 2.0), k0=1.0)
     assert pa2_kernel(InverseDynamicsLaw(kp, kd, secondary=secondary), qp, 3) is None
+
+
+def test_a_new_law_or_a_reset_rebuilds_the_kernel() -> None:
+    """Assigning controller.law (or resetting after a change of limits) takes effect at
+    the next step on the PA² path too: the same u as a controller built with it."""
+    rng = np.random.default_rng(21)
+    robot = _arm(rng)
+    task = SetPoint(np.array([0.4, 1.2]))
+    q, dq = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-1.0, 1.0, 3)
+    controller = OperationalSpaceController(robot, PDLaw(np.eye(2) * 10, np.eye(2)), task)
+    controller.torques(0.0, q, dq)
+    stronger = PDLaw(np.eye(2) * 50, np.eye(2) * 5)
+    controller.law = stronger
+    controller.reset()
+    fresh = OperationalSpaceController(robot, stronger, task)
+    np.testing.assert_array_equal(controller.torques(0.0, q, dq), fresh.torques(0.0, q, dq))
+    controller.law = InverseDynamicsLaw(np.eye(2) * 100, np.eye(2) * 20)
+    controller.reset()
+    assert controller.torques(0.0, q, dq).shape == (2,)  # M⁻¹ is computed for the ID law
+    assert controller._pa2 is not None and controller._pa2.inverse_dynamics
+
+
+def test_an_arm_whose_task_jacobian_vanishes_is_declined_not_divided_by() -> None:
+    """J = Jx P = 0 (Jx's rows along a): G = 0, so det = μ₁ = 0; the kernel declines
+    (the matrix path's pseudo-inverse answers) instead of dividing by zero."""
+    rng = np.random.default_rng(4)
+    root = rng.normal(size=(3, 3))
+    M = root @ root.T + 3 * np.eye(3)
+    Jx = np.array([M[0], 2.0 * M[0]])
+    law = InverseDynamicsLaw(np.eye(2) * 100, np.eye(2) * 20, sigma0=1e-2)
+    qp = TorqueQP(2, -np.ones(2), np.ones(2))
+    kernel = pa2_kernel(law, qp, 3)
+    assert kernel is not None
+    C, dJx, Minv = rng.normal(size=(3, 3)), rng.normal(size=(2, 3)), np.linalg.inv(M)
+    assert kernel(M, C, Jx, dJx, Minv, rng.normal(size=3), 0.5, 0.5, (0.0,) * 6) is None
+
+
+def test_the_selection_qp_does_not_assume_a_rank_one_hessian() -> None:
+    """A general selection B (the cyclic controllers'): BᵀPB is not I − wwᵀ, so the
+    polish guesses without the structure and stays exact (against enumeration)."""
+    from test_qp import solve_box_qp_by_enumeration
+
+    from pa_osc.core.cyclic_controller import SelectionTorqueQP
+
+    rng = np.random.default_rng(8)
+    actuated = [2, 3, 4, 5, 6, 7]
+    polished = 0
+    for _ in range(20):
+        S = rng.normal(size=(2, 8))
+        P = np.eye(8) - S.T @ np.linalg.solve(S @ S.T, S)
+        tau = rng.normal(0.0, 4.0, 8)
+        qp = SelectionTorqueQP(actuated, -np.ones(6), np.ones(6), QPSettings(mode="exact"))
+        assert not qp._box.rank_one_hessian
+        u = qp.solve_u(P, tau)
+        rows = P[actuated]
+        expected, active = solve_box_qp_by_enumeration(
+            rows[:, actuated], -rows.dot(tau), -np.ones(6), np.ones(6)
+        )
+        np.testing.assert_allclose(u, expected, atol=1e-9)
+        if active.any():
+            np.testing.assert_array_equal(u[active], expected[active])
+            polished += qp.last_refinement == "polished"
+    assert polished > 5

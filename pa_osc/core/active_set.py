@@ -275,7 +275,10 @@ def guess_rank_one(
             w_i = ws[i]
             w_rho += w_i * r
             w_sq += w_i * w_i
-        along = beta * w_rho / (alpha * (alpha - beta * w_sq))
+        reduced = alpha - beta * w_sq  # > 0 for a positive definite H_ff
+        if not reduced > 0.0:
+            return None  # the structure does not describe a positive definite H
+        along = beta * w_rho / (alpha * reduced)
         inverse = 1.0 / alpha
         for i, r in zip(free, rho, strict=True):
             value = r * inverse + ws[i] * along

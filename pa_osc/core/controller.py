@@ -175,7 +175,7 @@ class OperationalSpaceController:
         torque_limits: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
         self.robot = robot
-        self.law = law
+        self._law = law
         self.task = task
         self.qp_settings = qp or QPSettings()
         lower, upper = torque_limits if torque_limits is not None else robot.torque_limits
@@ -187,15 +187,29 @@ class OperationalSpaceController:
         self._data = robot.model.createData()
         self._ee = robot.ee_frame_id
         self._shape = (robot.n,)
-        # a PA² with a law in its default form: the step on floats (core/pa2_kernel.py)
+        # a PA² with a law in its default form: the step on floats (core/pa2_kernel.py),
+        # rebuilt whenever the law or the QP is (the law setter, reset)
         self._pa2 = pa2_kernel(law, self._qp, robot.n)
         self._record: tuple[Any, ...] | None = None
         self._last: ControlStep | None = None
 
+    @property
+    def law(self) -> Law:
+        """The operational-space law; assigning one takes effect at the next step."""
+        return self._law
+
+    @law.setter
+    def law(self, law: Law) -> None:
+        self._law = law
+        self._inverse_inertia = law.uses_inverse_inertia
+        self._pa2 = pa2_kernel(law, self._qp, self.robot.n)
+
     def reset(self) -> None:
-        """Forget the previous step (a fresh QP, no warm start from an old run)."""
+        """Forget the previous step (a fresh QP from ``qp_settings`` and ``torque_limits``,
+        no warm start from an old run)."""
         lower, upper = self.torque_limits
         self._qp = TorqueQP(self.robot.n - 1, lower, upper, self.qp_settings)
+        self._pa2 = pa2_kernel(self._law, self._qp, self.robot.n)
         self._record = None
         self._last = None
 
@@ -346,10 +360,13 @@ class OperationalSpaceController:
                 u = self._qp.solve_data(H, g, tau)
                 floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, p1, values)
                 return floats, None, tau, u
-        ref = self.task.reference(t)
+            # declined: the matrix path, on the same reference (the task runs once a step)
+            ref = Reference(np.array(values[:2]), np.array(values[2:4]), np.array(values[4:]))
+        else:
+            ref = self.task.reference(t)
         P = projector(M)[0]
         arrays = StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, P, Jx.dot(P))
-        tau = self.law.tau_osc_arrays(arrays, ref)
+        tau = self._law.tau_osc_arrays(arrays, ref)
         return arrays, ref, tau, self._qp.solve_u(P, tau)
 
     def _diagnose(

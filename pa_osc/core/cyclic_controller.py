@@ -59,6 +59,8 @@ class SelectionTorqueQP(TorqueQP):
             np.negative(g, out=g)
         return g
 
+    RANK_ONE_HESSIAN = False  # BᵀPB for a general selection B: no rank-one structure
+
     def _lean_data(self, P: np.ndarray, tau_osc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return self._H, self._fill(P, tau_osc, self._H)
 

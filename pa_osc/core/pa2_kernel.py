@@ -127,8 +127,8 @@ class PA2Kernel:
                 ma2 = a0 * a2 + m12 * a1 + m22 * a2
                 trace = a0 + m11 + m22 - (a0 / s + a1 * ma1 + a2 * ma2) * s
                 det = g00 * g11 - g01 * g10
-                if not det >= self.sigma0_sq / trace * mu1:
-                    return None
+                if not (det > 0.0 and det >= self.sigma0_sq / trace * mu1):
+                    return None  # (det = 0 only where J = 0: the matrix path's pseudo-inverse)
                 # μ₂ ≥ μ₀ > 0: G is safely invertible, the plain 2×2 inverse
                 l00, l01, l10, l11 = g11 / det, -g01 / det, -g10 / det, g00 / det
             else:  # σ₀ = 0: the paper's inverse, the pseudo-inverse where G is singular

@@ -42,7 +42,7 @@ path (the same arithmetic, u only, no result objects). See docs/mathematics.md,
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import proxsuite
@@ -91,6 +91,9 @@ class TorqueQP:
         settings: mode, weight and tolerances.
     """
 
+    RANK_ONE_HESSIAN: ClassVar[bool] = True
+    """H = BᵀPB is the identity plus a rank-one term for B = [0; I] (the polish uses it)."""
+
     def __init__(
         self,
         n_active: int,
@@ -122,7 +125,9 @@ class TorqueQP:
         h_abs = 1.0 + 2.0 * self.settings.r if self._paper else 1.0
         self._scale_unit = h_abs * u_abs
         self._scale_threshold = (SCALE_RATIO * self._scale_unit) ** 2
-        self._box = BoxPolish(self.lower, self.upper, self.settings, self._scale_unit)
+        self._box = BoxPolish(
+            self.lower, self.upper, self.settings, self._scale_unit, self.RANK_ONE_HESSIAN
+        )
         # the last solve's (status, refinement, ProxQP status, scale, ProxQP's clipped u
         # when the polish or the fallback replaced it: None for a non-finite iterate)
         self._report: tuple[str, str, str, float, Any] = _PROXQP_REPORT

@@ -45,12 +45,20 @@ class BoxPolish:
         upper: u_max in [N·m], (n,).
         settings: the QP's settings (mode and r give the Hessian's rank-one structure).
         unit: the multipliers' scale |H|·|u|max of the KKT tolerance.
+        rank_one: H = BᵀPB with B = [0; I], so H = α I − β w wᵀ with w from P's first
+            row (the torque QP of a PA^(N-1)); False for another selection B.
     """
 
     def __init__(
-        self, lower: np.ndarray, upper: np.ndarray, settings: QPSettings, unit: float
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        settings: QPSettings,
+        unit: float,
+        rank_one: bool = True,
     ) -> None:
         self.lower, self.upper = lower, upper
+        self.rank_one_hessian = rank_one
         self.n_active = lower.shape[0]
         self.paper = settings.mode == "paper"
         self.r = settings.r
@@ -101,7 +109,7 @@ class BoxPolish:
         """
         # P is None only on the PA² kernel's path (two motors: no structure needed)
         structure = None
-        if P is not None and self.n_active > active_set.FLOAT_LIMIT:
+        if P is not None and self.rank_one_hessian and self.n_active > active_set.FLOAT_LIMIT:
             structure = self.rank_one(P, scale)
         if own_limits and structure is not None:  # the limits as float lists
             exact = active_set.guess_rank_one(
