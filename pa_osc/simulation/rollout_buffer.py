@@ -74,13 +74,16 @@ class RolloutBuffer:
         t, q_, dq_, u, tau, x, x_des, err, p1, sigma, iters, status, saturated, time_ = (
             self._columns
         )
-        t[k], q_[k], dq_[k], u[k], tau[k], x[k], x_des[k] = d.t, q, dq, d.u, d.tau_osc, d.x, d.x_des
-        err[k], p1[k], sigma[k], iters[k], status[k] = (
-            d.err, d.p1, d.sigma_min, d.qp_iterations, d.qp_status
-        )  # fmt: skip
-        saturated[k], time_[k] = d.saturated, d.compute_time
-        for name, value in extra.items():
-            self._extra[name][k] = value
+        # unpacked once: a NamedTuple's fields cost a property call each
+        t_k, u_k, tau_k, x_k, x_des_k, err_k, sigma_k, p1_k, iters_k, status_k, sat_k, time_k = d[
+            :12
+        ]
+        t[k], q_[k], dq_[k], u[k], tau[k], x[k], x_des[k] = t_k, q, dq, u_k, tau_k, x_k, x_des_k
+        err[k], p1[k], sigma[k], iters[k], status[k] = err_k, p1_k, sigma_k, iters_k, status_k
+        saturated[k], time_[k] = sat_k, time_k
+        if extra:
+            for name, value in extra.items():
+                self._extra[name][k] = value
         self.size = k + 1
 
     def append_record(
@@ -96,18 +99,21 @@ class RolloutBuffer:
         if k >= self._length:
             raise RolloutError("rollout buffer is full: allocate more steps")
         t, q_, dq_, u, tau, x, x_des, _, p1, _, iters, status, _, time_ = self._columns
-        t[k], q_[k], dq_[k], u[k], tau[k] = record.t, q, dq, record.u, record.tau_osc
-        x[k], x_des[k], p1[k] = record.x, record.x_des, record.p1
-        iters[k], status[k], time_[k] = record.qp_iterations, record.qp_status, record.compute_time
+        t_k, u_k, tau_k, x_k, x_des_k, p1_k, iters_k, status_k, time_k, Jx, a = record
+        t[k], q_[k], dq_[k], u[k], tau[k] = t_k, q, dq, u_k, tau_k
+        x[k], x_des[k], p1[k], iters[k], status[k], time_[k] = (
+            x_k, x_des_k, p1_k, iters_k, status_k, time_k
+        )  # fmt: skip
         jacobians, inertia_rows, pending = self._jacobians, self._inertia_rows, self._pending
         if jacobians is None or inertia_rows is None or pending is None:
             n = q_.shape[1]
             jacobians = self._jacobians = np.zeros((self._length, 2, n))
             inertia_rows = self._inertia_rows = np.zeros((self._length, n))
             pending = self._pending = np.zeros(self._length, dtype=bool)
-        jacobians[k], inertia_rows[k], pending[k] = record.Jx, record.a, True
-        for name, value in extra.items():
-            self._extra[name][k] = value
+        jacobians[k], inertia_rows[k], pending[k] = Jx, a, True
+        if extra:
+            for name, value in extra.items():
+                self._extra[name][k] = value
         self.size = k + 1
 
     def complete_records(self, saturated: Callable[[np.ndarray], np.ndarray]) -> None:
