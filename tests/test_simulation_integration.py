@@ -184,6 +184,11 @@ def test_the_pa2_rk4_on_floats_is_the_general_rk4(substeps: int) -> None:
         np.testing.assert_allclose(q1, qr, rtol=1e-14, atol=1e-14, err_msg=str(seed))
         np.testing.assert_allclose(dq1, vr, rtol=1e-13, atol=1e-12, err_msg=str(seed))
         assert impulse == dissipated == 0.0
+        M = pin.crba(plant.robot.model, plant.robot.model.createData(), q)
+        p1, energy, scale = plant.balance(q, dq)  # written out for a PA²
+        assert p1 == pytest.approx(float(M[0] @ dq), rel=1e-14, abs=1e-15)
+        assert energy == pytest.approx(0.5 * float(dq @ M @ dq), rel=1e-14)
+        assert scale == pytest.approx(float(np.abs(M[0] * dq).sum()), rel=1e-14)
         np.testing.assert_array_equal(
             plant.mass_matrix(q), pin.crba(plant.robot.model, plant.robot.model.createData(), q)
         )

@@ -131,9 +131,7 @@ class Integrator:
 
     def _balance(self, q: np.ndarray, dq: np.ndarray) -> tuple[float, float, float]:
         """(p1, E, Σ|M₁ⱼ q̇ⱼ|) at (q, q̇): the momentum, the kinetic energy, p1's rounding scale."""
-        mass = self.plant.mass_matrix(q)
-        row = (mass[0] * dq).tolist()
-        return sum(row), 0.5 * dq.dot(mass.dot(dq)).item(), sum(map(abs, row))
+        return self.plant.balance(q, dq)
 
     def advance(
         self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, t: float

@@ -67,6 +67,23 @@ class Plant:
         data (the one its RK4 stages use, so that a period touches one Pinocchio data)."""
         return pin.crba(self.robot.model, self._data, q)
 
+    def balance(self, q: np.ndarray, dq: np.ndarray) -> tuple[float, float, float]:
+        """(p1, E, Σⱼ|M₁ⱼ q̇ⱼ|) at (q, q̇): the momentum A q̇ [kg·m²/s], the kinetic energy
+        ½ q̇ᵀ M q̇ [J] and p1's rounding scale, from one :meth:`mass_matrix` (written out
+        on floats for a PA²)."""
+        mass = self.mass_matrix(q)
+        if self.robot.n == 3:
+            (m00, m01, m02), (_, m11, m12), (_, _, m22) = mass.tolist()
+            v0, v1, v2 = dq.tolist()
+            r0, r1, r2 = m00 * v0, m01 * v1, m02 * v2
+            energy = 0.5 * (
+                m00 * v0 * v0 + m11 * v1 * v1 + m22 * v2 * v2
+                + 2.0 * (m01 * v0 * v1 + m02 * v0 * v2 + m12 * v1 * v2)
+            )  # fmt: skip
+            return r0 + r1 + r2, energy, abs(r0) + abs(r1) + abs(r2)
+        row = (mass[0] * dq).tolist()
+        return sum(row), 0.5 * dq.dot(mass.dot(dq)).item(), sum(map(abs, row))
+
     def acceleration(self, q: np.ndarray, dq: np.ndarray, u: np.ndarray) -> np.ndarray:
         """q̈ in [rad/s²] under motor torques ``u`` [N·m] (length N−1)."""
         return self._aba(q, dq, self._input(u))
