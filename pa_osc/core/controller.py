@@ -17,7 +17,7 @@ import functools
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -27,7 +27,7 @@ from pa_osc.core.model import RobotModel, Terms
 from pa_osc.core.pa2_kernel import pa2_kernel
 from pa_osc.core.projection import ProjectedState, projector
 from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
-from pa_osc.core.step_work import PA2StepArrays, StepArrays
+from pa_osc.core.step_work import PA2StepArrays, StepArrays, StepDiagnostics, StepRecord
 from pa_osc.core.tasks import Reference, Task
 
 __all__ = ["ControlStep", "OperationalSpaceController", "StepDiagnostics", "StepRecord"]
@@ -82,77 +82,6 @@ class ControlStep:
         for array in (arrays.P, arrays.J):
             array.setflags(write=False)
         return ProjectedState(terms, arrays.P, arrays.J, self.p1)
-
-
-class StepDiagnostics(NamedTuple):
-    """The per-step numbers a rollout records, without the value objects (a hot record).
-
-    Attributes:
-        t: time in [s].
-        u: motor torques in [N·m], (N−1,).
-        tau_osc: the law's desired generalized force in [N·m], (N,).
-        x: end-effector position in [m], (2,).
-        x_des: reference position in [m], (2,).
-        err: ‖x_des − x‖ in [m].
-        sigma_min: smallest singular value of the task Jacobian J.
-        p1: momentum A q̇ in [kg·m²/s].
-        qp_iterations: ProxQP iterations.
-        qp_status: QP status code (0 solved).
-        saturated: which torques sit at a limit, (N−1,) bool.
-        compute_time: wall time of the step in [s].
-        qp_refinement: ``""`` (ProxQP's u), ``"polished"`` (made exact on its active
-            set) or ``"fallback"`` (ProxQP failed; the exact box solver answered).
-    """
-
-    t: float
-    u: np.ndarray
-    tau_osc: np.ndarray
-    x: np.ndarray
-    x_des: np.ndarray
-    err: float
-    sigma_min: float
-    p1: float
-    qp_iterations: int
-    qp_status: int
-    saturated: np.ndarray
-    compute_time: float
-    qp_refinement: str = ""
-
-
-class StepRecord(NamedTuple):
-    """A step's numbers as a rollout stores them, before what it computes for all steps at
-    once (:meth:`OperationalSpaceController.record`; a hot record).
-
-    σ_min(J), the saturation mask and ‖e‖ are left out: they follow from ``Jx`` and ``a``
-    (:func:`~pa_osc.core.projection.sigma_min_batch`), from u
-    (:meth:`OperationalSpaceController.saturated`) and from x and x_des, for a whole run
-    at once.
-
-    Attributes:
-        t: time in [s].
-        u: motor torques in [N·m], (N−1,).
-        tau_osc: the law's desired generalized force in [N·m], (N,).
-        x: end-effector position (x, y) in [m].
-        x_des: reference position (x, y) in [m].
-        p1: momentum A q̇ in [kg·m²/s].
-        qp_iterations: ProxQP iterations.
-        qp_status: QP status code (0 solved).
-        compute_time: wall time of the step in [s].
-        Jx: translational Jacobian in [m/rad], (2, N) (the step's own array).
-        a: the first row of M in [kg·m²], (N,) (a view of the step's M).
-    """
-
-    t: float
-    u: np.ndarray
-    tau_osc: np.ndarray
-    x: tuple[float, float]
-    x_des: tuple[float, float]
-    p1: float
-    qp_iterations: int
-    qp_status: int
-    compute_time: float
-    Jx: np.ndarray
-    a: np.ndarray
 
 
 class OperationalSpaceController:

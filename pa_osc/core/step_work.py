@@ -1,9 +1,12 @@
-"""The arrays of one control step as the lean path computes them (not a value object).
+"""The hot records of one control step (plain tuples, not value objects).
 
 :class:`StepArrays` is the hot record the controller hands to a law's
 :meth:`~pa_osc.core.laws.Law.tau_osc_arrays`: the fresh arrays of the step's Pinocchio
 pass and of the projection, nothing copied, nothing flagged. It lives for one step;
-:meth:`StepArrays.state` turns it into the read-only value objects on demand.
+:meth:`StepArrays.state` turns it into the read-only value objects on demand;
+:class:`PA2StepArrays` is what the PA² step on floats keeps instead. What a step hands
+to rollouts, :class:`StepDiagnostics` and :class:`StepRecord`, is defined here too and
+re-exported by :mod:`pa_osc.core.controller`.
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import numpy as np
 from pa_osc.core.model import Terms
 from pa_osc.core.projection import ProjectedState, projector, sigma_min, sigma_min_of_gram
 
-__all__ = ["PA2StepArrays", "StepArrays"]
+__all__ = ["PA2StepArrays", "StepArrays", "StepDiagnostics", "StepRecord"]
 
 
 class StepArrays(NamedTuple):
@@ -150,3 +153,76 @@ class PA2StepArrays(NamedTuple):
     def momentum(self) -> float:
         """p1 = A q̇ in [kg·m²/s]."""
         return self.p1
+
+
+class StepDiagnostics(NamedTuple):
+    """The per-step numbers a rollout records, without the value objects (a hot record).
+
+    Attributes:
+        t: time in [s].
+        u: motor torques in [N·m], (N−1,).
+        tau_osc: the law's desired generalized force in [N·m], (N,).
+        x: end-effector position in [m], (2,).
+        x_des: reference position in [m], (2,).
+        err: ‖x_des − x‖ in [m].
+        sigma_min: smallest singular value of the task Jacobian J.
+        p1: momentum A q̇ in [kg·m²/s].
+        qp_iterations: ProxQP iterations.
+        qp_status: QP status code (0 solved).
+        saturated: which torques sit at a limit, (N−1,) bool.
+        compute_time: wall time of the step in [s].
+        qp_refinement: ``""`` (ProxQP's u), ``"polished"`` (made exact on its active
+            set) or ``"fallback"`` (ProxQP failed; the exact box solver answered).
+    """
+
+    t: float
+    u: np.ndarray
+    tau_osc: np.ndarray
+    x: np.ndarray
+    x_des: np.ndarray
+    err: float
+    sigma_min: float
+    p1: float
+    qp_iterations: int
+    qp_status: int
+    saturated: np.ndarray
+    compute_time: float
+    qp_refinement: str = ""
+
+
+class StepRecord(NamedTuple):
+    """A step's numbers as a rollout stores them, before what it computes for all steps at
+    once (:meth:`OperationalSpaceController.record
+    <pa_osc.core.controller.OperationalSpaceController.record>`; a hot record).
+
+    σ_min(J), the saturation mask and ‖e‖ are left out: they follow from ``Jx`` and ``a``
+    (:func:`~pa_osc.core.projection.sigma_min_batch`), from u
+    (:meth:`OperationalSpaceController.saturated
+    <pa_osc.core.controller.OperationalSpaceController.saturated>`) and from x and x_des,
+    for a whole run at once.
+
+    Attributes:
+        t: time in [s].
+        u: motor torques in [N·m], (N−1,).
+        tau_osc: the law's desired generalized force in [N·m], (N,).
+        x: end-effector position (x, y) in [m].
+        x_des: reference position (x, y) in [m].
+        p1: momentum A q̇ in [kg·m²/s].
+        qp_iterations: ProxQP iterations.
+        qp_status: QP status code (0 solved).
+        compute_time: wall time of the step in [s].
+        Jx: translational Jacobian in [m/rad], (2, N) (the step's own array).
+        a: the first row of M in [kg·m²], (N,) (a view of the step's M).
+    """
+
+    t: float
+    u: np.ndarray
+    tau_osc: np.ndarray
+    x: tuple[float, float]
+    x_des: tuple[float, float]
+    p1: float
+    qp_iterations: int
+    qp_status: int
+    compute_time: float
+    Jx: np.ndarray
+    a: np.ndarray
