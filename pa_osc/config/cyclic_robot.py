@@ -39,7 +39,7 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
-from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.io import load_yaml_mapping, relative_path
 from pa_osc.config.rules import MASS, MAX_INERTIA, MAX_LENGTH, TORQUE_LIMIT
 from pa_osc.core.cyclic_checks import BASES
 from pa_osc.core.cyclic_model import CyclicRobotModel
@@ -192,9 +192,7 @@ def cyclic_robot_from_mapping(
         package_dirs: list[str] = []
         ee_frame = data.get("ee_frame")
         if "urdf" in data:
-            path = Path(str(data["urdf"]))
-            if not path.is_absolute() and base_dir is not None:
-                path = base_dir / path
+            path = relative_path(data["urdf"], base_dir)
             package_dirs.append(str(path.parent))
         else:
             path, share, default_ee = example_robot_urdf(str(data["example_robot_data"]))

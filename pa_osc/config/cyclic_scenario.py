@@ -52,7 +52,7 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.cyclic_robot import is_cyclic_robot_file, load_cyclic_robot
-from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.io import load_yaml_mapping, relative_path
 from pa_osc.config.rules import ANGLE, DURATION, GAIN, TORQUE_LIMIT
 from pa_osc.config.scenario import Scenario
 from pa_osc.config.scenario_sections import parse_qp
@@ -186,7 +186,7 @@ class CyclicScenario:
     ) -> CyclicScenario:
         """Validate a parsed scenario mapping."""
         check_keys(data, required=_REQUIRED, optional=_OPTIONAL, where=source)
-        robot = load_cyclic_robot(_relative(data["robot"], base_dir))
+        robot = load_cyclic_robot(relative_path(data["robot"], base_dir))
         with located(source):
             gains = mapping(data["gains"], "gains", required=("kp", "kd"))
             limits = None
@@ -227,11 +227,6 @@ class CyclicScenario:
         if "mode" in changes:
             changes["qp"] = dataclasses.replace(self.qp, mode=changes.pop("mode"))
         return dataclasses.replace(self, **changes)
-
-
-def _relative(value: Any, base_dir: Path | None) -> Path:
-    path = Path(str(value))
-    return base_dir / path if not path.is_absolute() and base_dir is not None else path
 
 
 def parse_point_task(data: Any, where: str = "task") -> Task:
@@ -306,7 +301,7 @@ def is_cyclic_scenario_file(path: str | os.PathLike[str]) -> bool:
     path = Path(path)
     data = load_yaml_mapping(path)
     robot = data.get("robot")
-    return robot is not None and is_cyclic_robot_file(_relative(robot, path.parent))
+    return robot is not None and is_cyclic_robot_file(relative_path(robot, path.parent))
 
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario | CyclicScenario:

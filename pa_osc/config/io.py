@@ -15,7 +15,13 @@ import yaml
 from pa_osc.config.coerce import check_keys  # re-exported: it lived here
 from pa_osc.errors import ConfigError
 
-__all__ = ["atomic_write_bytes", "atomic_write_text", "check_keys", "load_yaml_mapping"]
+__all__ = [
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "check_keys",
+    "load_yaml_mapping",
+    "relative_path",
+]
 
 
 class _Loader(yaml.SafeLoader):
@@ -33,6 +39,13 @@ _Loader.add_implicit_resolver(
     re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
     list("-+0123456789."),
 )
+
+
+def relative_path(value: Any, base_dir: Path | None) -> Path:
+    """A path a config file names: relative ones are read from ``base_dir`` (the file's
+    folder), absolute ones as they are; ``base_dir`` None leaves the path as given."""
+    path = Path(str(value))
+    return base_dir / path if base_dir is not None and not path.is_absolute() else path
 
 
 def load_yaml_mapping(path: str | os.PathLike[str]) -> dict[str, Any]:

@@ -56,7 +56,7 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
-from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.io import load_yaml_mapping, relative_path
 from pa_osc.config.robot import Robot
 from pa_osc.config.rules import (
     ANGLE,
@@ -339,9 +339,7 @@ class Scenario:
     ) -> Scenario:
         """Validate a parsed scenario mapping (see the module docstring)."""
         check_keys(data, required=_SCENARIO_REQUIRED, optional=_SCENARIO_OPTIONAL, where=source)
-        robot_path = Path(str(data["robot"]))
-        if not robot_path.is_absolute() and base_dir is not None:
-            robot_path = base_dir / robot_path
+        robot_path = relative_path(data["robot"], base_dir)
         if robot_path.suffix.lower() == ".urdf":  # a URDF: its passive joint has effort 0
             robot = Robot.from_urdf(robot_path)
         else:

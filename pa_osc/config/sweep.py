@@ -62,7 +62,7 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
-from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.io import load_yaml_mapping, relative_path
 from pa_osc.config.robot import RobotConfig
 from pa_osc.config.rules import joint_count
 from pa_osc.config.sweep_axes import (
@@ -296,9 +296,7 @@ class SweepSpec:
 
 def _load_base(base: Any, base_dir: Path, source: str) -> tuple[dict[str, Any], Path]:
     if isinstance(base, str):
-        scenario_path = Path(base)
-        if not scenario_path.is_absolute():
-            scenario_path = base_dir / scenario_path
+        scenario_path = relative_path(base, base_dir)
         scenario = load_yaml_mapping(scenario_path)
         scenario_dir = scenario_path.parent
     elif isinstance(base, Mapping):
