@@ -185,12 +185,8 @@ class OperationalSpaceController:
             raise RuntimeError("no control step yet: call torques() or step() first")
         t, arrays, ref, tau, u, elapsed = self._record
         xx, xy = arrays.xx, arrays.xy
-        if ref is None:  # the PA² float step: its reference values
-            xdx, xdy = arrays.reference[:2]
-            x_des = np.array((xdx, xdy))
-        else:
-            x_des = ref.x
-            xdx, xdy = x_des.tolist()
+        x_des = _desired(arrays, ref)
+        xdx, xdy = x_des.tolist()
         iterations, status_code, saturated = self._qp.last_report(u)
         return StepDiagnostics(
             t,

@@ -316,13 +316,8 @@ class TorqueQP:
 
     def last_report(self, u: np.ndarray) -> tuple[int, int, np.ndarray]:
         """(iterations, status code, saturated) of the last :meth:`solve_u`, whose u was ``u``."""
-        info = self._solver.results.info
-        lower_tol, upper_tol = self._saturation_bounds
-        return (
-            int(info.iter),
-            _STATUS_CODES.get(self._report[0], -1),
-            (u <= lower_tol) | (u >= upper_tol),
-        )
+        iterations, status_code = self.last_counts()
+        return iterations, status_code, self.saturated(u)
 
     def last_counts(self) -> tuple[int, int]:
         """(iterations, status code) of the last solve: :meth:`last_report` without the

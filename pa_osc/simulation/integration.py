@@ -6,7 +6,7 @@ energy E = ½ q̇ᵀ M q̇ changes over a period with held u by exactly uᵀ Δq
 what friction dissipates (both friction terms are RK4 quadratures on the integrator's
 own stages, so they are approximate to the integrator's order). An :class:`Integrator`
 evaluates M once per period (one ``pinocchio.crba`` through
-:meth:`Plant.mass_matrix <pa_osc.simulation.plant.Plant.mass_matrix>`, at the period's
+:meth:`Plant.balance <pa_osc.simulation.plant.Plant.balance>`, at the period's
 end; the start's values are cached from the period before) and measures both balances.
 
 With ``substeps="auto"`` it also chooses the RK4 substeps of each period a posteriori:
@@ -122,16 +122,12 @@ class Integrator:
         self.auto = substeps == AUTO
         self.substeps = 1 if self.auto else int(substeps)
         self.last_substeps = self.substeps
-        self._p1, self._energy, self._scale = self._balance(q, dq)
+        self._p1, self._energy, self._scale = self.plant.balance(q, dq)
         self._p1_origin, self._energy_origin = self._p1, self._energy
         self._impulse = self._work = 0.0
         self._max_drift = self._max_residual = self._t_max = 0.0
         self._used = self._redone = self._periods = 0
         self._most = 0
-
-    def _balance(self, q: np.ndarray, dq: np.ndarray) -> tuple[float, float, float]:
-        """(p1, E, Σ|M₁ⱼ q̇ⱼ|) at (q, q̇): the momentum, the kinetic energy, p1's rounding scale."""
-        return self.plant.balance(q, dq)
 
     def advance(
         self, q: np.ndarray, dq: np.ndarray, u: np.ndarray, t: float
@@ -144,7 +140,7 @@ class Integrator:
         """
         n = self.substeps
         q1, dq1, impulse, dissipated = self.plant.integrate(q, dq, u, self.dt, n)
-        p1, energy, scale = self._balance(q1, dq1)
+        p1, energy, scale = self.plant.balance(q1, dq1)
         jump = abs(p1 - self._p1 + impulse)
         if self.auto:
             tolerance = self._tolerance(scale)
@@ -152,7 +148,7 @@ class Integrator:
                 n *= 2
                 self._redone += 1
                 finer = self.plant.integrate(q, dq, u, self.dt, n)
-                p1_f, energy_f, scale_f = self._balance(finer[0], finer[1])
+                p1_f, energy_f, scale_f = self.plant.balance(finer[0], finer[1])
                 jump_f = abs(p1_f - self._p1 + finer[2])
                 converging = not math.isfinite(jump) or jump_f < 0.5 * jump
                 q1, dq1, impulse, dissipated = finer

@@ -72,7 +72,6 @@ REFERENCE_ROLLOUT = "pa2_stabilization"
 """The reference rollout (a shipped scenario): PA² stabilization, 20 s at 1 kHz with RK4."""
 
 _Floor = Floor  # the name before the floor had a module of its own
-_CaseRun = CaseRun  # the name before the case had a module of its own
 _ROUND = 100  # states per case and round
 
 
