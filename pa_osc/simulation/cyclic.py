@@ -27,7 +27,7 @@ import pinocchio as pin
 
 from pa_osc.simulation.integration import NonFiniteStateError
 from pa_osc.simulation.rollout import Rollout
-from pa_osc.simulation.simulate import SimulationFailedWarning
+from pa_osc.simulation.simulate import SimulationFailedWarning, run_settings
 
 if TYPE_CHECKING:
     from pa_osc.config.cyclic_scenario import CyclicScenario
@@ -243,14 +243,7 @@ def _meta(scenario: CyclicScenario, wall_time: float) -> dict[str, Any]:
         "passive_joints": list(robot.passive_names),
         "actuated_joints": list(robot.actuated_names),
         "task_dim": robot.task_dim,
-        "law": scenario.law,
-        "qp_mode": scenario.qp.mode,
-        "r": scenario.qp.r,
-        "dt": scenario.dt,
-        "substeps": scenario.substeps,
-        "duration": scenario.duration,
-        "task": type(scenario.task).__name__,
-        "setpoint": bool(scenario.task.is_setpoint),
+        **run_settings(scenario),
         "torque_limits": [
             np.asarray(b).tolist() for b in scenario.torque_limits or robot.torque_limits
         ],

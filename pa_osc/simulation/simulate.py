@@ -184,9 +184,23 @@ def _error(exc: BaseException, t: float) -> dict[str, object]:
     return {"type": type(exc).__name__, "message": str(exc), "t": float(t)}
 
 
+def run_settings(scenario: Scenario | CyclicScenario) -> dict[str, object]:
+    """The run's settings as rollout metadata: law, QP, timing and task (both kinds of
+    scenario)."""
+    return {
+        "law": scenario.law,
+        "qp_mode": scenario.qp.mode,
+        "r": scenario.qp.r,
+        "dt": scenario.dt,
+        "substeps": scenario.substeps,
+        "duration": scenario.duration,
+        "task": type(scenario.task).__name__,
+        "setpoint": bool(scenario.task.is_setpoint),
+    }
+
+
 def _meta(scenario: Scenario, wall_time: float) -> dict[str, object]:
     robot = scenario.robot
-    task = scenario.task
     return {
         "source": "simulation",
         "scenario": scenario.name,
@@ -195,14 +209,7 @@ def _meta(scenario: Scenario, wall_time: float) -> dict[str, object]:
         "robot_urdf": robot.urdf,
         "ee_frame": robot.ee_frame,
         "convention": robot.config.convention if robot.config else "",
-        "law": scenario.law,
-        "qp_mode": scenario.qp.mode,
-        "r": scenario.qp.r,
-        "dt": scenario.dt,
-        "substeps": scenario.substeps,
-        "duration": scenario.duration,
-        "task": type(task).__name__,
-        "setpoint": bool(task.is_setpoint),
+        **run_settings(scenario),
         "torque_limits": [np.asarray(v).tolist() for v in scenario.torque_limits or ()],
         "wall_time": wall_time,
         "paper": dict(scenario.paper),
