@@ -14,13 +14,13 @@ margin between it and the real step is what those features cost
 
 from __future__ import annotations
 
-import math
 import time
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from pa_osc.core.projection import projector
 from pa_osc.core.qp import QPSettings, proxqp_solver
 
 __all__ = ["BareStep"]
@@ -62,7 +62,6 @@ class BareStep:
         self.settings = settings
         self.lower, self.upper = lower, upper
         self.n = robot.n
-        self.eye = np.eye(robot.n)
         self.paper = settings.mode == "paper"
         self.eye_active = np.eye(robot.n - 1)
         self.H = np.empty((robot.n - 1, robot.n - 1))
@@ -89,7 +88,7 @@ class BareStep:
         xx, xy, _ = pin.updateFramePlacement(model, data, ee).translation.tolist()
         Jx = pin.getFrameJacobian(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
         pin.getFrameJacobianTimeVariation(model, data, ee, _LOCAL_WORLD_ALIGNED)
-        P = self._projector(M)
+        P = projector(M)[0]
         xdx, xdy = self.task.reference(t).x.tolist()
         vx, vy = Jx.dot(dq).tolist()
         kp, kd = self.kp, self.kd
@@ -106,7 +105,7 @@ class BareStep:
         Jx = pin.getFrameJacobian(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
         dJx = pin.getFrameJacobianTimeVariation(model, data, ee, _LOCAL_WORLD_ALIGNED)[:2]
         Minv = pin.computeMinverse(model, data, q)
-        P = self._projector(M)
+        P = projector(M)[0]
         ref = self.task.reference(t)
         h = C.dot(dq)
         JM = Jx.dot(Minv)
@@ -126,11 +125,6 @@ class BareStep:
         fy = ay + kd * (dxy - vy) + kp * (xdy - xy) + by - djy + jy * k
         tau = Jx.dot(P).T.dot((l00 * fx + l01 * fy, l01 * fx + l11 * fy))
         return self._solve(P, tau)
-
-    def _projector(self, M: np.ndarray) -> np.ndarray:
-        a = M[0]
-        unit = a * (1.0 / math.sqrt(a.dot(a)))
-        return self.eye - unit[:, None] * unit
 
     def _solve(self, P: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """H and g of the mode (paper: I + 2r P[1:, 1:] and −2r (P τ)[1:]; exact: P[1:, 1:]
