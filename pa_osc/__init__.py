@@ -4,12 +4,10 @@ The modelling layer (:class:`Robot`, :func:`project`) follows Chu et al., ICRA 2
 with the corrections recorded in docs/mathematics.md. Nothing heavy runs at import time.
 """
 
-from pa_osc.config.cyclic_robot import load_cyclic_robot
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.friction import JointFriction
 from pa_osc.config.robot import Robot, RobotConfig
 from pa_osc.config.scenario import Scenario
-from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.core.cyclic_projection import CyclicProjectedState, project_cyclic
 from pa_osc.core.model import Terms
 from pa_osc.core.projection import ProjectedState, project
@@ -21,7 +19,6 @@ __version__ = "0.1.0"
 __all__ = [
     "ConfigError",
     "CyclicProjectedState",
-    "CyclicRobotModel",
     "CyclicScenario",
     "JointFriction",
     "ModelError",
@@ -36,7 +33,6 @@ __all__ = [
     "Scenario",
     "TargetError",
     "Terms",
-    "load_cyclic_robot",
     "load_scenario",
     "project",
     "project_cyclic",

@@ -8,26 +8,26 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from pa_osc.config.cyclic_robot import load_cyclic_robot
-from pa_osc.core.cyclic_model import CyclicRobotModel
+from pa_osc import Robot
+from pa_osc.core.model import RobotModel
 
 ROOT = Path(__file__).resolve().parent.parent
 PLANAR_URDF = ROOT / "configs/robots/space_planar3.urdf"
 
 
 @functools.cache
-def planar_space_robot() -> CyclicRobotModel:
+def planar_space_robot() -> RobotModel:
     """The 3-link arm on a 10 kg satellite free in the plane (k = 3)."""
-    return load_cyclic_robot(ROOT / "configs/robots/space_planar3.yaml")
+    return Robot.from_config(ROOT / "configs/robots/space_planar3.yaml")
 
 
 @functools.cache
-def ur5_space_robot() -> CyclicRobotModel:
+def ur5_space_robot() -> RobotModel:
     """The UR5 on a 200 kg free-flying satellite (k = 6)."""
-    return load_cyclic_robot(ROOT / "configs/robots/space_ur5.yaml")
+    return Robot.from_config(ROOT / "configs/robots/space_ur5.yaml")
 
 
-def random_state(robot: CyclicRobotModel, seed: int) -> tuple[np.ndarray, np.ndarray]:
+def random_state(robot: RobotModel, seed: int) -> tuple[np.ndarray, np.ndarray]:
     """A seeded random configuration (nq,) and velocity (nv,)."""
     rng = np.random.default_rng(seed)
     q = pin.integrate(robot.model, pin.neutral(robot.model), rng.uniform(-np.pi, np.pi, robot.nv))

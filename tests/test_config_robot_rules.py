@@ -169,13 +169,13 @@ def test_robot_config_round_trip(tmp_path: Path, changes: dict[str, Any]) -> Non
 def test_shipped_robot_configs_round_trip() -> None:
     for path in sorted(ROBOTS.glob("*.yaml")):
         if "base" in io.load_yaml_mapping(path):
-            continue  # a floating-base config (pa_osc.load_cyclic_robot), refused below
+            continue  # a floating-base config (pa_osc.Robot.from_config), refused below
         config = RobotConfig.from_yaml(path)
         assert RobotConfig.from_mapping(config.to_mapping()) == config, path
 
 
 def test_a_floating_base_config_is_refused_as_a_pa_config_with_its_loader_named() -> None:
-    with pytest.raises(ConfigError, match=r"floating-base robot config.*load_cyclic_robot"):
+    with pytest.raises(ConfigError, match=r"floating-base robot config.*Robot.from_config"):
         RobotConfig.from_yaml(ROBOTS / "space_ur5.yaml")
 
 

@@ -7,9 +7,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pa_osc.config.cyclic_robot import load_cyclic_robot
+from pa_osc import Robot
 from pa_osc.config.cyclic_scenario import CyclicScenario
-from pa_osc.core.cyclic_model import CyclicRobotModel
+from pa_osc.core.model import RobotModel
 from pa_osc.errors import ConfigError, ModelError
 
 from cyclic_cases import PLANAR_URDF
@@ -41,7 +41,7 @@ def _scenario(tmp_path: Path, q0: str = "[0.3, 1.2, 0.9]", task: str = _SETPOINT
 def test_a_base_com_of_the_wrong_length_or_type_names_the_key(tmp_path, com, phrase) -> None:
     path = _robot(tmp_path, f"base_body: {{mass: 10.0, com: {com}}}")
     with pytest.raises(ConfigError) as info:
-        load_cyclic_robot(path)
+        Robot.from_config(path)
     assert phrase in str(info.value) and str(path) in str(info.value), str(info.value)
     assert "base_body.com" in str(info.value)
 
@@ -60,18 +60,18 @@ def test_a_base_com_of_the_wrong_length_or_type_names_the_key(tmp_path, com, phr
 def test_a_non_numeric_base_inertia_names_the_key(tmp_path, inertia, phrase) -> None:
     path = _robot(tmp_path, f"base_body: {{mass: 10.0, inertia: {inertia}}}")
     with pytest.raises(ConfigError) as info:
-        load_cyclic_robot(path)
+        Robot.from_config(path)
     assert phrase in str(info.value) and str(path) in str(info.value), str(info.value)
 
 
 def test_a_3x3_base_inertia_and_a_com_reach_the_model(tmp_path) -> None:
     matrix = "[[1, 0.1, 0], [0.1, 1, 0], [0, 0, 1.5]]"
-    full = load_cyclic_robot(_robot(tmp_path, f"base_body: {{mass: 10, inertia: {matrix}}}"))
-    diagonal = load_cyclic_robot(_robot(tmp_path, "base_body: {mass: 10, inertia: [1, 1, 1.5]}"))
+    full = Robot.from_config(_robot(tmp_path, f"base_body: {{mass: 10, inertia: {matrix}}}"))
+    diagonal = Robot.from_config(_robot(tmp_path, "base_body: {mass: 10, inertia: [1, 1, 1.5]}"))
     extra = full.model.inertias[1].inertia - diagonal.model.inertias[1].inertia
     np.testing.assert_allclose(extra, [[0, 0.1, 0], [0.1, 0, 0], [0, 0, 0]], atol=1e-12)
-    shifted = load_cyclic_robot(_robot(tmp_path, "base_body: {mass: 10, com: [0.1, 0.2, 0]}"))
-    bare = load_cyclic_robot(_robot(tmp_path, "base_body: {mass: 10}"))
+    shifted = Robot.from_config(_robot(tmp_path, "base_body: {mass: 10, com: [0.1, 0.2, 0]}"))
+    bare = Robot.from_config(_robot(tmp_path, "base_body: {mass: 10}"))
     moment = shifted.model.inertias[1].lever * shifted.model.inertias[1].mass
     np.testing.assert_allclose(
         moment - bare.model.inertias[1].lever * bare.model.inertias[1].mass, [1.0, 2.0, 0.0]
@@ -81,27 +81,27 @@ def test_a_3x3_base_inertia_and_a_com_reach_the_model(tmp_path) -> None:
 def test_the_model_refuses_a_malformed_base_body_with_model_errors() -> None:
     urdf = PLANAR_URDF.read_text()
     with pytest.raises(ModelError, match="base com must be 3 finite numbers"):
-        CyclicRobotModel(urdf, base="planar", base_mass=1.0, base_com=[0.1, 0.2])
+        RobotModel(urdf, base="planar", base_mass=1.0, base_com=[0.1, 0.2])
     with pytest.raises(ModelError, match="must be numbers"):
-        CyclicRobotModel(urdf, base="planar", base_mass=1.0, base_inertia="heavy")
+        RobotModel(urdf, base="planar", base_mass=1.0, base_inertia="heavy")
 
 
 def test_a_config_torque_limit_rescues_a_urdf_without_effort_limits(tmp_path) -> None:
     urdf = PLANAR_URDF.read_text().replace('effort="5.0"', 'effort="0"')
     with pytest.raises(ModelError, match="torque_limit in the config"):
-        load_cyclic_robot(_robot(tmp_path, urdf=urdf))
-    robot = load_cyclic_robot(_robot(tmp_path, extra="torque_limit: 5", urdf=urdf))
+        Robot.from_config(_robot(tmp_path, urdf=urdf))
+    robot = Robot.from_config(_robot(tmp_path, extra="torque_limit: 5", urdf=urdf))
     np.testing.assert_array_equal(robot.torque_limits[1], [5.0, 5.0, 5.0])
     np.testing.assert_array_equal(robot.torque_limits[0], [-5.0, -5.0, -5.0])
-    robot = load_cyclic_robot(_robot(tmp_path, extra="torque_limit: [1, 2, 3]", urdf=urdf))
+    robot = Robot.from_config(_robot(tmp_path, extra="torque_limit: [1, 2, 3]", urdf=urdf))
     np.testing.assert_array_equal(robot.torque_limits[1], [1.0, 2.0, 3.0])
     path = _robot(tmp_path, extra="torque_limit: [5, 6]", urdf=urdf)
     with pytest.raises(ModelError) as info:
-        load_cyclic_robot(path)
+        Robot.from_config(path)
     message = str(info.value)
     assert str(path) in message and "torque_limit" in message and "exactly 3" in message, message
     with pytest.raises(ConfigError, match="torque_limit: must be a finite number > 0"):
-        load_cyclic_robot(_robot(tmp_path, extra="torque_limit: -1", urdf=urdf))
+        Robot.from_config(_robot(tmp_path, extra="torque_limit: -1", urdf=urdf))
 
 
 @pytest.mark.parametrize(

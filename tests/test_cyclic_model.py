@@ -1,4 +1,4 @@
-"""CyclicRobotModel: what it accepts, and every refused base/passive-joint combination."""
+"""RobotModel with a passive set: what it accepts, and every refused combination."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pa_osc import Robot
-from pa_osc.core.cyclic_model import CyclicRobotModel
+from pa_osc.core.model import RobotModel
 from pa_osc.errors import ConfigError, ModelError
 
 from cyclic_cases import PLANAR_URDF, planar_space_robot, random_state, ur5_space_robot
@@ -30,7 +30,11 @@ def _with_dynamics(urdf: str, joint: str, attributes: str) -> str:
     ("kwargs", "urdf", "phrases"),
     [
         ({"base": "floating"}, PLANAR, ["is not one of", "fixed, planar, free"]),
-        ({"base": "fixed"}, PLANAR, ["nothing is passive", "name passive_joints"]),
+        (
+            {"base": "fixed", "passive_joints": []},
+            PLANAR,
+            ["nothing is passive", "name passive_joints"],
+        ),
         (
             {"base": "fixed", "passive_joints": ["joint1"]},
             _vertical(PLANAR),
@@ -84,16 +88,37 @@ def test_bad_combinations_are_refused_with_cause_and_fix(
     kwargs: dict, urdf: str, phrases: list[str]
 ) -> None:
     with pytest.raises(ModelError) as info:
-        CyclicRobotModel(urdf, source="arm.urdf", **kwargs)
+        RobotModel(urdf, source="arm.urdf", **kwargs)
     message = str(info.value)
     for phrase in phrases:
         assert phrase in message, message
 
 
 def test_a_horizontal_arm_with_its_first_joint_passive_is_accepted_as_k1() -> None:
-    robot = CyclicRobotModel(PLANAR, base="fixed", passive_joints=["joint1"], task_dim=2)
+    robot = RobotModel(PLANAR, base="fixed", passive_joints=["joint1"], task_dim=2)
     assert (robot.k, robot.passive, robot.actuated) == (1, (0,), (1, 2))
     assert robot.B.shape == (3, 2) and not robot.B.flags.writeable
+
+
+def test_the_pa_arm_is_the_fixed_base_with_joint_1_passive() -> None:
+    arm = Robot.uniform(4)
+    assert arm.planar_chain and (arm.base, arm.k, arm.passive, arm.actuated) == (
+        "fixed",
+        1,
+        (0,),
+        (1, 2, 3),
+    )
+    np.testing.assert_array_equal(arm.S, np.eye(4)[:1])
+    np.testing.assert_array_equal(arm.B, np.eye(4)[:, 1:])
+    # the same URDF under the general checks: the same model and terms, to the bit
+    general = RobotModel(arm.urdf, passive_joints=["joint1"], task_dim=2)
+    assert not general.planar_chain and general.passive == arm.passive
+    np.testing.assert_array_equal(general.torque_limits, arm.torque_limits)
+    rng = np.random.default_rng(4)
+    q, dq = rng.uniform(-np.pi, np.pi, 4), rng.normal(size=4)
+    a, b = arm.terms(q, dq), general.terms(q, dq)
+    for name in ("M", "C", "x", "Jx", "dJx"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
 
 
 def test_the_shipped_space_robots() -> None:
@@ -128,14 +153,14 @@ def test_robot_from_urdf_keeps_returning_the_pa_robot_for_a_fixed_base(tmp_path)
         Robot.from_urdf(path),
         Robot.from_urdf(path, base="fixed", passive_joints=["joint1"]),
     ):
-        assert type(robot) is Robot and robot.passive_joint == "joint1"
+        assert type(robot) is Robot and robot.passive_joint == "joint1" and robot.planar_chain
     with pytest.raises(ModelError, match=r"horizontal|gravity|plane"):
         Robot.from_urdf(_vertical(pa.urdf))  # the PA checks, unchanged
 
 
-def test_robot_from_urdf_gives_the_cyclic_model_for_a_floating_base() -> None:
+def test_robot_from_urdf_gives_a_robot_for_a_floating_base() -> None:
     robot = Robot.from_urdf(PLANAR_URDF, base="planar", base_mass=10.0, base_inertia=[1, 1, 1.5])
-    assert isinstance(robot, CyclicRobotModel) and robot.k == 3
+    assert type(robot) is Robot and robot.k == 3 and not robot.planar_chain
     assert robot.urdf_path == str(PLANAR_URDF)
     assert robot.package_dirs == (str(PLANAR_URDF.parent),)
     with pytest.raises(ModelError, match="is not one of"):
@@ -143,8 +168,6 @@ def test_robot_from_urdf_gives_the_cyclic_model_for_a_floating_base() -> None:
 
 
 def test_robot_configs_refuse_bad_keys(tmp_path) -> None:
-    from pa_osc.config.cyclic_robot import load_cyclic_robot
-
     cases = {
         "both": ("urdf: a.urdf\nexample_robot_data: ur5\n", "exactly one of"),
         "neither": ("", "exactly one of"),
@@ -158,5 +181,5 @@ def test_robot_configs_refuse_bad_keys(tmp_path) -> None:
         path = tmp_path / f"{name}.yaml"
         path.write_text(f"name: {name}\nbase: planar\n{body}")
         with pytest.raises(ConfigError) as info:
-            load_cyclic_robot(path)
+            Robot.from_config(path)
         assert phrase in str(info.value) and str(path) in str(info.value), (name, str(info.value))

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 from pa_osc import Robot, project
-from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.core.cyclic_projection import project_cyclic
+from pa_osc.core.model import RobotModel
 
 from cyclic_cases import planar_space_robot, random_state, ur5_space_robot
 
@@ -60,7 +60,7 @@ def test_the_projection_identities_hold(base: str, seed: int) -> None:
     assert np.linalg.eigvalsh(state.Mbar)[0] > 0
 
 
-def _shifted(robot: CyclicRobotModel, q: np.ndarray, v: np.ndarray, eps: float):
+def _shifted(robot: RobotModel, q: np.ndarray, v: np.ndarray, eps: float):
     """The projection at q ⊕ eps v (same v): for central differences along the motion."""
     return project_cyclic(robot.terms(pin.integrate(robot.model, q, eps * v), v), robot.passive)
 

@@ -1,7 +1,7 @@
 """Scenarios for cyclic robots (free-floating bases, named passive joints), from YAML.
 
 Schema (``configs/scenarios/*.yaml`` whose ``robot`` is a cyclic robot config, one with
-a ``base`` key: :mod:`pa_osc.config.cyclic_robot`)::
+a ``base`` key: :mod:`pa_osc.config.robot`)::
 
     name: space_planar_track
     robot: ../robots/space_planar3.yaml
@@ -51,15 +51,15 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
-from pa_osc.config.cyclic_robot import is_cyclic_robot_file, load_cyclic_robot
 from pa_osc.config.io import load_yaml_mapping, relative_path
+from pa_osc.config.robot import Robot, names_a_base
 from pa_osc.config.rules import ANGLE, DURATION, GAIN, TORQUE_LIMIT
 from pa_osc.config.scenario import Scenario
 from pa_osc.config.scenario_sections import parse_qp
 from pa_osc.core.cyclic_controller import CyclicController
 from pa_osc.core.cyclic_laws import CyclicIDLaw, CyclicLaw, CyclicPDLaw
-from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.core.laws import DEFAULT_NULL_SPACE_DAMPING, DEFAULT_SIGMA0
+from pa_osc.core.model import RobotModel
 from pa_osc.core.point_tasks import PointSinusoid, PointTarget, point_circle
 from pa_osc.core.qp import QPSettings
 from pa_osc.core.tasks import Task
@@ -85,7 +85,7 @@ _TASKS = {
 
 @dataclass(frozen=True)
 class CyclicScenario:
-    """A simulation case for a :class:`~pa_osc.core.cyclic_model.CyclicRobotModel`.
+    """A simulation case for a robot loaded from a URDF-based config (a ``base`` key).
 
     Attributes:
         name: scenario name.
@@ -107,7 +107,7 @@ class CyclicScenario:
     """
 
     name: str
-    robot: CyclicRobotModel = field(repr=False)
+    robot: RobotModel = field(repr=False)
     q0: np.ndarray
     law: str
     kp: Any
@@ -186,7 +186,7 @@ class CyclicScenario:
     ) -> CyclicScenario:
         """Validate a parsed scenario mapping."""
         check_keys(data, required=_REQUIRED, optional=_OPTIONAL, where=source)
-        robot = load_cyclic_robot(relative_path(data["robot"], base_dir))
+        robot = Robot.from_config(relative_path(data["robot"], base_dir))
         with located(source):
             gains = mapping(data["gains"], "gains", required=("kp", "kd"))
             limits = None
@@ -268,7 +268,7 @@ def _circle_axes(value: Any, dim: int) -> tuple[int, int]:
     return i, j
 
 
-def _initial_configuration(value: Any, robot: CyclicRobotModel) -> np.ndarray:
+def _initial_configuration(value: Any, robot: RobotModel) -> np.ndarray:
     """q0 as (nq,): the joints after the base (the base at the origin), or all nq numbers."""
     joints = robot.nq - robot.base_nq
     items = vector(value, "q0", ANY)
@@ -301,7 +301,7 @@ def is_cyclic_scenario_file(path: str | os.PathLike[str]) -> bool:
     path = Path(path)
     data = load_yaml_mapping(path)
     robot = data.get("robot")
-    return robot is not None and is_cyclic_robot_file(relative_path(robot, path.parent))
+    return robot is not None and names_a_base(relative_path(robot, path.parent))
 
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario | CyclicScenario:

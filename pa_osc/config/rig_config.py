@@ -79,8 +79,8 @@ class RigConfig:
             self._check()
 
     def _check(self) -> None:
-        if not isinstance(self.robot, RobotModel):
-            raise FieldError("robot", f"expected a Robot, got {type(self.robot).__name__}")
+        if not (isinstance(self.robot, RobotModel) and self.robot.planar_chain):
+            raise FieldError("robot", f"expected a PA^(N-1) arm Robot, got {self.robot!r}")
         _set(self, "joints", _check_joints(tuple(self.joints), self.robot))
         n = len(self.joints)
         loop_rate = number(self.loop_rate, "loop_rate", _RATE)
@@ -119,7 +119,7 @@ class RigConfig:
                 "lengthen the timeout",
             )
         if self.plant is not None and (
-            not isinstance(self.plant, RobotModel)
+            not (isinstance(self.plant, RobotModel) and self.plant.planar_chain)
             or self.plant.joint_names != self.robot.joint_names
             or self.plant.passive_joint != self.robot.passive_joint
         ):

@@ -222,7 +222,7 @@ class RobotConfig:
         if isinstance(data, Mapping) and data.get("base") in ("fixed", "planar", "free"):
             raise ConfigError(
                 f"{source}: a floating-base robot config (it has a 'base' key), not a "
-                "PA^(N-1) one; load it with pa_osc.load_cyclic_robot(path), or name it "
+                "PA^(N-1) one; load it with pa_osc.Robot.from_config(path), or name it "
                 "in a scenario's robot: key"
             )
         check_keys(data, required=_ROBOT_REQUIRED, optional=_ROBOT_OPTIONAL, where=source)

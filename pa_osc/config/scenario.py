@@ -210,8 +210,8 @@ class Scenario:
 
     def _check(self) -> None:
         text(self.name, "name", empty=False)
-        if not isinstance(self.robot, RobotModel):
-            raise FieldError("robot", f"expected a Robot, got {type(self.robot).__name__}")
+        if not (isinstance(self.robot, RobotModel) and self.robot.planar_chain):
+            raise FieldError("robot", f"expected a PA^(N-1) arm Robot, got {self.robot!r}")
         n = self.robot.n
         object.__setattr__(self, "q0", np.array(vector(self.q0, "q0", ANGLE, length=n)))
         dq0 = np.zeros(n) if self.dq0 is None else vector(self.dq0, "dq0", VELOCITY, length=n)

@@ -1,4 +1,4 @@
-"""The checks behind :class:`~pa_osc.core.cyclic_model.CyclicRobotModel`.
+"""The checks behind :class:`~pa_osc.core.model.RobotModel` (any robot's passive set).
 
 The projection of docs/mathematics.md, "Cyclic passive coordinates", needs passive
 coordinates that are *cyclic* (the inertia matrix M does not depend on them) and

@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pa_osc.core.cyclic_laws import CyclicLaw
-from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.core.cyclic_projection import CyclicProjectedState, project_cyclic
+from pa_osc.core.model import RobotModel
 from pa_osc.core.qp import QPSettings, TorqueQP
 from pa_osc.core.tasks import Task
 
@@ -107,7 +107,7 @@ class CyclicDiagnostics:
 
 
 class CyclicController:
-    """Operational-space control of a :class:`CyclicRobotModel`: ``torques(t, q, v) -> u``.
+    """Operational-space control of a :class:`RobotModel`: ``torques(t, q, v) -> u``.
 
     Args:
         robot: the model.
@@ -119,7 +119,7 @@ class CyclicController:
 
     def __init__(
         self,
-        robot: CyclicRobotModel,
+        robot: RobotModel,
         law: CyclicLaw,
         task: Task,
         qp: QPSettings | None = None,

@@ -32,7 +32,7 @@ from pa_osc.simulation.simulate import SimulationFailedWarning, run_settings
 if TYPE_CHECKING:
     from pa_osc.config.cyclic_scenario import CyclicScenario
     from pa_osc.core.cyclic_controller import CyclicDiagnostics
-    from pa_osc.core.cyclic_model import CyclicRobotModel
+    from pa_osc.core.model import RobotModel
 
 __all__ = ["CyclicPlant", "simulate_cyclic"]
 
@@ -40,13 +40,13 @@ _ARG1 = pin.ArgumentPosition.ARG1
 
 
 class CyclicPlant:
-    """Forward dynamics of a :class:`CyclicRobotModel` with held motor torques, RKMK4.
+    """Forward dynamics of a :class:`RobotModel` with held motor torques, RKMK4.
 
     Args:
         robot: the robot simulated.
     """
 
-    def __init__(self, robot: CyclicRobotModel) -> None:
+    def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
         self._data = robot.model.createData()
 
@@ -171,7 +171,7 @@ def _record(
     v: np.ndarray,
     u: np.ndarray,
     d: CyclicDiagnostics,
-    robot: CyclicRobotModel,
+    robot: RobotModel,
 ) -> None:
     values = {
         "t": t,
@@ -195,7 +195,7 @@ def _record(
         rows[name].append(np.array(value, copy=True))
 
 
-def _freeze(rows: dict[str, list[Any]], robot: CyclicRobotModel, meta: dict[str, Any]) -> Rollout:
+def _freeze(rows: dict[str, list[Any]], robot: RobotModel, meta: dict[str, Any]) -> Rollout:
     d, m = robot.task_dim, len(robot.actuated)
     shapes = {
         "q": (robot.nq,),

@@ -5,12 +5,11 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
 from pa_osc.core.controller import OperationalSpaceController
-from pa_osc.core.model import RobotModel
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
@@ -83,10 +82,11 @@ def simulate(
         The rollout, one row per control step from t = 0 to t = duration (or to the
         failure).
     """
-    if not isinstance(scenario.robot, RobotModel):
+    if not scenario.robot.planar_chain:
         from pa_osc.simulation.cyclic import simulate_cyclic
 
-        return simulate_cyclic(scenario, on_step=on_step)
+        return simulate_cyclic(cast("CyclicScenario", scenario), on_step=on_step)
+    scenario = cast("Scenario", scenario)
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
     if scenario.friction_compensation:
