@@ -8,7 +8,6 @@ from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.friction import JointFriction
 from pa_osc.config.robot import Robot, RobotConfig
 from pa_osc.config.scenario import Scenario
-from pa_osc.core.cyclic_projection import CyclicProjectedState, project_cyclic
 from pa_osc.core.model import Terms
 from pa_osc.core.projection import ProjectedState, project
 from pa_osc.errors import ConfigError, ModelError, PaOscError, QPError, RolloutError, TargetError
@@ -18,7 +17,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError",
-    "CyclicProjectedState",
     "CyclicScenario",
     "JointFriction",
     "ModelError",
@@ -35,6 +33,5 @@ __all__ = [
     "Terms",
     "load_scenario",
     "project",
-    "project_cyclic",
     "simulate",
 ]

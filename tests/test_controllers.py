@@ -11,7 +11,7 @@ import pytest
 from pa_osc import ConfigError, Robot, project
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw, gain_matrix
-from pa_osc.core.qp import QPSettings
+from pa_osc.core.qp import QPSettings, TorqueQP
 from pa_osc.core.tasks import JointRangeObjective, Reference, SetPoint, Sinusoid
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -374,3 +374,54 @@ def test_the_damping_decelerates_the_self_motion(n: int) -> None:
             power = float(dq @ state.Mbar @ ddq)
             energy = float(dq @ state.Mbar @ dq)
             assert power == pytest.approx(-k * energy, abs=1e-3 * k_n * energy)
+
+
+@pytest.mark.parametrize("n", [3, 4, 5])
+def test_the_formed_laws_equal_the_arm_kernels_at_k1(n: int) -> None:
+    """One law family: the formed-matrix branch (any passive set) and the PA^(N-1) kernels
+    give the same τ_osc at random arm states (P τ for the ID law at N = 3, where the
+    kernel drops a component along Aᵀ that P removes)."""
+    robot = Robot.uniform(n, convention="y_ccw")
+    rng = np.random.default_rng(40 + n)
+    for _ in range(5):
+        state = project(robot.terms(rng.uniform(-np.pi, np.pi, n), rng.uniform(-1, 1, n)))
+        ref = Reference(rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2))
+        pd = PDLaw(KP, KD)
+        np.testing.assert_allclose(
+            pd.tau_osc(state, ref),
+            state.J.T @ (pd.kp @ (ref.x - state.x) - pd.kd @ state.dx),
+            rtol=0,
+            atol=1e-10,
+        )
+        for damping in (0.0, 20.0):
+            law = InverseDynamicsLaw(KP, KD, null_space_damping=damping, sigma0=0.0)
+            kernel, formed = law.tau_osc(state, ref), law._formed(state, ref)
+            if n == 3:
+                kernel, formed = state.P @ kernel, state.P @ formed
+            scale = max(1.0, float(np.abs(formed).max()))
+            np.testing.assert_allclose(kernel, formed, rtol=0, atol=1e-9 * scale)
+
+
+def test_the_controller_picks_its_path_from_the_robot_not_its_type() -> None:
+    """B = [0; I] with a 2-D task takes the lean QP; a floating base the selection QP."""
+    from pa_osc.core.controller import SelectionTorqueQP
+    from pa_osc.core.model import RobotModel
+
+    from cyclic_cases import planar_space_robot
+
+    arm = Robot.uniform(3)
+    general = RobotModel(arm.urdf, passive_joints=["joint1"], task_dim=2)  # cyclic checks
+    for robot in (arm, general):
+        controller = OperationalSpaceController(robot, PDLaw(KP, KD), SetPoint(np.zeros(2)))
+        assert type(controller._qp) is TorqueQP and controller._pa2 is not None
+    space = planar_space_robot()
+    controller = OperationalSpaceController(
+        space, PDLaw(KP, KD), SetPoint(np.array([0.7, 1.3])), QPSettings(mode="exact")
+    )
+    assert isinstance(controller._qp, SelectionTorqueQP) and controller._pa2 is None
+    q, v = space.neutral([0.3, 1.2, 0.9]), np.zeros(space.nv)
+    u = controller.torques(0.0, q, v)
+    d = controller.diagnostics()
+    assert u.shape == (3,) and d.x.shape == (2,) and d.p1 == pytest.approx(0.0, abs=1e-12)
+    with pytest.raises(RuntimeError, match="diagnostics"):
+        controller.step(0.0, q, v)

@@ -179,7 +179,7 @@ def test_the_selection_qp_does_not_assume_a_rank_one_hessian() -> None:
     polish guesses without the structure and stays exact (against enumeration)."""
     from test_qp import solve_box_qp_by_enumeration
 
-    from pa_osc.core.cyclic_controller import SelectionTorqueQP
+    from pa_osc.core.controller import SelectionTorqueQP
 
     rng = np.random.default_rng(8)
     actuated = [2, 3, 4, 5, 6, 7]

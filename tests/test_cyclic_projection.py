@@ -1,4 +1,4 @@
-"""The k-row projection: the Generalized Jacobian, finite differences, the k = 1 case."""
+"""project() for k passive rows: the Generalized Jacobian, finite differences, the k = 1 case."""
 
 from __future__ import annotations
 
@@ -7,10 +7,10 @@ import pinocchio as pin
 import pytest
 
 from pa_osc import Robot, project
-from pa_osc.core.cyclic_projection import project_cyclic
 from pa_osc.core.model import RobotModel
 
 from cyclic_cases import planar_space_robot, random_state, ur5_space_robot
+from reference_laws import formed_projection
 
 ROBOTS = {"planar": planar_space_robot, "free": ur5_space_robot}
 SEEDS = range(5)
@@ -24,7 +24,7 @@ def test_the_task_jacobian_is_the_generalized_jacobian(base: str, seed: int) -> 
     and on any velocity v it gives J* applied to the joint part of P v."""
     robot = ROBOTS[base]()
     q, v = random_state(robot, seed)
-    state = project_cyclic(robot.terms(q, v), robot.passive)
+    state = project(robot.terms(q, v))
     k, M, Jx = robot.k, np.asarray(state.terms.M), np.asarray(state.terms.Jx)
     H_b, H_bm = M[:k, :k], M[:k, k:]
     J_star = Jx[:, k:] - Jx[:, :k] @ np.linalg.solve(H_b, H_bm)
@@ -43,7 +43,7 @@ def test_the_task_jacobian_is_the_generalized_jacobian(base: str, seed: int) -> 
 @pytest.mark.parametrize("seed", SEEDS)
 def test_the_projection_identities_hold(base: str, seed: int) -> None:
     robot = ROBOTS[base]()
-    state = project_cyclic(robot.terms(*random_state(robot, seed)), robot.passive)
+    state = project(robot.terms(*random_state(robot, seed)))
     P, n = state.P, robot.nv
     assert np.abs(P @ P - P).max() < 1e-12
     assert np.abs(P - P.T).max() == 0.0
@@ -62,7 +62,7 @@ def test_the_projection_identities_hold(base: str, seed: int) -> None:
 
 def _shifted(robot: RobotModel, q: np.ndarray, v: np.ndarray, eps: float):
     """The projection at q ⊕ eps v (same v): for central differences along the motion."""
-    return project_cyclic(robot.terms(pin.integrate(robot.model, q, eps * v), v), robot.passive)
+    return project(robot.terms(pin.integrate(robot.model, q, eps * v), v))
 
 
 @pytest.mark.parametrize("base", list(ROBOTS))
@@ -72,7 +72,7 @@ def test_time_derivatives_match_central_differences(base: str, seed: int) -> Non
     (X(q ⊕ εv) − X(q ⊕ −εv)) / 2ε (the error is O(ε²) ≈ 1e-8 relative at ε = 1e-5)."""
     robot = ROBOTS[base]()
     q, v = random_state(robot, seed)
-    state = project_cyclic(robot.terms(q, v), robot.passive)
+    state = project(robot.terms(q, v))
     eps = 1e-5
     plus, minus = _shifted(robot, q, v, eps), _shifted(robot, q, v, -eps)
     for name, rate in (("A", "Adot"), ("P", "Pdot"), ("J", "Jdot")):
@@ -93,10 +93,10 @@ def test_the_constrained_dynamics_hold_for_the_true_acceleration(base: str) -> N
     rng = np.random.default_rng(7)
     for seed in SEEDS:
         q, v = random_state(robot, seed)
-        v = project_cyclic(robot.terms(q, v), robot.passive).P @ v  # zero momentum
+        v = project(robot.terms(q, v)).P @ v  # zero momentum
         u = rng.uniform(-1, 1, len(robot.actuated))
         accel = pin.aba(robot.model, robot.model.createData(), q, v, robot.B @ u)
-        state = project_cyclic(robot.terms(q, v), robot.passive)
+        state = project(robot.terms(q, v))
         residual = state.Mbar @ accel + state.cbar - state.P @ robot.B @ u
         assert np.abs(residual).max() < 1e-10 * max(1.0, np.abs(state.cbar).max())
 
@@ -107,7 +107,7 @@ def test_the_k1_case_equals_the_pa_projection() -> None:
     rng = np.random.default_rng(3)
     for _ in range(5):
         terms = robot.terms(rng.uniform(-np.pi, np.pi, 3), rng.uniform(-1, 1, 3))
-        fast, general = project(terms), project_cyclic(terms, (0,))
+        fast, general = project(terms), formed_projection(terms, (0,))
         for name in ("A", "Adot", "A_pinv", "P", "Pdot", "Mbar", "cbar", "J", "Jdot"):
             np.testing.assert_allclose(
                 np.asarray(getattr(general, name)).reshape(np.shape(getattr(fast, name))),
@@ -119,4 +119,23 @@ def test_the_k1_case_equals_the_pa_projection() -> None:
         Minv = np.asarray(terms.Minv)
         Nc = Minv - np.outer([1, 0, 0], [1, 0, 0]) / terms.M[0, 0]
         np.testing.assert_allclose(general.Nc, Nc, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(fast.Nc, Nc, rtol=0, atol=1e-12)
         assert general.momentum[0] == pytest.approx(fast.p1, abs=1e-12)
+        assert fast.momentum.shape == (1,) and fast.momentum[0] == fast.p1
+
+
+@pytest.mark.parametrize("base", list(ROBOTS))
+@pytest.mark.parametrize("seed", SEEDS)
+def test_project_for_k_rows_equals_the_formed_reference(base: str, seed: int) -> None:
+    """The k > 1 branch of project() against the reference written with every matrix formed."""
+    robot = ROBOTS[base]()
+    terms = robot.terms(*random_state(robot, seed))
+    state, reference = project(terms), formed_projection(terms, robot.passive)
+    assert state.k == robot.k and state.passive == robot.passive
+    for name in ("A", "Adot", "A_pinv", "P", "Pdot", "Mbar", "cbar", "J", "Jdot", "Nc"):
+        expected = getattr(reference, name)
+        scale = max(1.0, float(np.abs(expected).max()))
+        np.testing.assert_allclose(
+            getattr(state, name), expected, rtol=0, atol=1e-10 * scale, err_msg=name
+        )
+    np.testing.assert_allclose(state.momentum, reference.momentum, rtol=0, atol=1e-10)

@@ -56,9 +56,14 @@ from pa_osc.config.robot import Robot, names_a_base
 from pa_osc.config.rules import ANGLE, DURATION, GAIN, TORQUE_LIMIT
 from pa_osc.config.scenario import Scenario
 from pa_osc.config.scenario_sections import parse_qp
-from pa_osc.core.cyclic_controller import CyclicController
-from pa_osc.core.cyclic_laws import CyclicIDLaw, CyclicLaw, CyclicPDLaw
-from pa_osc.core.laws import DEFAULT_NULL_SPACE_DAMPING, DEFAULT_SIGMA0
+from pa_osc.core.controller import OperationalSpaceController
+from pa_osc.core.laws import (
+    DEFAULT_NULL_SPACE_DAMPING,
+    DEFAULT_SIGMA0,
+    InverseDynamicsLaw,
+    Law,
+    PDLaw,
+)
 from pa_osc.core.model import RobotModel
 from pa_osc.core.point_tasks import PointSinusoid, PointTarget, point_circle
 from pa_osc.core.qp import QPSettings
@@ -160,16 +165,22 @@ class CyclicScenario:
         """Number of control periods."""
         return round(self.duration / self.dt)
 
-    def make_law(self) -> CyclicLaw:
+    def make_law(self) -> Law:
         """The scenario's law, freshly built."""
         dim = self.robot.task_dim
         if self.law == "pd":
-            return CyclicPDLaw(self.kp, self.kd, dim)
-        return CyclicIDLaw(self.kp, self.kd, dim, self.null_space_damping, self.sigma0)
+            return PDLaw(self.kp, self.kd, dim=dim)
+        return InverseDynamicsLaw(
+            self.kp,
+            self.kd,
+            null_space_damping=self.null_space_damping,
+            sigma0=self.sigma0,
+            dim=dim,
+        )
 
-    def make_controller(self) -> CyclicController:
+    def make_controller(self) -> OperationalSpaceController:
         """A controller with ``torques(t, q, v) -> u``."""
-        return CyclicController(
+        return OperationalSpaceController(
             self.robot, self.make_law(), self.task, qp=self.qp, torque_limits=self.torque_limits
         )
 

@@ -1,6 +1,13 @@
-"""The controller: terms → projection → law → torque QP → u, for any plant, simulated or real.
+"""The controller: terms → projection → law → torque QP on P B → u, for any robot and plant.
 
-Two entry points share one lean computation (docs/performance.md):
+One :class:`OperationalSpaceController`, parametrised by the robot's actuation map B.
+For B = [0; I] with a 2-D task (a PA^(N-1) arm) it takes the lean path below; for any
+other B (a floating base, named passive joints, a 3-D task) each step projects the terms
+(:func:`~pa_osc.core.projection.project`, any k), runs the law on the projected state and
+solves :class:`SelectionTorqueQP`. The choice is made once, at construction, from what
+the robot is (``passive``, ``task_dim``), never from its type.
+
+For the arm, two entry points share one lean computation (docs/performance.md):
 
 * :meth:`OperationalSpaceController.torques` computes only what u needs: the Pinocchio
   pass on the controller's own ``pinocchio.Data``, P and J, the law's kernel on the plain
@@ -16,6 +23,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -25,12 +33,18 @@ import pinocchio as pin
 from pa_osc.core.laws import Law
 from pa_osc.core.model import RobotModel, Terms
 from pa_osc.core.pa2_kernel import pa2_kernel
-from pa_osc.core.projection import ProjectedState, projector
+from pa_osc.core.projection import ProjectedState, project, projector
 from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
 from pa_osc.core.step_work import PA2StepArrays, StepArrays, StepDiagnostics, StepRecord
 from pa_osc.core.tasks import Reference, Task
 
-__all__ = ["ControlStep", "OperationalSpaceController", "StepDiagnostics", "StepRecord"]
+__all__ = [
+    "ControlStep",
+    "OperationalSpaceController",
+    "SelectionTorqueQP",
+    "StepDiagnostics",
+    "StepRecord",
+]
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -84,15 +98,65 @@ class ControlStep:
         return ProjectedState(terms, arrays.P, arrays.J, self.p1)
 
 
-class OperationalSpaceController:
-    """terms → projection → law → torque QP → u, for any plant.
+class SelectionTorqueQP(TorqueQP):
+    """The torque QP for B = the columns ``actuated`` of the identity (nv × m).
+
+    Use :meth:`solve_u` (u only) and :meth:`realized`; the inherited
+    :meth:`~pa_osc.core.qp.TorqueQP.build` / ``QPResult.realized`` assume B = [0; I].
 
     Args:
-        robot: the controller's model of the arm.
-        law: :class:`PDLaw` or :class:`InverseDynamicsLaw` (or any :class:`Law`).
+        actuated: the actuated velocity indices, (m,).
+        lower: u_min [N·m], (m,).
+        upper: u_max [N·m], (m,).
+        settings: mode, weight, tolerances.
+    """
+
+    def __init__(
+        self,
+        actuated: Sequence[int],
+        lower: np.ndarray,
+        upper: np.ndarray,
+        settings: QPSettings | None = None,
+    ) -> None:
+        self.actuated = np.array(actuated, dtype=int)
+        super().__init__(len(self.actuated), lower, upper, settings)
+
+    def _fill(self, P: np.ndarray, tau_osc: np.ndarray, H: np.ndarray) -> np.ndarray:
+        rows = P[self.actuated]  # Bᵀ P
+        g = rows.dot(tau_osc)
+        block = rows[:, self.actuated]  # Bᵀ P B
+        if self._paper:
+            np.multiply(block, self._two_r, out=H)
+            H += self._eye
+            g *= self._minus_two_r
+        else:
+            H[...] = block
+            np.negative(g, out=g)
+        return g
+
+    RANK_ONE_HESSIAN = False  # BᵀPB for a general selection B: no rank-one structure
+
+    def _lean_data(self, P: np.ndarray, tau_osc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return self._H, self._fill(P, tau_osc, self._H)
+
+    def realized(self, P: np.ndarray, u: np.ndarray, tau_osc: np.ndarray) -> np.ndarray:
+        """P(Bu − τ_osc) [N·m], (nv,): zero when the law is realized exactly."""
+        Bu = np.zeros(P.shape[0])
+        Bu[self.actuated] = u
+        return P.dot(Bu - tau_osc)
+
+
+class OperationalSpaceController:
+    """terms → projection → law → torque QP on P B → u, for any robot and plant.
+
+    Args:
+        robot: the controller's model of the robot (its ``B`` selects the motors).
+        law: :class:`PDLaw` or :class:`InverseDynamicsLaw` (or any :class:`Law`) of the
+            robot's task dimension.
         task: the end-effector reference.
-        qp: QP settings (mode, r, tolerances).
-        torque_limits: (u_min, u_max) in [N·m], each (N−1,); default the robot's.
+        qp: QP settings (mode, r, tolerances; ``"exact"`` realizes the law where the
+            limits allow).
+        torque_limits: (u_min, u_max) in [N·m], each (m,); default the robot's.
     """
 
     def __init__(
@@ -109,7 +173,9 @@ class OperationalSpaceController:
         self.qp_settings = qp or QPSettings()
         lower, upper = torque_limits if torque_limits is not None else robot.torque_limits
         self.torque_limits = (np.asarray(lower, float), np.asarray(upper, float))
-        self._qp = TorqueQP(robot.n - 1, lower, upper, self.qp_settings)
+        # B = [0; I] and a 2-D task (a PA^(N-1) arm): the lean path on the step's arrays
+        self._lean = robot.passive == (0,) and robot.nq == robot.nv and robot.task_dim == 2
+        self._qp = self._new_qp()
         self._inverse_inertia = law.uses_inverse_inertia
         # the controller's own Pinocchio data: its pass never touches the robot's
         self._model = robot.model
@@ -118,9 +184,20 @@ class OperationalSpaceController:
         self._shape = (robot.n,)
         # a PA² with a law in its default form: the step on floats (core/pa2_kernel.py),
         # rebuilt whenever the law or the QP is (the law setter, reset)
-        self._pa2 = pa2_kernel(law, self._qp, robot.n)
+        self._pa2 = self._float_kernel()
         self._record: tuple[Any, ...] | None = None
         self._last: ControlStep | None = None
+        self._formed: StepDiagnostics | None = None  # the last step of the formed path
+
+    def _new_qp(self) -> TorqueQP:
+        lower, upper = self.torque_limits
+        if self._lean:
+            return TorqueQP(self.robot.n - 1, lower, upper, self.qp_settings)
+        return SelectionTorqueQP(self.robot.actuated, lower, upper, self.qp_settings)
+
+    def _float_kernel(self) -> Any:
+        """The N = 3 float step (:mod:`~pa_osc.core.pa2_kernel`) where it covers the law."""
+        return pa2_kernel(self._law, self._qp, self.robot.n) if self._lean else None
 
     @property
     def law(self) -> Law:
@@ -131,23 +208,24 @@ class OperationalSpaceController:
     def law(self, law: Law) -> None:
         self._law = law
         self._inverse_inertia = law.uses_inverse_inertia
-        self._pa2 = pa2_kernel(law, self._qp, self.robot.n)
+        self._pa2 = self._float_kernel()
 
     def reset(self) -> None:
         """Forget the previous step (a fresh QP from ``qp_settings`` and ``torque_limits``,
         no warm start from an old run)."""
-        lower, upper = self.torque_limits
-        self._qp = TorqueQP(self.robot.n - 1, lower, upper, self.qp_settings)
-        self._pa2 = pa2_kernel(self._law, self._qp, self.robot.n)
+        self._qp = self._new_qp()
+        self._pa2 = self._float_kernel()
         self._record = None
         self._last = None
+        self._formed = None
 
     @property
     def last(self) -> ControlStep | None:
         """The last step's :class:`ControlStep` (after :meth:`step` or :meth:`torques`), or None.
 
         After :meth:`torques` it is built on first access from what the step kept; read
-        it before the next step.
+        it before the next step. None for a robot other than a PA^(N-1) arm (its numbers
+        are :meth:`diagnostics`).
         """
         if self._last is None and self._record is not None:
             self._last = self._diagnose(*self._record)
@@ -163,6 +241,10 @@ class OperationalSpaceController:
         Raises:
             RuntimeError: no step was made since the controller was built or reset.
         """
+        if not self._lean:
+            if self._formed is None:
+                raise RuntimeError("no control step yet: call torques() first")
+            return self._formed
         last = self._last
         if last is not None:
             qp = last.qp
@@ -245,13 +327,49 @@ class OperationalSpaceController:
             QPError: τ_osc is not finite (the QP answers for every finite τ_osc).
         """
         start = time.perf_counter()
+        if not self._lean:
+            return self._formed_step(t, q, dq, start)
         arrays, ref, tau, u = self._compute(t, q, dq)
         self._record = (t, arrays, ref, tau, u, time.perf_counter() - start)
         self._last = None
         return u
 
+    def _formed_step(self, t: float, q: np.ndarray, v: np.ndarray, start: float) -> np.ndarray:
+        """One step for any B: project the terms (any k), the law on the state, the QP."""
+        state = project(self.robot.terms(q, v))
+        ref = self.task.reference(t)
+        tau = self._law.tau_osc(state, ref)
+        u = self._qp.solve_u(state.P, tau)
+        iterations, status, saturated = self._qp.last_report(u)
+        self._formed = StepDiagnostics(
+            t,
+            u,
+            tau,
+            state.x,
+            np.asarray(ref.x),
+            float(np.linalg.norm(ref.x - state.x)),
+            state.sigma_min(),
+            float(np.linalg.norm(state.momentum)),
+            iterations,
+            status,
+            saturated,
+            time.perf_counter() - start,
+            self._qp.last_refinement,
+        )
+        return u
+
     def step(self, t: float, q: np.ndarray, dq: np.ndarray) -> ControlStep:
-        """One control step at ``t`` [s], ``q`` [rad], ``dq`` [rad/s], with its diagnostics."""
+        """One control step at ``t`` [s], ``q`` [rad], ``dq`` [rad/s], with its diagnostics.
+
+        Raises:
+            RuntimeError: the robot is not a PA^(N-1) arm (use :meth:`torques` and
+                :meth:`diagnostics` there).
+        """
+        if not self._lean:
+            raise RuntimeError(
+                "step() builds a PA^(N-1) arm's ControlStep; for this robot call torques() "
+                "and then diagnostics()"
+            )
         start = time.perf_counter()
         arrays, ref, tau, u = self._compute(t, q, dq)
         step = self._diagnose(t, arrays, ref, tau, u, None, start)

@@ -1,9 +1,11 @@
 """Operational-space laws (paper §III-A): projected state + reference → τ_osc.
 
 A law knows nothing about the QP; :mod:`pa_osc.core.controller` chains
-terms → projection → law → QP → u. The laws here are the fast kernels the control step
-runs; :mod:`pa_osc.core.reference_laws` has eqs. 15, 20 and 22 as printed, and the tests
-hold the kernels to them (docs/mathematics.md, "Laws").
+terms → projection → law → QP → u. One law family for any passive set and task
+dimension d (2-D or 3-D points): for a PA^(N-1) arm (S = e₁ᵀ, d = 2) the laws run their
+fast kernels on the step's plain arrays; for any other robot the same equations with
+formed matrices (docs/mathematics.md, "Laws" and "Cyclic passive coordinates"). The
+tests hold the kernels to eqs. 15, 20 and 22 as printed.
 """
 
 from __future__ import annotations
@@ -19,7 +21,12 @@ from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.reference_laws import inverse_dynamics_bound
 from pa_osc.core.step_work import StepArrays
-from pa_osc.core.task_inverse import eigenvalue_threshold, inverse_2x2, robust_inverse
+from pa_osc.core.task_inverse import (
+    eigenvalue_threshold,
+    inverse_2x2,
+    robust_inverse,
+    robust_inverse_sym,
+)
 from pa_osc.core.tasks import NullSpaceObjective, Reference
 from pa_osc.errors import ConfigError
 
@@ -51,17 +58,22 @@ docs/mathematics.md, "Singular passages".
 """
 
 
-def gain_matrix(value: float | list[float] | np.ndarray, name: str = "gain") -> np.ndarray:
-    """A 2×2 gain from a scalar (k I), a pair (diag) or a 2×2 matrix; must be PSD."""
+def gain_matrix(
+    value: float | list[float] | np.ndarray, name: str = "gain", dim: int = 2
+) -> np.ndarray:
+    """A d×d gain from a scalar (k I), d numbers (diag) or a d×d matrix; must be PSD."""
     array = np.asarray(value, dtype=float)
     if array.ndim == 0:
-        matrix = float(array) * np.eye(2)
-    elif array.shape == (2,):
+        matrix = float(array) * np.eye(dim)
+    elif array.shape == (dim,):
         matrix = np.diag(array)
-    elif array.shape == (2, 2):
+    elif array.shape == (dim, dim):
         matrix = array.copy()
     else:
-        raise ConfigError(f"{name} must be a number, two numbers or a 2×2 matrix, got {value!r}")
+        count = "two" if dim == 2 else str(dim)
+        raise ConfigError(
+            f"{name} must be a number, {count} numbers or a {dim}×{dim} matrix, got {value!r}"
+        )
     if not np.all(np.isfinite(matrix)) or np.min(np.linalg.eigvalsh(0.5 * (matrix + matrix.T))) < 0:
         raise ConfigError(f"{name} must be finite and positive semi-definite, got {value!r}")
     matrix.flags.writeable = False
@@ -72,8 +84,8 @@ class Law(ABC):
     """An operational-space law: projected state + reference → τ_osc (N,) in [N·m].
 
     Subclasses define :meth:`tau_osc`; a law may also override :meth:`tau_osc_arrays`,
-    which the control step calls, to work on the step's plain arrays without building
-    the value objects (it must return the same τ_osc).
+    which the control step of a PA^(N-1) arm calls, to work on the step's plain arrays
+    without building the value objects (it must return the same τ_osc).
 
     Attributes:
         uses_inverse_inertia: the law reads M⁻¹ at every step, so the control step has
@@ -100,28 +112,33 @@ class PDLaw(Law):
     ``momentum="zero"``.
 
     Attributes:
-        kp: position gain Kp, 2×2 in [N/m].
-        kd: damping gain Kd, 2×2 in [N·s/m].
+        kp: position gain Kp, d×d in [N/m] (a number, d numbers or a matrix).
+        kd: damping gain Kd, d×d in [N·s/m].
         momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
-            or a given p1 in [kg·m²/s].
+            or a given p1 in [kg·m²/s]; robots other than a PA^(N-1) arm take
+            ``"measured"`` only.
+        dim: task dimension d (2 or 3).
     """
 
     kp: np.ndarray
     kd: np.ndarray
     momentum: MomentumMode = "measured"
+    dim: int = 2
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
-        object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
+        object.__setattr__(self, "kp", gain_matrix(self.kp, "kp", self.dim))
+        object.__setattr__(self, "kd", gain_matrix(self.kd, "kd", self.dim))
         object.__setattr__(self, "momentum", check_momentum_mode(self.momentum))
-        object.__setattr__(
-            self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
-        )
+        object.__setattr__(self, "_gains", _float_gains(self.kp, self.kd))
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """Eq. 15 (the reference velocity is not used: this is a stabilizer)."""
-        return self.tau_osc_arrays(StepArrays.of_state(state, minverse=False), ref)
+        if _arm_kernel(state, self.dim):
+            return self.tau_osc_arrays(StepArrays.of_state(state, minverse=False), ref)
+        _measured_only(self.momentum)
+        e = ref.x - state.x
+        return state.J.T.dot(self.kp.dot(e) - self.kd.dot(state.dx))
 
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 15 on the step's arrays: the 2-vectors on Python floats (at small N a numpy
@@ -158,18 +175,27 @@ class InverseDynamicsLaw(Law):
     with ``"zero"`` it is the paper's law (v = P q̇), exact only at p1 = 0
     (docs/mathematics.md, "Non-zero momentum"). τ0 uses the measured c̄ in every mode.
 
+    For robots other than a PA^(N-1) arm (any passive set, d = 2 or 3) the same law
+    with formed matrices: G = J M̄⁻¹ Jᵀ = Jx N_c Jxᵀ, Λ = f(G) (truncated below μ₀),
+    F = Λ(ẍ_d + Kd(ẋ_d − Jx v) + Kp e + Jx M̄⁻¹ c̄ − J̇x v), τ_osc = Jᵀ F +
+    (I − Jᵀ Λ Jx N_c) τ0 with τ0 = M̄ q̈0 + c̄, q̈0 = −k_n v (measured momentum, no
+    secondary objective).
+
     Attributes:
-        kp: position gain Kp, 2×2 in [1/s²].
-        kd: velocity gain Kd, 2×2 in [1/s].
+        kp: position gain Kp, d×d in [1/s²].
+        kd: velocity gain Kd, d×d in [1/s].
         secondary: the objective H for τ0 (joint range, eq. 23, or any
-            :class:`~pa_osc.core.tasks.NullSpaceObjective`), or None (q̇0 = 0).
+            :class:`~pa_osc.core.tasks.NullSpaceObjective`), or None (q̇0 = 0); a
+            PA^(N-1) arm only.
         kv: the old name of ``null_space_damping`` (its value is used when
             ``null_space_damping`` is None and kv > 0), in [1/s].
         null_space_damping: k_n in [1/s]; None: ``kv`` if > 0, else
             :data:`DEFAULT_NULL_SPACE_DAMPING`; 0: the paper's form.
         sigma0: σ₀ in [m/rad], the σ_min(J) below which Λ is truncated (0: never).
         momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
-            or a given p1 in [kg·m²/s].
+            or a given p1 in [kg·m²/s]; robots other than a PA^(N-1) arm take
+            ``"measured"`` only.
+        dim: task dimension d (2 or 3).
     """
 
     kp: np.ndarray
@@ -179,14 +205,15 @@ class InverseDynamicsLaw(Law):
     null_space_damping: float | None = None
     sigma0: float = DEFAULT_SIGMA0
     momentum: MomentumMode = "measured"
+    dim: int = 2
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _damping: float = field(init=False, repr=False, compare=False)
     _sigma0_sq: float = field(init=False, repr=False, compare=False)
     uses_inverse_inertia: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "kp", gain_matrix(self.kp, "kp"))
-        object.__setattr__(self, "kd", gain_matrix(self.kd, "kd"))
+        object.__setattr__(self, "kp", gain_matrix(self.kp, "kp", self.dim))
+        object.__setattr__(self, "kd", gain_matrix(self.kd, "kd", self.dim))
         object.__setattr__(self, "_damping", self._resolve_damping())
         sigma0 = float(self.sigma0)
         if not (math.isfinite(sigma0) and sigma0 >= 0.0):
@@ -198,9 +225,7 @@ class InverseDynamicsLaw(Law):
         object.__setattr__(self, "_sigma0_sq", sigma0 * sigma0)
         object.__setattr__(self, "momentum", check_momentum_mode(self.momentum))
         # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for the kernel
-        object.__setattr__(
-            self, "_gains", tuple(self.kp.ravel().tolist() + self.kd.ravel().tolist())
-        )
+        object.__setattr__(self, "_gains", _float_gains(self.kp, self.kd))
 
     def _resolve_damping(self) -> float:
         """k_n from ``null_space_damping`` and its old name ``kv``."""
@@ -230,11 +255,46 @@ class InverseDynamicsLaw(Law):
 
         M⁻¹ is the terms' (:attr:`Terms.Minv <pa_osc.core.model.Terms.Minv>`).
         """
+        if not _arm_kernel(state, self.dim):
+            return self._formed(state, ref)
         arrays = StepArrays.of_state(state, minverse=True)
         tau, (JM, h), Lambda, truncated = self._task_force(arrays, ref)
         if self._skips_null_space(state.terms.q.shape[0], truncated):
             return tau
         return self._null_space(tau, arrays, JM, h, Lambda)
+
+    def _formed(self, state: ProjectedState, ref: Reference) -> np.ndarray:
+        """Eq. 20 (+ the null-space damping) with formed matrices, for any passive set."""
+        _measured_only(self.momentum)
+        if self.secondary is not None:
+            raise ConfigError(
+                "a secondary objective (eq. 22) needs a PA^(N-1) arm; drop it for this robot"
+            )
+        terms = state.terms
+        Jx, v = terms.Jx, terms.dq
+        Lambda, _ = self.mobility(state)
+        # M̄⁻¹ = N_c + (I − P) (M̄ = PMP + (I − P), N_c = (PMP)⁺): no solve with M̄
+        cbar = state.cbar
+        mbar_inv_cbar = state.Nc.dot(cbar) + cbar - state.P.dot(cbar)
+        bias = Jx.dot(mbar_inv_cbar) - terms.dJx.dot(v)
+        e = ref.x - state.x
+        de = ref.dx - Jx.dot(v)
+        F = Lambda.dot(ref.ddx + self.kd.dot(de) + self.kp.dot(e) + bias)
+        tau = state.J.T.dot(F)
+        if self._damping == 0.0:
+            return tau
+        tau0 = state.Mbar.dot(-self._damping * v) + state.cbar
+        JTsharp = Lambda.dot(Jx.dot(state.Nc))  # J^T# = Λ J M̄⁻¹ P = Λ Jx N_c
+        return tau + tau0 - state.J.T.dot(JTsharp.dot(tau0))
+
+    def mobility(self, state: ProjectedState) -> tuple[np.ndarray, bool]:
+        """(Λ, truncated) at ``state``: the robust inverse of G = Jx N_c Jxᵀ, formed."""
+        Jx = state.terms.Jx
+        G = Jx.dot(state.Nc).dot(Jx.T)
+        mu0 = 0.0
+        if self.sigma0 > 0.0:
+            mu0 = self._sigma0_sq / float(np.trace(state.P.dot(state.terms.M).dot(state.P)))
+        return robust_inverse_sym(G, mu0)
 
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 20 (+ eq. 22) on the step's arrays, with the M⁻¹ of the step's pass."""
@@ -392,6 +452,30 @@ class InverseDynamicsLaw(Law):
         tau0 -= arrays.J.T.dot((l00 * jx + l01 * jy, l10 * jx + l11 * jy))  # (I − Jᵀ J^T#) τ0
         tau0 += tau
         return tau0
+
+
+def _float_gains(kp: np.ndarray, kd: np.ndarray) -> tuple[float, ...]:
+    """Kp and Kd of a 2-D task as Python floats (kp00, kp01, kp10, kp11, kd00, ...), else ()."""
+    if kp.shape != (2, 2):
+        return ()
+    return tuple(kp.ravel().tolist() + kd.ravel().tolist())
+
+
+def _arm_kernel(state: ProjectedState, dim: int) -> bool:
+    """The state is a PA^(N-1) arm's (S = e₁ᵀ) with a 2-D task: the float kernels apply."""
+    if state.x.shape[0] != dim:
+        raise ConfigError(
+            f"the law is for a {dim}-D task but the robot's task is {state.x.shape[0]}-D; "
+            f"give the law dim={state.x.shape[0]}"
+        )
+    return dim == 2 and state.passive == (0,)
+
+
+def _measured_only(momentum: MomentumMode) -> None:
+    if momentum != "measured":
+        raise ConfigError(
+            f"momentum={momentum!r} needs a PA^(N-1) arm; give momentum='measured' for this robot"
+        )
 
 
 _ZERO_REF = Reference(np.zeros(2), np.zeros(2), np.zeros(2))

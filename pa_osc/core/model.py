@@ -82,6 +82,8 @@ class Terms:
         x: end-effector position in the world (base) frame in [m], (d,) (d = 2 or 3).
         Jx: translational Jacobian in [m/rad], (d, nv), LOCAL_WORLD_ALIGNED: ẋ = Jx v.
         dJx: its time derivative along v, (d, nv).
+        passive: the velocity indices of the k passive coordinates (S's rows of the
+            identity); (0,) for a PA^(N-1) arm.
 
     Derived on first access (``functools.cached_property``, pure functions of the fields,
     so they read the same whenever they are read, and a copy or pickle computes them
@@ -97,6 +99,7 @@ class Terms:
     x: np.ndarray
     Jx: np.ndarray
     dJx: np.ndarray
+    passive: tuple[int, ...] = (0,)
 
     @functools.cached_property
     def h(self) -> np.ndarray:
@@ -125,11 +128,11 @@ class Terms:
         """Number of velocity coordinates nv (N joints for an arm)."""
         return int(self.dq.shape[0])
 
-    def __getstate__(self) -> dict[str, np.ndarray]:
+    def __getstate__(self) -> dict[str, Any]:
         # the fields only: the derived values are recomputed (identically) after a copy
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 
-    def __setstate__(self, state: dict[str, np.ndarray]) -> None:
+    def __setstate__(self, state: dict[str, Any]) -> None:
         # a copy is as read-only as the original (pickle hands back writeable arrays)
         for name, value in state.items():
             if isinstance(value, np.ndarray):
@@ -472,7 +475,7 @@ class RobotModel:
         x = x[: self.task_dim].copy()  # the translation is a view into the data
         for array in (q, dq, M, C, x, Jx, dJx):
             array.setflags(write=False)
-        terms = Terms(q, dq, M, C, x, Jx, dJx)
+        terms = Terms(q, dq, M, C, x, Jx, dJx, self.passive)
         if inverse_inertia:
             _ = terms.Minv
         return terms

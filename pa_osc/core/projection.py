@@ -1,7 +1,12 @@
-"""The projection layer: constrained dynamics of the momentum constraint A(q) q̇ = p1.
+"""The projection layer: constrained dynamics of the momentum constraint A(q) v = S M v = p.
 
-p1 is conserved (the first joint is passive); the formulas hold for every p1, the
-paper's p1 = 0 included. See docs/mathematics.md, "Projection" and "Non-zero momentum".
+S selects the k passive coordinates (:attr:`Terms.passive <pa_osc.core.model.Terms>`);
+their momenta p are conserved, and the formulas hold for every p, the paper's p1 = 0
+included. A = S M, A⁺ = Aᵀ(AAᵀ)⁻¹, P = I − A⁺A, Ȧ = S(C + Cᵀ), Ṗ = −(A⁺ȦP + (A⁺ȦP)ᵀ),
+M̄ = PMP + I − P, c̄ = P h + (I − P M) A⁺ Ȧ v, J = Jx P, J̇ = J̇x P + Jx Ṗ and
+N_c = M⁻¹ − Sᵀ(S M Sᵀ)⁻¹S. One :func:`project` for every k; for the PA^(N-1) arm
+(S = e₁ᵀ) its branch uses the closed forms of a single row (no inverse formed). See
+docs/mathematics.md, "Projection", "Non-zero momentum" and "Cyclic passive coordinates".
 """
 
 from __future__ import annotations
@@ -47,12 +52,14 @@ def projector(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def sigma_min(J: np.ndarray) -> float:
-    """Smallest singular value of a 2×N Jacobian: → 0 at a constrained singularity.
+    """Smallest singular value of a d×N task Jacobian: → 0 at a constrained singularity.
 
-    σ_min² is the smaller eigenvalue of the 2×2 G = J Jᵀ, in closed form:
+    For d = 2, σ_min² is the smaller eigenvalue of the 2×2 G = J Jᵀ, in closed form:
     λ_min = det G / λ_max (no cancellation; accurate to round-off while
-    σ_min ≳ 1e-8 σ_max, far below any singularity threshold).
+    σ_min ≳ 1e-8 σ_max, far below any singularity threshold); otherwise an SVD.
     """
+    if J.shape[0] != 2:
+        return float(np.linalg.svd(J, compute_uv=False)[-1])
     (a, b), (_, d) = J.dot(J.T).tolist()
     return sigma_min_of_gram(a, b, d)
 
@@ -103,10 +110,11 @@ class ProjectedState:
     the same way. Arrays are read-only.
 
     Attributes:
-        terms: the terms this was computed from.
-        P: null-space projector I − A⁺A (symmetric, idempotent, rank N−1), (N, N).
-        J: task Jacobian Jx P in [m/rad], (2, N).
-        p1: momentum conjugate to q1, A q̇, in [kg·m²/s].
+        terms: the terms this was computed from (their ``passive`` is S).
+        P: null-space projector I − A⁺A (symmetric, idempotent, rank nv − k), (nv, nv).
+        J: task Jacobian Jx P in [m/rad], (d, nv).
+        p1: the first passive momentum (A q̇ of a PA^(N-1) arm, conjugate to q1), in
+            [kg·m²/s]; :attr:`momentum` has all k.
     """
 
     terms: Terms
@@ -114,39 +122,70 @@ class ProjectedState:
     J: np.ndarray
     p1: float
 
+    @property
+    def passive(self) -> tuple[int, ...]:
+        """The passive velocity indices (S's rows of the identity), (k,)."""
+        return self.terms.passive
+
+    @property
+    def k(self) -> int:
+        """Number of passive coordinates."""
+        return len(self.terms.passive)
+
     @functools.cached_property
     def A(self) -> np.ndarray:
-        """Constraint row, the first row of M, (1, N) (a copy)."""
-        return _frozen(self.terms.M[0:1].copy())
+        """Constraint rows S M, (k, nv) (a copy)."""
+        return _frozen(self.terms.M[list(self.passive)].copy())
+
+    @functools.cached_property
+    def momentum(self) -> np.ndarray:
+        """The passive momenta A v, (k,) (p1 first)."""
+        return _frozen(self.A.dot(self.terms.dq))
 
     @functools.cached_property
     def _dynamics(self) -> dict[str, np.ndarray]:
-        # I − P = u uᵀ as projector() forms it (the same bits as when P was formed)
-        return _complete(self.terms, self.P, projector(self.terms.M)[1])
+        if self.passive == (0,):
+            # I − P = u uᵀ as projector() forms it (the same bits as when P was formed)
+            return _complete(self.terms, self.P, projector(self.terms.M)[1])
+        return _complete_rows(self.terms, self.P, self.passive)
 
     @functools.cached_property
     def Adot(self) -> np.ndarray:
-        """Time derivative of A, the first row of Ṁ, (1, N)."""
+        """Time derivative of A, S Ṁ, (k, nv)."""
         return self._dynamics["Adot"]
 
     @functools.cached_property
     def A_pinv(self) -> np.ndarray:
-        """Moore–Penrose inverse Aᵀ / (A Aᵀ), (N, 1)."""
+        """Moore–Penrose inverse Aᵀ(A Aᵀ)⁻¹, (nv, k)."""
         return self._dynamics["A_pinv"]
 
     @functools.cached_property
     def Pdot(self) -> np.ndarray:
-        """Time derivative of P, −A⁺ȦP − PȦᵀA⁺ᵀ, (N, N)."""
+        """Time derivative of P, −A⁺ȦP − PȦᵀA⁺ᵀ, (nv, nv)."""
         return self._dynamics["Pdot"]
 
     @functools.cached_property
     def Mbar(self) -> np.ndarray:
-        """Constrained inertia P M P + I − P (symmetric positive definite), (N, N)."""
+        """Constrained inertia P M P + I − P (symmetric positive definite), (nv, nv)."""
         return self._dynamics["Mbar"]
 
     @functools.cached_property
+    def Minv(self) -> np.ndarray:
+        """M⁻¹, (nv, nv): the terms' own (Cholesky of M)."""
+        return self.terms.Minv
+
+    @functools.cached_property
+    def Nc(self) -> np.ndarray:
+        """Constrained inverse inertia M⁻¹ − Sᵀ(S M Sᵀ)⁻¹S, (nv, nv) (A N_c = 0, N_c = (PMP)⁺)."""
+        rows = list(self.passive)
+        M = self.terms.M
+        Nc = np.array(self.terms.Minv)
+        Nc[np.ix_(rows, rows)] -= np.linalg.inv(M[np.ix_(rows, rows)])  # − Sᵀ(SMSᵀ)⁻¹S
+        return _frozen(0.5 * (Nc + Nc.T))
+
+    @functools.cached_property
     def cbar(self) -> np.ndarray:
-        """C̄ q̇ = P h + (I − P M) A⁺ Ȧ q̇ in [N·m], (N,), valid for every p1.
+        """C̄ q̇ = P h + (I − P M) A⁺ Ȧ q̇ in [N·m], (nv,), valid for every momentum.
 
         At p1 = 0 it equals the paper's P h + P M Ṗ q̇ + A⁺ Ȧ q̇ (docs/mathematics.md,
         "Non-zero momentum").
@@ -159,18 +198,22 @@ class ProjectedState:
         P h + (I − P M) A⁺ Ȧ v in [N·m], (N,), with h and Ȧ of the measured state;
         ``bias_at(terms.dq)`` is :attr:`cbar`. A new array.
         """
-        M, a = self.terms.M, self.terms.M[0]
-        g = a * (float(self.terms.Mdot[0].dot(velocity)) / float(a.dot(a)))  # A⁺ Ȧ v
+        M = self.terms.M
+        if self.passive == (0,):
+            a = M[0]
+            g = a * (float(self.terms.Mdot[0].dot(velocity)) / float(a.dot(a)))  # A⁺ Ȧ v
+        else:
+            g = self.A_pinv.dot(self.Adot.dot(velocity))
         return self.P.dot(self.terms.h - M.dot(g)) + g
 
     @functools.cached_property
     def Jdot(self) -> np.ndarray:
-        """Time derivative of J, J̇x P + Jx Ṗ, (2, N)."""
+        """Time derivative of J, J̇x P + Jx Ṗ, (d, nv)."""
         return self._dynamics["Jdot"]
 
     @property
     def n(self) -> int:
-        """Number of joints N."""
+        """Number of velocity coordinates nv (N joints for an arm)."""
         return self.terms.n
 
     @property
@@ -200,17 +243,25 @@ class ProjectedState:
 
 
 def project(terms: Terms) -> ProjectedState:
-    """Project the dynamics in ``terms`` onto the null space of A (paper §II-B, corrected).
+    """Project the dynamics in ``terms`` onto the null space of A = S M (paper §II-B, corrected).
 
-    See docs/mathematics.md, "Projection". P, J and p1 are computed here, the rest on
-    first access (see :class:`ProjectedState`).
+    See docs/mathematics.md, "Projection" and "Cyclic passive coordinates". P, J and p1
+    are computed here, the rest on first access (see :class:`ProjectedState`). For
+    S = e₁ᵀ (a PA^(N-1) arm) P is the closed form of :func:`projector`; for any other
+    passive set P = I − A⁺A with A⁺ = Aᵀ(AAᵀ)⁻¹, symmetrized.
     """
-    M = terms.M
-    P = projector(M)[0]
+    M, passive = terms.M, terms.passive
+    if passive == (0,):
+        P = projector(M)[0]
+    else:
+        A = M[list(passive)]
+        A_pinv = np.linalg.solve(A.dot(A.T), A).T  # Aᵀ(AAᵀ)⁻¹ (AAᵀ symmetric)
+        P = _identity(M.shape[0]) - A_pinv.dot(A)
+        P = 0.5 * (P + P.T)
     J = terms.Jx.dot(P)
     P.setflags(write=False)
     J.setflags(write=False)
-    return ProjectedState(terms, P, J, float(M[0].dot(terms.dq)))
+    return ProjectedState(terms, P, J, float(M[passive[0]].dot(terms.dq)))
 
 
 def _complete(terms: Terms, P: np.ndarray, uu: np.ndarray) -> dict[str, np.ndarray]:
@@ -237,6 +288,34 @@ def _complete(terms: Terms, P: np.ndarray, uu: np.ndarray) -> dict[str, np.ndarr
     Jdot += Jx.dot(Pdot)
     fields = {
         "Adot": Mdot[0:1].copy(),  # a copy: it must not alias the terms
+        "A_pinv": A_pinv,
+        "Pdot": Pdot,
+        "Mbar": Mbar,
+        "cbar": cbar,
+        "Jdot": Jdot,
+    }
+    for array in fields.values():
+        array.setflags(write=False)
+    return fields
+
+
+def _complete_rows(terms: Terms, P: np.ndarray, passive: tuple[int, ...]) -> dict[str, np.ndarray]:
+    """Ȧ, A⁺, Ṗ, M̄, c̄ and J̇ for any passive set, with every matrix formed."""
+    M, C, v, Jx = terms.M, terms.C, terms.dq, terms.Jx
+    n = M.shape[0]
+    rows = list(passive)
+    A = M[rows]
+    Adot = (C + C.T)[rows]
+    A_pinv = np.linalg.solve(A.dot(A.T), A).T  # Aᵀ(AAᵀ)⁻¹
+    X = A_pinv.dot(Adot.dot(P))
+    Pdot = -(X + X.T)
+    PMP = P.dot(M).dot(P)
+    Mbar = 0.5 * (PMP + PMP.T) + (np.eye(n) - P)
+    g = A_pinv.dot(Adot.dot(v))  # A⁺ Ȧ v
+    cbar = P.dot(C.dot(v)) + g - P.dot(M.dot(g))
+    Jdot = terms.dJx.dot(P) + Jx.dot(Pdot)
+    fields = {
+        "Adot": Adot,
         "A_pinv": A_pinv,
         "Pdot": Pdot,
         "Mbar": Mbar,

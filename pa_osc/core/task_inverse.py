@@ -1,4 +1,4 @@
-"""A singularity-robust inverse of the 2×2 task-space mobility G = J M̄⁻¹ Jᵀ.
+"""A singularity-robust inverse of the task-space mobility G = J M̄⁻¹ Jᵀ (2×2 closed form, d×d).
 
 Eq. 20 needs Λ = G⁻¹. Near a constrained singularity (σ_min(J) → 0) the smaller
 eigenvalue μ₂ of G goes to zero like σ_min² and Λ explodes. :func:`robust_inverse`
@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-__all__ = ["eigenvalue_threshold", "inverse_2x2", "robust_inverse"]
+__all__ = ["eigenvalue_threshold", "inverse_2x2", "robust_inverse", "robust_inverse_sym"]
 
 
 def eigenvalue_threshold(sigma0: float, M: np.ndarray) -> float:
@@ -91,3 +91,27 @@ def inverse_2x2(a: float, b: float, c: float, d: float) -> tuple[float, float, f
         (a, b), (c, d) = np.linalg.pinv(np.array([[a, b], [c, d]]), rcond=1e-10).tolist()
         return a, b, c, d
     return d / det, -b / det, -c / det, a / det
+
+
+def _truncated_reciprocal(mu: float, mu0: float) -> float:
+    """f(μ) of this module: 1/μ at and above μ₀, (2μ₀ − μ)/μ₀² below."""
+    if mu >= mu0:
+        return 1.0 / mu
+    return (2.0 * mu0 - max(mu, 0.0)) / (mu0 * mu0)
+
+
+def robust_inverse_sym(G: np.ndarray, mu0: float) -> tuple[np.ndarray, bool]:
+    """Λ = f(G) for a symmetric PSD d×d G, f as in :func:`robust_inverse`.
+
+    f(μ) = 1/μ for μ ≥ μ₀ and (2μ₀ − μ)/μ₀² below, on each eigen-direction; G⁻¹
+    itself when every eigenvalue is ≥ μ₀ (then by a Cholesky solve).
+
+    Returns:
+        (Λ, truncated).
+    """
+    G = 0.5 * (G + G.T)
+    mu, vectors = np.linalg.eigh(G)
+    if mu[0] >= mu0 and mu[0] > 0.0:
+        return np.linalg.inv(G), False
+    f = np.array([_truncated_reciprocal(float(m), mu0) for m in mu])
+    return (vectors * f).dot(vectors.T), True

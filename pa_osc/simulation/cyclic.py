@@ -31,8 +31,8 @@ from pa_osc.simulation.simulate import SimulationFailedWarning, run_settings
 
 if TYPE_CHECKING:
     from pa_osc.config.cyclic_scenario import CyclicScenario
-    from pa_osc.core.cyclic_controller import CyclicDiagnostics
     from pa_osc.core.model import RobotModel
+    from pa_osc.core.step_work import StepDiagnostics
 
 __all__ = ["CyclicPlant", "simulate_cyclic"]
 
@@ -99,7 +99,7 @@ def simulate_cyclic(
     Args:
         scenario: the case.
         plant: the true plant; default the scenario's robot.
-        on_step: called with the :class:`CyclicDiagnostics` of every control step.
+        on_step: called with the :class:`StepDiagnostics` of every control step.
 
     Returns:
         The rollout (see the module docstring for its channels, extras and meta). A
@@ -170,7 +170,7 @@ def _record(
     q: np.ndarray,
     v: np.ndarray,
     u: np.ndarray,
-    d: CyclicDiagnostics,
+    d: StepDiagnostics,
     robot: RobotModel,
 ) -> None:
     values = {
@@ -182,7 +182,7 @@ def _record(
         "x": d.x,
         "x_des": d.x_des,
         "err": d.err,
-        "p1": d.momentum,
+        "p1": d.p1,
         "sigma_min": d.sigma_min,
         "qp_iters": d.qp_iterations,
         "qp_status": d.qp_status,

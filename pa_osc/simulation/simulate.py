@@ -66,7 +66,7 @@ def simulate(
     A :class:`~pa_osc.config.cyclic_scenario.CyclicScenario` (a floating base or named
     passive joints) runs in :func:`~pa_osc.simulation.cyclic.simulate_cyclic` instead
     (``on_step`` then receives its
-    :class:`~pa_osc.core.cyclic_controller.CyclicDiagnostics`; ``plant`` must be None).
+    :class:`~pa_osc.core.step_work.StepDiagnostics`; ``plant`` must be None).
     With ``scenario.friction_compensation`` the robot config's ``friction:`` on the
     active joints is added to the QP's torques and the sum clipped to the torque box
     (:class:`~pa_osc.simulation.compensation.FrictionFeedForward`); the controller itself

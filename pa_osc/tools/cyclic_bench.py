@@ -1,7 +1,7 @@
 """Step time of a floating-base (cyclic) scenario against its floor.
 
 ``python -m pa_osc.tools.cyclic_bench space_arm_point`` runs the scenario, then replays
-its states through a fresh :class:`~pa_osc.core.cyclic_controller.CyclicController`,
+its states through a fresh :class:`~pa_osc.core.controller.OperationalSpaceController`,
 timing each ``torques()``, interleaved with the floor at the same state: the Pinocchio
 calls the step makes (crba, Coriolis, frame placement, Jacobian and its time variation,
 M⁻¹) and ProxQP's update and solve on the same QP data (H, g), on a solver of its own
@@ -21,6 +21,8 @@ import pinocchio as pin
 
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.reference import resolve
+from pa_osc.core.controller import SelectionTorqueQP
+from pa_osc.core.projection import project
 from pa_osc.core.proxqp import proxqp_solver
 from pa_osc.errors import ConfigError
 
@@ -38,9 +40,10 @@ def measure(scenario: CyclicScenario, steps: int | None = None) -> dict[str, flo
     robot = scenario.robot
     model, data = robot.model, robot.model.createData()
     ee = model.getFrameId(robot.ee_frame)
-    reference = scenario.make_controller()  # gives the QP data (H, g) of every step
+    reference = scenario.make_controller()  # gives τ_osc of every step
     timed = scenario.make_controller()
     lower, upper = timed.torque_limits
+    selection = SelectionTorqueQP(robot.actuated, lower, upper, scenario.qp)  # its (H, g)
     solver = proxqp_solver(len(lower), scenario.qp)
     H = np.empty((len(lower), len(lower)))
     perf = time.perf_counter
@@ -49,7 +52,8 @@ def measure(scenario: CyclicScenario, steps: int | None = None) -> dict[str, flo
         t, q, v = float(rollout.t[k]), rollout.q[k], rollout.dq[k]
         reference.torques(t, q, v)
         d = reference.diagnostics()
-        g = reference.qp._fill(d.state.P, d.tau_osc, H)  # the data ProxQP is given
+        P = project(robot.terms(q, v)).P
+        g = selection._fill(P, d.tau_osc, H)  # the data ProxQP is given
         start = perf()
         timed.torques(t, q, v)
         step_times.append(perf() - start)
