@@ -4,7 +4,6 @@ The modelling layer (:class:`Robot`, :func:`project`) follows Chu et al., ICRA 2
 with the corrections recorded in docs/mathematics.md. Nothing heavy runs at import time.
 """
 
-from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.friction import JointFriction
 from pa_osc.config.robot import Robot, RobotConfig
 from pa_osc.config.scenario import Scenario
@@ -17,7 +16,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError",
-    "CyclicScenario",
     "JointFriction",
     "ModelError",
     "PaOscError",
@@ -31,7 +29,6 @@ __all__ = [
     "Scenario",
     "TargetError",
     "Terms",
-    "load_scenario",
     "project",
     "simulate",
 ]

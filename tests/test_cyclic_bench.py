@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import pytest
 
-from pa_osc.config.cyclic_scenario import load_scenario
 from pa_osc.config.reference import resolve
+from pa_osc.config.scenario import Scenario
 from pa_osc.tools import cyclic_bench
 
 
 def test_measure_reports_step_floor_and_ratio() -> None:
-    scenario = load_scenario(resolve("space_planar_track", "scenarios"))
+    scenario = Scenario.from_yaml(resolve("space_planar_track", "scenarios"))
     scenario = scenario.with_overrides(duration=0.2)
     report = cyclic_bench.measure(scenario, steps=50)
     assert report["steps"] == 50

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from pa_osc import simulate
-from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
+from pa_osc.config.scenario import Scenario
 from pa_osc.core.point_tasks import PointTarget, point_circle
 from pa_osc.core.qp import QPSettings
 from pa_osc.simulation.rollout import Rollout
@@ -33,7 +33,7 @@ def linear_error(e0: float, de0: float, t: np.ndarray) -> np.ndarray:
     return np.real(np.exp(np.outer(t, roots)) @ (vectors[0] * weights))
 
 
-def case(name: str, dt: float) -> CyclicScenario:
+def case(name: str, dt: float) -> Scenario:
     if name == "planar_circle":
         robot = planar_space_robot()
         q0 = robot.neutral([0.3, 1.2, 0.9])
@@ -43,7 +43,7 @@ def case(name: str, dt: float) -> CyclicScenario:
         q0 = robot.neutral([0.0, -1.2, 1.5, -1.0, -1.5, 0.0])
         task = PointTarget(robot.ee_position(q0) + np.array([0.1, -0.1, 0.1]))
     limit = np.full(len(robot.actuated), LOOSE)
-    return CyclicScenario(
+    return Scenario(
         name,
         robot,
         q0,
@@ -86,8 +86,8 @@ def test_tracking_error_obeys_the_linear_ode_to_first_order_in_dt(name: str) -> 
 
 @pytest.mark.parametrize("name", ["space_planar_track", "space_arm_point"])
 def test_the_shipped_scenarios_track_with_zero_momentum(name: str, tmp_path: Path) -> None:
-    scenario = load_scenario(ROOT / f"configs/scenarios/{name}.yaml")
-    assert isinstance(scenario, CyclicScenario)
+    scenario = Scenario.from_yaml(ROOT / f"configs/scenarios/{name}.yaml")
+    assert not scenario.robot.planar_chain
     run = simulate(scenario)
     robot = scenario.robot
     assert run.q.shape == (scenario.steps + 1, robot.nq)

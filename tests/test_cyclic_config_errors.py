@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pa_osc import Robot
-from pa_osc.config.cyclic_scenario import CyclicScenario
+from pa_osc.config.scenario import Scenario
 from pa_osc.core.model import RobotModel
 from pa_osc.errors import ConfigError, ModelError
 
@@ -119,14 +119,14 @@ def test_bad_circle_axes_name_the_key(tmp_path, axes, phrase) -> None:
     task = f"{{type: circle, center: [0.67, 1.35], radius: 0.2, omega: 1.0, axes: {axes}}}"
     path = _scenario(tmp_path, task=task)
     with pytest.raises(ConfigError) as info:
-        CyclicScenario.from_yaml(path)
+        Scenario.from_yaml(path)
     assert phrase in str(info.value) and str(path) in str(info.value), str(info.value)
 
 
 def test_good_circle_axes_are_kept(tmp_path) -> None:
     _robot(tmp_path)
     task = "{type: circle, center: [0.67, 1.35], radius: 0.2, omega: 1.0, axes: [1, 0]}"
-    scenario = CyclicScenario.from_yaml(_scenario(tmp_path, task=task))
+    scenario = Scenario.from_yaml(_scenario(tmp_path, task=task))
     start = scenario.task.reference(0.0)[0]  # starts at center + radius e_axes[0]
     np.testing.assert_allclose(start, [0.67, 1.35 + 0.2], atol=1e-12)
 
@@ -144,7 +144,7 @@ def test_a_wrong_q0_names_the_scenario_and_the_expected_count(tmp_path, q0, phra
     robot = _robot(tmp_path)
     path = _scenario(tmp_path, q0=q0)
     with pytest.raises(ConfigError) as info:
-        CyclicScenario.from_yaml(path)
+        Scenario.from_yaml(path)
     message = str(info.value)
     assert phrase in message and message.startswith(f"{path}: q0"), message
     assert str(robot) not in message
@@ -152,9 +152,9 @@ def test_a_wrong_q0_names_the_scenario_and_the_expected_count(tmp_path, q0, phra
 
 def test_q0_in_full_or_after_the_base(tmp_path) -> None:
     _robot(tmp_path)
-    short = CyclicScenario.from_yaml(_scenario(tmp_path, q0="[0.3, 1.2, 0.9]"))
+    short = Scenario.from_yaml(_scenario(tmp_path, q0="[0.3, 1.2, 0.9]"))
     np.testing.assert_allclose(short.q0, [0, 0, 1, 0, 0.3, 1.2, 0.9])
     angle = 0.4
     full = f"[0.1, 0.2, {float(np.cos(angle))!r}, {float(np.sin(angle))!r}, 0.3, 1.2, 0.9]"
-    scenario = CyclicScenario.from_yaml(_scenario(tmp_path, q0=full))
+    scenario = Scenario.from_yaml(_scenario(tmp_path, q0=full))
     np.testing.assert_allclose(scenario.q0[:4], [0.1, 0.2, np.cos(angle), np.sin(angle)])

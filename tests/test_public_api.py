@@ -33,7 +33,6 @@ MODULES = [
     "pa_osc.config.urdf",
     "pa_osc.config.scenario",
     "pa_osc.config.scenario_checks",
-    "pa_osc.config.cyclic_scenario",
     "pa_osc.config.rig",
     "pa_osc.config.sweep",
     "pa_osc.config.reference",

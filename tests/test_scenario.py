@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from pa_osc import ConfigError, Robot, Scenario
-from pa_osc.config.cyclic_scenario import is_cyclic_scenario_file
+from pa_osc.config.robot import names_a_base
 from pa_osc.config.scenario import parse_angle
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIOS = sorted(
     path
     for path in (ROOT / "configs/scenarios").glob("*.yaml")
-    if not is_cyclic_scenario_file(path)
+    if not names_a_base(path.parent / yaml.safe_load(path.read_text())["robot"])
 )
 PA3_STAB = ROOT / "configs/scenarios/pa3_stabilization.yaml"
 PA2_TRACK = ROOT / "configs/scenarios/pa2_tracking.yaml"

@@ -178,15 +178,15 @@ def run_simulate(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
     from pa_osc.config.reference import resolve
+    from pa_osc.config.scenario import Scenario
     from pa_osc.errors import PaOscError
     from pa_osc.simulation.diagnosis import divergence, failure, momentum_drift
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
     check_outputs(args)
-    scenario = load_scenario(resolve(args.scenario, "scenarios"))
-    if isinstance(scenario, CyclicScenario):
+    scenario = Scenario.from_yaml(resolve(args.scenario, "scenarios"))
+    if not scenario.robot.planar_chain:
         return _run_cyclic(scenario, args)
     scenario = _prepared(scenario, args, scenario.robot.n)
     progress = not args.no_progress and sys.stderr.isatty()

@@ -25,6 +25,28 @@ expressions, or given in degrees under ``q0_deg``)::
     momentum: 0.01                     # optional p1 = A q̇0 [kg·m²/s]: q̇0 = P dq0 + A⁺ p1
     law_momentum: measured             # measured (p1 = A q̇ each step) | zero (the paper's)
 
+A scenario whose ``robot`` is a URDF-based config (a ``base`` key, :mod:`pa_osc.config.robot`:
+a floating base or named passive joints) is the same :class:`Scenario`, with these keys::
+
+    name: space_planar_track
+    robot: ../robots/space_planar3.yaml
+    q0: [0.3, 1.2, 0.9]            # [rad] the joints after the base (the base starts
+                                   # at the origin, at rest: zero momentum), or all nq
+                                   # coordinates (planar base: x, y, cos θ, sin θ first;
+                                   # free: x, y, z, qx, qy, qz, qw)
+    law: id                        # pd (eq. 15) | id (eq. 20)
+    gains: {kp: 25, kd: 10}        # number, d numbers (diagonal) or d×d
+    task: {type: setpoint, target: [1.0, 1.2]}          # d = 2 or 3 numbers [m]
+    #     {type: sinusoid, center: [...], amplitude: [...], omega: 1.0, phase: [...]}
+    #     {type: circle, center: [...], radius: 0.2, omega: 1.0, axes: [0, 1]}
+    null_space_damping: 20.0       # k_n [1/s] (ID law); 0: none
+    sigma0: 1.0e-2                 # σ₀ [m/rad] of the robust Λ (ID law)
+    qp: {mode: exact}
+    torque_limit: 10.0             # optional override [N·m]
+    duration: 10.0                 # [s]
+    dt: 0.002                      # control period [s] (zero-order hold)
+    substeps: 1                    # RKMK4 steps per control period
+
 :class:`Scenario` checks every field in its constructor with the shared rules
 (:mod:`pa_osc.config.rules`: bounded gains, durations, angles and torque limits;
 booleans and strings are not numbers); :meth:`Scenario.from_mapping` only maps keys to
@@ -48,21 +70,25 @@ from pa_osc.config.coerce import (
     check_keys,
     expression,
     expressions,
+    integer,
     located,
     mapping,
     number,
     one_of,
     parse_expression,
+    per_joint,
     text,
     vector,
 )
 from pa_osc.config.io import load_yaml_mapping, relative_path
-from pa_osc.config.robot import Robot
+from pa_osc.config.robot import Robot, names_a_base
 from pa_osc.config.rules import (
     ANGLE,
     COMPENSATION_ERROR,
+    DURATION,
     GAIN,
     QP_WEIGHT,
+    TORQUE_LIMIT,
     VELOCITY,
     check_gain,
 )
@@ -71,6 +97,7 @@ from pa_osc.config.scenario_checks import (
     check_secondary,
     check_timing,
     check_torque_limits,
+    initial_configuration,
 )
 from pa_osc.config.scenario_momentum import (
     MOMENTUM as _MOMENTUM,
@@ -85,13 +112,20 @@ from pa_osc.config.scenario_sections import (
     SUBSTEPS_AUTO,
     check_substeps,
     null_space_damping,
+    parse_point_task,
     parse_qp,
     parse_secondary,
     parse_task,
     torque_box,
 )
 from pa_osc.core.controller import OperationalSpaceController
-from pa_osc.core.laws import DEFAULT_SIGMA0, InverseDynamicsLaw, Law, PDLaw
+from pa_osc.core.laws import (
+    DEFAULT_NULL_SPACE_DAMPING,
+    DEFAULT_SIGMA0,
+    InverseDynamicsLaw,
+    Law,
+    PDLaw,
+)
 from pa_osc.core.model import RobotModel
 from pa_osc.core.momentum import check_momentum_mode
 from pa_osc.core.qp import QP_MODES, QPSettings
@@ -132,6 +166,16 @@ _SCENARIO_OPTIONAL = (
     "friction_compensation_error",
 )
 
+_URDF_REQUIRED = ("name", "robot", "q0", "law", "gains", "task", "duration", "dt")
+_URDF_OPTIONAL = (
+    "description",
+    "null_space_damping",
+    "sigma0",
+    "qp",
+    "torque_limit",
+    "substeps",
+)
+"""The keys of a scenario whose robot is a URDF-based config (a ``base`` key)."""
 _SIGMA0 = Range(0.0, 1e3, unit="m/rad", fix="give σ₀ ≥ 0 (0: the plain inverse of eq. 20)")
 
 
@@ -210,8 +254,11 @@ class Scenario:
 
     def _check(self) -> None:
         text(self.name, "name", empty=False)
-        if not (isinstance(self.robot, RobotModel) and self.robot.planar_chain):
-            raise FieldError("robot", f"expected a PA^(N-1) arm Robot, got {self.robot!r}")
+        if not isinstance(self.robot, RobotModel):
+            raise FieldError("robot", f"expected a Robot, got {type(self.robot).__name__}")
+        if not self.robot.planar_chain:
+            self._check_urdf_robot()
+            return
         n = self.robot.n
         object.__setattr__(self, "q0", np.array(vector(self.q0, "q0", ANGLE, length=n)))
         dq0 = np.zeros(n) if self.dq0 is None else vector(self.dq0, "dq0", VELOCITY, length=n)
@@ -261,15 +308,57 @@ class Scenario:
         key = "dq0" if self.momentum is None else "momentum"
         check_hold_with_momentum(self.robot, self.q0, np.asarray(self.dq0), self.task, key)
 
+    def _check_urdf_robot(self) -> None:
+        """The checks for a robot other than a PA^(N-1) arm (a URDF-based config)."""
+        robot = self.robot
+        arm_only = {
+            "secondary": self.secondary is not None,
+            "momentum": self.momentum is not None,
+            "law_momentum": self.law_momentum != "measured",
+            "friction_compensation": bool(self.friction_compensation),
+        }
+        for key, given in arm_only.items():
+            if given:
+                raise FieldError(key, "needs a PA^(N-1) arm robot; drop it for this robot")
+        object.__setattr__(self, "q0", initial_configuration(self.q0, robot))
+        v0 = np.zeros(robot.nv) if self.dq0 is None else np.asarray(self.dq0, dtype=float)
+        if v0.shape != (robot.nv,):
+            raise ConfigError(f"v0: expected {robot.nv} velocities, got {v0.shape}")
+        object.__setattr__(self, "dq0", v0)
+        one_of(self.law, LAWS, "law")
+        dim = getattr(self.task, "dim", 2)
+        if dim != robot.task_dim:
+            raise ConfigError(
+                f"task: a {dim}-D task for a robot whose task is {robot.task_dim}-D; give "
+                f"{robot.task_dim} numbers per point"
+            )
+        for key in ("duration", "dt"):
+            object.__setattr__(self, key, number(getattr(self, key), key, DURATION))
+        periods = self.duration / self.dt
+        if abs(periods - round(periods)) > 1e-9 * max(1.0, periods):
+            raise ConfigError(
+                f"dt: {self.dt} s does not divide duration = {self.duration} s; give a dt that does"
+            )
+        substeps = 1 if self.substeps == SUBSTEPS_AUTO else self.substeps
+        object.__setattr__(self, "substeps", integer(substeps, "substeps", 1, 10**4))
+        if self.null_space_damping is None:
+            object.__setattr__(self, "null_space_damping", DEFAULT_NULL_SPACE_DAMPING)
+        if self.sigma0 is None:
+            object.__setattr__(self, "sigma0", DEFAULT_SIGMA0)
+        limits = self.torque_limits or robot.torque_limits
+        object.__setattr__(self, "torque_limits", (np.asarray(limits[0]), np.asarray(limits[1])))
+        self.make_law()  # checks the gains, k_n and σ₀
+
     @property
     def steps(self) -> int:
         """Number of control periods in the run."""
         return round(self.duration / self.dt)
 
     def make_law(self) -> Law:
-        """The scenario's law, freshly built."""
+        """The scenario's law, freshly built (for the robot's task dimension)."""
+        dim = self.robot.task_dim
         if self.law == "pd":
-            return PDLaw(self.kp, self.kd, momentum=self.law_momentum)
+            return PDLaw(self.kp, self.kd, momentum=self.law_momentum, dim=dim)
         return InverseDynamicsLaw(
             self.kp,
             self.kd,
@@ -278,6 +367,7 @@ class Scenario:
             null_space_damping=self.null_space_damping,
             sigma0=DEFAULT_SIGMA0 if self.sigma0 is None else self.sigma0,
             momentum=self.law_momentum,
+            dim=dim,
         )
 
     def make_controller(self, robot: Robot | None = None) -> OperationalSpaceController:
@@ -315,7 +405,7 @@ class Scenario:
                 changes["qp"] = dataclasses.replace(self.qp, **qp_changes)
             if "torque_limit" in changes:
                 changes["torque_limits"] = torque_box(
-                    changes.pop("torque_limit"), self.robot.n - 1, "torque_limit"
+                    changes.pop("torque_limit"), len(self.robot.actuated), "torque_limit"
                 )
         fields = [f.name for f in dataclasses.fields(self)]
         unknown = [k for k in changes if k not in fields]
@@ -338,6 +428,10 @@ class Scenario:
         cls, data: Mapping[str, Any], *, base_dir: Path | None = None, source: str = "scenario"
     ) -> Scenario:
         """Validate a parsed scenario mapping (see the module docstring)."""
+        if isinstance(data, Mapping) and "robot" in data:
+            robot_path = relative_path(data["robot"], base_dir)
+            if names_a_base(robot_path):
+                return cls._from_urdf_robot_mapping(data, robot_path, source)
         check_keys(data, required=_SCENARIO_REQUIRED, optional=_SCENARIO_OPTIONAL, where=source)
         robot_path = relative_path(data["robot"], base_dir)
         if robot_path.suffix.lower() == ".urdf":  # a URDF: its passive joint has effort 0
@@ -394,4 +488,44 @@ class Scenario:
                 friction_compensation_error=data.get(
                     "friction_compensation_error", COMPENSATION_ERROR
                 ),
+            )
+
+    @classmethod
+    def _from_urdf_robot_mapping(
+        cls, data: Mapping[str, Any], robot_path: Path, source: str
+    ) -> Scenario:
+        """A scenario whose robot is a URDF-based config (a ``base`` key; module docstring)."""
+        check_keys(data, required=_URDF_REQUIRED, optional=_URDF_OPTIONAL, where=source)
+        robot = Robot.from_config(robot_path)
+        with located(source):
+            gains = mapping(data["gains"], "gains", required=("kp", "kd"))
+            limits = None
+            if "torque_limit" in data:
+                box = np.array(
+                    per_joint(
+                        data["torque_limit"], len(robot.actuated), "torque_limit", TORQUE_LIMIT
+                    )
+                )
+                limits = (-box, box)
+            return cls(
+                name=data["name"],
+                robot=robot,
+                q0=np.array(expressions(data["q0"], "q0"), dtype=float),
+                law=data["law"],
+                kp=expressions(gains["kp"], "gains.kp"),
+                kd=expressions(gains["kd"], "gains.kd"),
+                task=parse_point_task(data["task"]),
+                duration=expression(data["duration"], where="duration"),
+                dt=expression(data["dt"], where="dt"),
+                substeps=data.get("substeps", 1),
+                null_space_damping=number(
+                    data.get("null_space_damping", DEFAULT_NULL_SPACE_DAMPING),
+                    "null_space_damping",
+                    GAIN,
+                ),
+                sigma0=number(data.get("sigma0", DEFAULT_SIGMA0), "sigma0", GAIN),
+                qp=parse_qp(data.get("qp") or {}),
+                torque_limits=limits,
+                description=str(data.get("description", "")),
+                source=source,
             )

@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.config.coerce import FieldError, Range, flag, number, vector
+from pa_osc.config.coerce import ANY, FieldError, Range, flag, number, vector
 from pa_osc.config.friction import JointFriction
-from pa_osc.config.rules import COMPENSATION_ERROR_RANGE, DURATION, MAX_TORQUE
+from pa_osc.config.rules import ANGLE, COMPENSATION_ERROR_RANGE, DURATION, MAX_TORQUE
 from pa_osc.core.tasks import JointRangeObjective, ManipulabilityObjective
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "check_timing",
     "check_torque_limits",
     "compensation_friction",
+    "initial_configuration",
 ]
 
 _U_MIN = Range(-MAX_TORQUE, 0.0, unit="N·m", fix="give u_min ≤ 0 (torque_limit > 0 bounds |u|)")
@@ -115,3 +116,31 @@ def check_torque_limits(limits: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
             f"{upper.tolist()} [N·m]; give torque_limit > 0 (it bounds |u|)",
         )
     return lower, upper
+
+
+def initial_configuration(value: Any, robot: Any) -> np.ndarray:
+    """q0 as (nq,): the joints after the base (the base at the origin), or all nq numbers."""
+    joints = robot.nq - robot.base_nq
+    items = vector(value, "q0", ANY)
+    layout = {
+        "fixed": "",
+        "planar": " (x, y, cos θ, sin θ of the base, then the joints)",
+        "free": " (x, y, z and the quaternion qx, qy, qz, qw of the base, then the joints)",
+    }[robot.base]
+    if len(items) == robot.nq and robot.base_nq:
+        q0 = np.array(items)
+        orientation = q0[2 : robot.base_nq]
+        if abs(np.linalg.norm(orientation) - 1.0) > 1e-6:
+            raise FieldError(
+                "q0",
+                f"the base orientation {orientation.tolist()} is not of unit length; "
+                "give cos θ, sin θ (planar) or a unit quaternion (free)",
+            )
+        return q0
+    if len(items) != joints:
+        raise FieldError(
+            "q0",
+            f"expected {joints} joint angles [rad] after the base (which starts at the origin) "
+            f"or all {robot.nq} coordinates{layout}, got {len(items)}; give {joints} numbers",
+        )
+    return robot.neutral(vector(items, "q0", ANGLE))

@@ -31,6 +31,7 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, TORQUE_LIMIT
+from pa_osc.core.point_tasks import PointSinusoid, PointTarget, point_circle
 from pa_osc.core.qp import QP_MODES, QPSettings
 from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task, Waypoints
 from pa_osc.errors import ConfigError
@@ -39,6 +40,7 @@ __all__ = [
     "SUBSTEPS_AUTO",
     "check_substeps",
     "null_space_damping",
+    "parse_point_task",
     "parse_qp",
     "parse_secondary",
     "parse_task",
@@ -174,3 +176,49 @@ def null_space_damping(data: Mapping[str, Any]) -> float | None:
     if "null_space_damping" not in data:
         return None
     return expression(data["null_space_damping"], where="null_space_damping")
+
+
+_POINT_TASKS = {
+    "setpoint": (("target",), ()),
+    "sinusoid": (("center", "amplitude", "omega"), ("phase",)),
+    "circle": (("center", "radius", "omega"), ("axes",)),
+}
+
+
+def parse_point_task(data: Any, where: str = "task") -> Task:
+    """A point task from ``{type: setpoint | sinusoid | circle, ...}`` (2-D or 3-D)."""
+    if not isinstance(data, Mapping) or data.get("type") not in _POINT_TASKS:
+        raise ConfigError(
+            f"{where}: expected a mapping with type one of {', '.join(_POINT_TASKS)}, got {data!r}"
+        )
+    required, optional = _POINT_TASKS[data["type"]]
+    mapping(data, where, required=("type", *required), optional=optional)
+    with located("", where):
+        if data["type"] == "setpoint":
+            return PointTarget(np.array(vector(expressions(data["target"], "target"), "target")))
+        center = np.array(vector(expressions(data["center"], "center"), "center"))
+        omega = number(expression(data["omega"], where="omega"), "omega")
+        if data["type"] == "circle":
+            axes = _circle_axes(data.get("axes", [0, 1]), len(center))
+            radius = number(expression(data["radius"], where="radius"), "radius")
+            return point_circle(center, radius, omega, axes)
+        amplitude = np.array(vector(expressions(data["amplitude"], "amplitude"), "amplitude"))
+        phase = data.get("phase", 0.0)
+        phase = (
+            expressions(phase, "phase")
+            if isinstance(phase, list)
+            else expression(phase, where="phase")
+        )
+        return PointSinusoid(center, amplitude, omega, np.asarray(phase, dtype=float))
+
+
+def _circle_axes(value: Any, dim: int) -> tuple[int, int]:
+    """The circle's two world axes: two different whole numbers in 0..dim − 1."""
+    names = ", ".join(f"{i} = {'xyz'[i]}" for i in range(min(dim, 3)))
+    fix = f"write e.g. axes: [0, 1] (two different axes among {names})"
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise FieldError("axes", f"expected two axis numbers, got {value!r}; {fix}")
+    i, j = (integer(a, f"axes[{n}]", 0, dim - 1) for n, a in enumerate(value))
+    if i == j:
+        raise FieldError("axes", f"the two axes are the same ({i}); {fix}")
+    return i, j

@@ -7,8 +7,9 @@ and each stage's velocity is pulled back to that tangent space with the inverse 
 the quaternion stays unit and the method keeps order 4 on the group. Accelerations are
 ``pinocchio.aba`` with B u held (zero-order hold).
 
-:func:`simulate_cyclic` runs a :class:`~pa_osc.config.cyclic_scenario.CyclicScenario`
-and records a :class:`~pa_osc.simulation.rollout.Rollout` (the same ``.npz`` format):
+:func:`simulate_cyclic` runs a :class:`~pa_osc.config.scenario.Scenario` whose robot is
+not a PA^(N-1) arm and records a :class:`~pa_osc.simulation.rollout.Rollout` (the same
+``.npz`` format):
 q (T, nq), dq (T, nv), u (T, m), tau_osc (T, nv), x and x_des (T, d), p1 = ‖S M v‖, plus
 the extras ``base_pose`` (T, 7: x, y, z, qx, qy, qz, qw of the root body in the world),
 ``centroidal_momentum`` (T, 6: Pinocchio's, linear then angular) and ``substeps``.
@@ -30,7 +31,7 @@ from pa_osc.simulation.rollout import Rollout
 from pa_osc.simulation.simulate import SimulationFailedWarning, run_settings
 
 if TYPE_CHECKING:
-    from pa_osc.config.cyclic_scenario import CyclicScenario
+    from pa_osc.config.scenario import Scenario
     from pa_osc.core.model import RobotModel
     from pa_osc.core.step_work import StepDiagnostics
 
@@ -89,7 +90,7 @@ class CyclicPlant:
 
 
 def simulate_cyclic(
-    scenario: CyclicScenario,
+    scenario: Scenario,
     *,
     plant: CyclicPlant | None = None,
     on_step: Any = None,
@@ -111,7 +112,7 @@ def simulate_cyclic(
     controller = scenario.make_controller()
     steps = scenario.steps
     q = np.array(scenario.q0, dtype=float)
-    v = np.array(scenario.v0, dtype=float)
+    v = np.array(scenario.dq0, dtype=float)
     rows: dict[str, list[Any]] = {name: [] for name in _ROW_NAMES}
     error: dict[str, object] | None = None
     wall = time.perf_counter()
@@ -128,7 +129,7 @@ def simulate_cyclic(
             on_step(d)
         if k < steps:
             try:
-                q, v = plant.step(q, v, u, scenario.dt, scenario.substeps)
+                q, v = plant.step(q, v, u, scenario.dt, int(scenario.substeps))
             except Exception as exc:  # recorded in meta
                 error = {"type": type(exc).__name__, "message": str(exc), "t": t}
                 break
@@ -223,7 +224,7 @@ def _freeze(rows: dict[str, list[Any]], robot: RobotModel, meta: dict[str, Any])
     return Rollout(**arrays, meta=meta, extra=extra)
 
 
-def _meta(scenario: CyclicScenario, wall_time: float) -> dict[str, Any]:
+def _meta(scenario: Scenario, wall_time: float) -> dict[str, Any]:
     robot = scenario.robot
     return {
         "source": "simulation",

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -15,7 +15,6 @@ from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 if TYPE_CHECKING:
-    from pa_osc.config.cyclic_scenario import CyclicScenario
     from pa_osc.config.scenario import Scenario
     from pa_osc.core.controller import ControlStep
 
@@ -36,7 +35,7 @@ class SimulationFailedWarning(UserWarning):
 
 
 def simulate(
-    scenario: Scenario | CyclicScenario,
+    scenario: Scenario,
     *,
     plant: Plant | None = None,
     progress: bool = False,
@@ -63,8 +62,8 @@ def simulate(
     :data:`~pa_osc.simulation.integration.P1_DRIFT_BOUND` warns
     (:class:`~pa_osc.simulation.integration.IntegrationWarning`).
 
-    A :class:`~pa_osc.config.cyclic_scenario.CyclicScenario` (a floating base or named
-    passive joints) runs in :func:`~pa_osc.simulation.cyclic.simulate_cyclic` instead
+    A scenario whose robot is not a PA^(N-1) arm (a floating base or named passive
+    joints) runs in :func:`~pa_osc.simulation.cyclic.simulate_cyclic` instead
     (``on_step`` then receives its
     :class:`~pa_osc.core.step_work.StepDiagnostics`; ``plant`` must be None).
     With ``scenario.friction_compensation`` the robot config's ``friction:`` on the
@@ -85,8 +84,7 @@ def simulate(
     if not scenario.robot.planar_chain:
         from pa_osc.simulation.cyclic import simulate_cyclic
 
-        return simulate_cyclic(cast("CyclicScenario", scenario), on_step=on_step)
-    scenario = cast("Scenario", scenario)
+        return simulate_cyclic(scenario, on_step=on_step)
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
     if scenario.friction_compensation:
@@ -184,7 +182,7 @@ def _error(exc: BaseException, t: float) -> dict[str, object]:
     return {"type": type(exc).__name__, "message": str(exc), "t": float(t)}
 
 
-def run_settings(scenario: Scenario | CyclicScenario) -> dict[str, object]:
+def run_settings(scenario: Scenario) -> dict[str, object]:
     """The run's settings as rollout metadata: law, QP, timing and task (both kinds of
     scenario)."""
     return {

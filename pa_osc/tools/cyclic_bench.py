@@ -19,8 +19,8 @@ from collections.abc import Sequence
 import numpy as np
 import pinocchio as pin
 
-from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.reference import resolve
+from pa_osc.config.scenario import Scenario
 from pa_osc.core.controller import SelectionTorqueQP
 from pa_osc.core.projection import project
 from pa_osc.core.proxqp import proxqp_solver
@@ -31,7 +31,7 @@ __all__ = ["main", "measure"]
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-def measure(scenario: CyclicScenario, steps: int | None = None) -> dict[str, float]:
+def measure(scenario: Scenario, steps: int | None = None) -> dict[str, float]:
     """Medians in [µs] of the step, the floor, its Pinocchio and ProxQP parts, and the ratio."""
     from pa_osc.simulation import simulate
 
@@ -95,8 +95,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=None, help="timed steps (default: all)")
     args = parser.parse_args(argv)
     try:
-        scenario = load_scenario(resolve(args.scenario, "scenarios"))
-        if not isinstance(scenario, CyclicScenario):
+        scenario = Scenario.from_yaml(resolve(args.scenario, "scenarios"))
+        if scenario.robot.planar_chain:
             raise ConfigError(
                 f"{args.scenario}: not a floating-base scenario; time PA^(N-1) arms with "
                 "`pa-osc bench`"
