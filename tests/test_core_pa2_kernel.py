@@ -200,3 +200,32 @@ def test_the_selection_qp_does_not_assume_a_rank_one_hessian() -> None:
             np.testing.assert_array_equal(u[active], expected[active])
             polished += qp.last_refinement == "polished"
     assert polished > 5
+
+
+def test_the_kernel_is_chosen_by_capability_not_by_exact_type() -> None:
+    """A subclass that keeps the law's formulas gets the float step; one that overrides
+    them runs its own (where exact-type dispatch sent both down one path)."""
+    from dataclasses import dataclass
+
+    @dataclass(frozen=True)
+    class Tagged(PDLaw):  # same formulas, another class
+        tag: str = "rig"
+
+    @dataclass(frozen=True)
+    class Scaled(PDLaw):  # its own eq. 15
+        def tau_osc_arrays(self, arrays, ref):  # type: ignore[no-untyped-def]
+            return 2.0 * super().tau_osc_arrays(arrays, ref)
+
+    kp, kd = np.eye(2), np.eye(2)
+    qp = TorqueQP(2, -np.ones(2), np.ones(2))
+    assert Tagged(kp, kd).float_kernel == "pd" and pa2_kernel(Tagged(kp, kd), qp, 3) is not None
+    assert Scaled(kp, kd).float_kernel is None and pa2_kernel(Scaled(kp, kd), qp, 3) is None
+    robot = Robot.uniform(3)
+    controller = OperationalSpaceController(robot, Scaled(kp, kd), SetPoint(np.array([1.0, 1.0])))
+    reference = OperationalSpaceController(robot, PDLaw(kp, kd), SetPoint(np.array([1.0, 1.0])))
+    q, dq = np.array([0.3, 0.5, -0.4]), np.array([0.1, -0.2, 0.3])
+    controller.torques(0.0, q, dq)
+    reference.torques(0.0, q, dq)
+    np.testing.assert_allclose(
+        controller.diagnostics().tau_osc, 2.0 * reference.diagnostics().tau_osc, atol=1e-12
+    )

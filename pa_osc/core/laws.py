@@ -94,6 +94,12 @@ class Law(ABC):
 
     uses_inverse_inertia: ClassVar[bool] = False
 
+    @property
+    def float_kernel(self) -> str | None:
+        """The PA² float step (:mod:`~pa_osc.core.pa2_kernel`) that computes this law's
+        τ_osc, ``"pd"`` or ``"id"``, or None (the default: the law's own methods run)."""
+        return None
+
     @abstractmethod
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """The desired generalized force."""
@@ -131,6 +137,14 @@ class PDLaw(Law):
         object.__setattr__(self, "kd", gain_matrix(self.kd, "kd", self.dim))
         object.__setattr__(self, "momentum", check_momentum_mode(self.momentum))
         object.__setattr__(self, "_gains", _float_gains(self.kp, self.kd))
+
+    @property
+    def float_kernel(self) -> str | None:
+        """``"pd"`` with measured momentum and eq. 15 as written here (a subclass that
+        overrides the step's formulas runs its own), else None."""
+        if self.momentum == "measured" and _own_formulas(self, PDLaw):
+            return "pd"
+        return None
 
     def tau_osc(self, state: ProjectedState, ref: Reference) -> np.ndarray:
         """Eq. 15 (the reference velocity is not used: this is a stabilizer)."""
@@ -244,6 +258,18 @@ class InverseDynamicsLaw(Law):
                 "the same gain k_n [1/s] with two values; give only null_space_damping"
             )
         return float(self.null_space_damping)
+
+    @property
+    def float_kernel(self) -> str | None:
+        """``"id"`` with measured momentum, no secondary objective and eq. 20 as written
+        here (a subclass that overrides the step's formulas runs its own), else None."""
+        if (
+            self.momentum == "measured"
+            and self.secondary is None
+            and _own_formulas(self, InverseDynamicsLaw)
+        ):
+            return "id"
+        return None
 
     @property
     def damping(self) -> float:
@@ -459,6 +485,12 @@ def _float_gains(kp: np.ndarray, kd: np.ndarray) -> tuple[float, ...]:
     if kp.shape != (2, 2):
         return ()
     return tuple(kp.ravel().tolist() + kd.ravel().tolist())
+
+
+def _own_formulas(law: Law, owner: type[Law]) -> bool:
+    """``law`` computes τ_osc with ``owner``'s methods (its class overrides neither)."""
+    kind = type(law)
+    return kind.tau_osc is owner.tau_osc and kind.tau_osc_arrays is owner.tau_osc_arrays
 
 
 def _arm_kernel(state: ProjectedState, dim: int) -> bool:

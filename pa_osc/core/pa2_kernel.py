@@ -38,15 +38,18 @@ H (2, 2) — the kernel's work array, valid until its next call —, g (2,), p1 
 def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:
     """The float kernel for ``law`` and ``qp`` on an arm of ``n`` joints, or None.
 
-    None unless n = 3, the QP selects the two motors of a PA² (B = [0; I]), and the
-    law is a PD or inverse-dynamics law in its default form (measured momentum, no
-    secondary objective).
+    Chosen by capability, never by exact type: None unless n = 3 and the law says its
+    step is one the kernel writes out (:attr:`Law.float_kernel
+    <pa_osc.core.laws.Law.float_kernel>`: eq. 15 or eq. 20 in their default forms, with
+    the class's own formulas). ``qp`` is the arm's torque QP for B = [0; I] (the
+    controller passes it only for such a robot).
     """
-    if n != 3 or type(qp) is not TorqueQP:
+    if n != 3:
         return None
-    if type(law) is PDLaw and law.momentum == "measured":
+    form = law.float_kernel
+    if form == "pd" and isinstance(law, PDLaw):
         return PA2Kernel(law, qp)
-    if type(law) is InverseDynamicsLaw and law.momentum == "measured" and law.secondary is None:
+    if form == "id" and isinstance(law, InverseDynamicsLaw):
         return PA2Kernel(law, qp)
     return None
 
