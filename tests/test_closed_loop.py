@@ -127,7 +127,7 @@ def test_a_box_corner_of_pa2_tracking_is_exact() -> None:
     """At t = 0.141, 0.159, 0.184 s of ``pa2_tracking`` both torques sit at −10 N·m:
     ProxQP alone stopped a few 1e-12 N·m (once 6.5e-5 N·m) inside; polished, u is the
     bound to 1e-12 and the exact box minimizer of the step's own problem."""
-    from pa_osc.core.box_qp import solve_box_qp
+    from pa_osc.core.qp import solve_box_qp
 
     scenario = Scenario.from_yaml(ROOT / "configs/scenarios/pa2_tracking.yaml").with_overrides(
         duration=0.2

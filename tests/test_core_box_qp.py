@@ -1,4 +1,4 @@
-"""pa_osc.core.box_qp: the exact box-QP polish against enumeration of every active set."""
+"""pa_osc.core.qp.polish.solve_box_qp: the exact box solver against enumeration of every active set."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 import pytest
 
-from pa_osc.core.box_qp import kkt_violation, solve_box_qp
+from pa_osc.core.qp.polish import kkt_violation, solve_box_qp
 
 
 def _random_problem(rng: np.random.Generator, n: int, g_scale: float = 10.0):

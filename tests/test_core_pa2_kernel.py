@@ -57,7 +57,7 @@ def test_the_float_step_is_the_numpy_paths_to_round_off(
         q, dq = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-3.0, 3.0, 3)
         kp, kd = _gains(rng)
         law = PDLaw(kp, kd) if law_name == "pd" else InverseDynamicsLaw(kp, kd, sigma0=sigma0)
-        qp = TorqueQP(2, -np.full(2, 1e3), np.full(2, 1e3), QPSettings(mode=mode, r=3.0))
+        qp = TorqueQP(range(1, 3), -np.full(2, 1e3), np.full(2, 1e3), QPSettings(mode=mode, r=3.0))
         kernel = pa2_kernel(law, qp, 3)
         assert isinstance(kernel, PA2Kernel)
         task = Sinusoid(rng.uniform(-1, 1, 2), rng.uniform(0, 0.3, 2), omega=rng.uniform(0.5, 5))
@@ -73,7 +73,9 @@ def test_the_float_step_is_the_numpy_paths_to_round_off(
         if arrays.sigma_min() < 0.05:
             continue  # Λ is ill-conditioned there: round-off, not the formula, would differ
         problem = qp.build(P, tau)
-        tau_floats, H, g, p1 = done
+        floats_problem, p1 = done
+        tau_floats, H, g = floats_problem.tau_osc, floats_problem.H, floats_problem.g
+        assert floats_problem.P is None and floats_problem.lower is qp.lower
         scale = 1e-12 * (1.0 + float(np.abs(tau).max()))
         np.testing.assert_allclose(tau_floats, tau, rtol=0, atol=scale)
         np.testing.assert_allclose(H, problem.H, rtol=0, atol=1e-12 * np.abs(problem.H).max())
@@ -129,10 +131,12 @@ def test_the_controllers_float_and_numpy_paths_agree_along_a_run() -> None:
 
 def test_only_the_covered_laws_and_arms_get_the_kernel() -> None:
     kp, kd = np.eye(2), np.eye(2)
-    qp = TorqueQP(2, -np.ones(2), np.ones(2))
+    qp = TorqueQP(range(1, 3), -np.ones(2), np.ones(2))
     assert pa2_kernel(PDLaw(kp, kd), qp, 3) is not None
     assert pa2_kernel(InverseDynamicsLaw(kp, kd), qp, 3) is not None
-    assert pa2_kernel(PDLaw(kp, kd), TorqueQP(3, -np.ones(3), np.ones(3)), 4) is None
+    assert pa2_kernel(PDLaw(kp, kd), TorqueQP(range(1, 4), -np.ones(3), np.ones(3)), 4) is None
+    # two motors that are not joints 2 and 3 of a PA²: the general path
+    assert pa2_kernel(PDLaw(kp, kd), TorqueQP([0, 2], -np.ones(2), np.ones(2)), 3) is None
     assert pa2_kernel(PDLaw(kp, kd, momentum="zero"), qp, 3) is None
     assert pa2_kernel(InverseDynamicsLaw(kp, kd, momentum=0.1), qp, 3) is None
     secondary = JointRangeObjective((1, 2), (-2.0, -2.0), (2.0, 2.0), k0=1.0)
@@ -167,7 +171,7 @@ def test_an_arm_whose_task_jacobian_vanishes_is_declined_not_divided_by() -> Non
     M = root @ root.T + 3 * np.eye(3)
     Jx = np.array([M[0], 2.0 * M[0]])
     law = InverseDynamicsLaw(np.eye(2) * 100, np.eye(2) * 20, sigma0=1e-2)
-    qp = TorqueQP(2, -np.ones(2), np.ones(2))
+    qp = TorqueQP(range(1, 3), -np.ones(2), np.ones(2))
     kernel = pa2_kernel(law, qp, 3)
     assert kernel is not None
     C, dJx, Minv = rng.normal(size=(3, 3)), rng.normal(size=(2, 3)), np.linalg.inv(M)
@@ -179,8 +183,6 @@ def test_the_selection_qp_does_not_assume_a_rank_one_hessian() -> None:
     polish guesses without the structure and stays exact (against enumeration)."""
     from test_qp import solve_box_qp_by_enumeration
 
-    from pa_osc.core.cyclic_controller import SelectionTorqueQP
-
     rng = np.random.default_rng(8)
     actuated = [2, 3, 4, 5, 6, 7]
     polished = 0
@@ -188,9 +190,9 @@ def test_the_selection_qp_does_not_assume_a_rank_one_hessian() -> None:
         S = rng.normal(size=(2, 8))
         P = np.eye(8) - S.T @ np.linalg.solve(S @ S.T, S)
         tau = rng.normal(0.0, 4.0, 8)
-        qp = SelectionTorqueQP(actuated, -np.ones(6), np.ones(6), QPSettings(mode="exact"))
-        assert not qp._box.rank_one_hessian
-        u = qp.solve_u(P, tau)
+        qp = TorqueQP(actuated, -np.ones(6), np.ones(6), QPSettings(mode="exact"))
+        assert qp.selection.rank_one(P, 1.0, 1.0) is None  # two unactuated coordinates
+        u = qp.solve(qp.build(P, tau))
         rows = P[actuated]
         expected, active = solve_box_qp_by_enumeration(
             rows[:, actuated], -rows.dot(tau), -np.ones(6), np.ones(6)
@@ -198,5 +200,5 @@ def test_the_selection_qp_does_not_assume_a_rank_one_hessian() -> None:
         np.testing.assert_allclose(u, expected, atol=1e-9)
         if active.any():
             np.testing.assert_array_equal(u[active], expected[active])
-            polished += qp.last_refinement == "polished"
+            polished += qp.report.refinement == "polished"
     assert polished > 5

@@ -14,12 +14,12 @@ from pa_osc import Robot, project
 from pa_osc.core.controller import ControlStep, StepDiagnostics
 from pa_osc.core.model import Terms
 from pa_osc.core.projection import ProjectedState
-from pa_osc.core.qp import QPResult, TorqueQPProblem
+from pa_osc.core.qp import QPResult, SolveReport, TorqueQPProblem
 from pa_osc.core.step_work import StepArrays
 from pa_osc.core.tasks import Reference
 
-DATACLASSES = (Terms, ProjectedState, QPResult, ControlStep, TorqueQPProblem)
-NAMED_TUPLES = (Reference, StepArrays, StepDiagnostics)
+DATACLASSES = (Terms, ProjectedState, QPResult, ControlStep, SolveReport)
+NAMED_TUPLES = (Reference, StepArrays, StepDiagnostics, TorqueQPProblem)
 
 
 @pytest.mark.parametrize("cls", DATACLASSES)
@@ -40,7 +40,7 @@ def test_no_core_module_bypasses_the_dataclass_machinery() -> None:
     # no __getattr__ / __new__ / __dict__.update anywhere in pa_osc/core
     from pathlib import Path
 
-    for path in Path(core.__file__).parent.glob("*.py"):
+    for path in Path(core.__file__).parent.rglob("*.py"):
         text = path.read_text(encoding="utf-8")
         for trick in ("def __getattr__", "__new__(", "__dict__.update", "__dict__["):
             assert trick not in text, f"{path.name}: {trick}"

@@ -1,9 +1,8 @@
-"""pa_osc.qp: the torque QP of eq. 26 against closed forms, KKT enumeration and its errors."""
+"""pa_osc.core.qp: the torque QP of eq. 26 against closed forms, KKT enumeration and its errors."""
 
 from __future__ import annotations
 
 import copy
-import dataclasses
 import functools
 import itertools
 from pathlib import Path
@@ -14,7 +13,7 @@ import pytest
 from pa_osc import ConfigError, QPError, Robot, project
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
-from pa_osc.core.qp import QPSettings, TorqueQP, TorqueQPProblem
+from pa_osc.core.qp import QPResult, QPSettings, TorqueQP, TorqueQPProblem
 from pa_osc.core.tasks import JointRangeObjective, SetPoint
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -48,6 +47,20 @@ def box(n_active: int, limit: float) -> tuple[np.ndarray, np.ndarray]:
     return -np.full(n_active, limit), np.full(n_active, limit)
 
 
+def arm_qp(n_active: int, *args, **kwargs) -> TorqueQP:
+    """The torque QP of a PA^(N-1): B = [0; I], the motors 1…N−1."""
+    return TorqueQP(range(1, n_active + 1), *args, **kwargs)
+
+
+def solved(qp: TorqueQP, P: np.ndarray, tau: np.ndarray) -> QPResult:
+    """Build, solve, and the result."""
+    return result_of(qp, qp.build(P, tau))
+
+
+def result_of(qp: TorqueQP, problem: TorqueQPProblem) -> QPResult:
+    return qp.result(qp.solve(problem), problem)
+
+
 NAMES = ["pa2", "pa3", "uniform5", "uniform7"]
 
 
@@ -58,7 +71,7 @@ def test_pb_has_full_column_rank_and_exact_hessian_is_positive_definite(name: st
         singular = np.linalg.svd(P @ B, compute_uv=False)
         assert singular.shape == (n_active,)
         assert singular[-1] > 1e-3, f"P B is rank-deficient: σ = {singular}"
-        problem = TorqueQP(n_active, *box(n_active, HUGE), QPSettings(mode="exact")).build(P, tau)
+        problem = arm_qp(n_active, *box(n_active, HUGE), QPSettings(mode="exact")).build(P, tau)
         np.testing.assert_allclose(problem.H, B.T @ P @ B, atol=1e-14)
         assert np.min(np.linalg.eigvalsh(problem.H)) > 1e-6
 
@@ -67,8 +80,8 @@ def test_pb_has_full_column_rank_and_exact_hessian_is_positive_definite(name: st
 def test_exact_mode_without_limits_realizes_p_tau(name: str) -> None:
     worst = 0.0
     for P, tau, B in random_cases(name, seed=2):
-        qp = TorqueQP(B.shape[1], *box(B.shape[1], HUGE), QPSettings(mode="exact"))
-        result = qp(P, tau)
+        qp = arm_qp(B.shape[1], *box(B.shape[1], HUGE), QPSettings(mode="exact"))
+        result = solved(qp, P, tau)
         copied = copy.deepcopy(result)  # taken before realized (deferred) is first read
         residual = np.linalg.norm(P @ B @ result.u - P @ tau)
         assert residual <= 1e-9
@@ -86,8 +99,8 @@ def test_exact_mode_without_limits_realizes_p_tau(name: str) -> None:
 def test_paper_mode_matches_the_closed_form_regularized_solution(name: str, r: float) -> None:
     for P, tau, B in random_cases(name, seed=3):
         n_active = B.shape[1]
-        qp = TorqueQP(n_active, *box(n_active, HUGE), QPSettings(mode="paper", r=r))
-        result = qp(P, tau)
+        qp = arm_qp(n_active, *box(n_active, HUGE), QPSettings(mode="paper", r=r))
+        result = solved(qp, P, tau)
         closed = np.linalg.solve(np.eye(n_active) + 2 * r * B.T @ P @ B, 2 * r * B.T @ P @ tau)
         np.testing.assert_allclose(result.u, closed, atol=1e-8)
         # the ½‖u‖² term biases the torques: not an exact realization
@@ -100,14 +113,14 @@ def test_paper_mode_realization_error_shrinks_as_r_grows(name: str) -> None:
     for P, tau, B in random_cases(name, seed=4, count=3):
         n_active = B.shape[1]
         errors = [
-            TorqueQP(n_active, *box(n_active, HUGE), QPSettings(mode="paper", r=r))(
-                P, tau
+            solved(
+                arm_qp(n_active, *box(n_active, HUGE), QPSettings(mode="paper", r=r)), P, tau
             ).realization_error
             for r in weights
         ]
         assert all(b < a for a, b in itertools.pairwise(errors)), errors
         # and the exact mode is the r → ∞ limit
-        exact = TorqueQP(n_active, *box(n_active, HUGE), QPSettings(mode="exact"))(P, tau)
+        exact = solved(arm_qp(n_active, *box(n_active, HUGE), QPSettings(mode="exact")), P, tau)
         assert exact.realization_error < errors[-1]
 
 
@@ -147,8 +160,8 @@ def test_box_limits_hold_when_they_bind_and_saturated_names_the_joints(
         lower = -rng.uniform(0.5, 3.0, n_active)
         upper = rng.uniform(0.5, 3.0, n_active)
         settings = QPSettings(mode=mode, r=2.0)
-        qp = TorqueQP(n_active, lower, upper, settings)
-        result = qp(P, 5.0 * tau)
+        qp = arm_qp(n_active, lower, upper, settings)
+        result = solved(qp, P, 5.0 * tau)
         tol = 1e-9
         assert np.all(result.u >= lower - tol) and np.all(result.u <= upper + tol)
         problem = qp.build(P, 5.0 * tau)
@@ -169,13 +182,13 @@ def test_box_limits_hold_when_they_bind_and_saturated_names_the_joints(
 )
 def test_limits_of_the_wrong_sign_are_refused_with_the_fix(lower, upper) -> None:
     with pytest.raises(ConfigError, match=r"u_min ≤ 0 ≤ u_max and u_min < u_max") as info:
-        TorqueQP(2, np.array(lower), np.array(upper))
+        arm_qp(2, np.array(lower), np.array(upper))
     assert "give the limits as (−|u|max, +|u|max)" in str(info.value)
 
 
 def test_limits_of_the_wrong_length_are_refused() -> None:
     with pytest.raises(ConfigError, match="need 3 entries each"):
-        TorqueQP(3, -np.ones(2), np.ones(2))
+        arm_qp(3, -np.ones(2), np.ones(2))
 
 
 @pytest.mark.parametrize(
@@ -191,9 +204,9 @@ def test_bad_qp_settings_are_refused(kwargs) -> None:
 def test_non_finite_tau_raises_qp_error_carrying_the_problem(bad: float) -> None:
     P, tau, _ = next(random_cases("pa2", seed=6, count=1))
     tau[1] = bad
-    qp = TorqueQP(2, *box(2, 10.0))
+    qp = arm_qp(2, *box(2, 10.0))
     with pytest.raises(QPError, match="non-finite") as info:
-        qp(P, tau)
+        qp.solve(qp.build(P, tau))
     problem = info.value.problem
     assert isinstance(problem, TorqueQPProblem)
     assert not np.all(np.isfinite(problem.tau_osc))
@@ -205,8 +218,8 @@ def test_a_qp_stopped_before_convergence_falls_back_to_the_exact_box_solver() ->
     # limits that bind hard need several ProxQP iterations; one is not enough
     P, tau, _ = next(random_cases("pa3", seed=7, count=1))
     settings = QPSettings(mode="paper", r=1.0, max_iter=1, eps_abs=1e-14)
-    qp = TorqueQP(3, *box(3, 0.5), settings)
-    result = qp(P, 100.0 * tau)
+    qp = arm_qp(3, *box(3, 0.5), settings)
+    result = solved(qp, P, 100.0 * tau)
     assert result.proxqp_status == "PROXQP_MAX_ITER_REACHED"
     assert result.status == "BOX_QP_SOLVED"
     assert result.status_code == 0
@@ -216,10 +229,10 @@ def test_a_qp_stopped_before_convergence_falls_back_to_the_exact_box_solver() ->
     )
     np.testing.assert_allclose(result.u, expected, atol=1e-12)
     # the same problem solves with the default iteration cap, to the same u
-    fine = TorqueQP(3, *box(3, 0.5), QPSettings(mode="paper", r=1.0, eps_abs=1e-14))
-    solved = fine(P, 100.0 * tau)
-    assert solved.status == "PROXQP_SOLVED"
-    np.testing.assert_allclose(solved.u, result.u, atol=1e-12)
+    fine = arm_qp(3, *box(3, 0.5), QPSettings(mode="paper", r=1.0, eps_abs=1e-14))
+    solution = solved(fine, P, 100.0 * tau)
+    assert solution.status == "PROXQP_SOLVED"
+    np.testing.assert_allclose(solution.u, result.u, atol=1e-12)
 
 
 @pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")  # gᵀg at 1e300
@@ -229,31 +242,26 @@ def test_huge_tau_gives_the_feasible_corner_without_raising(mode: str, magnitude
     """τ_osc of 1e16 N·m once exhausted ProxQP's iterations; scaled, it solves at once."""
     for P, tau, _ in random_cases("pa3", seed=21, count=3):
         direction = tau / np.max(np.abs(tau))
-        qp = TorqueQP(3, *box(3, 10.0), QPSettings(mode=mode, r=1.5))
-        for lean in (False, True):
-            if lean:
-                u = qp.solve_u(P, magnitude * direction)
-                result = qp.last_result(u)
-            else:
-                result = qp(P, magnitude * direction)
-            assert result.status_code == 0
-            assert result.scale > 1.0
-            assert np.all(np.abs(result.u) <= 10.0)
-            # the scaled problem has the same minimizer; far out, most of it on the box
-            expected, active = solve_box_qp_by_enumeration(
-                result.problem.H / result.scale,
-                result.problem.g / result.scale,
-                result.problem.lower,
-                result.problem.upper,
-            )
-            assert active.any()
-            np.testing.assert_allclose(result.u, expected, atol=1e-12)
-            np.testing.assert_array_equal(result.u[active], expected[active])
+        qp = arm_qp(3, *box(3, 10.0), QPSettings(mode=mode, r=1.5))
+        result = solved(qp, P, magnitude * direction)
+        assert result.status_code == 0
+        assert result.scale > 1.0
+        assert np.all(np.abs(result.u) <= 10.0)
+        # the scaled problem has the same minimizer; far out, most of it on the box
+        expected, active = solve_box_qp_by_enumeration(
+            result.problem.H / result.scale,
+            result.problem.g / result.scale,
+            result.problem.lower,
+            result.problem.upper,
+        )
+        assert active.any()
+        np.testing.assert_allclose(result.u, expected, atol=1e-12)
+        np.testing.assert_array_equal(result.u[active], expected[active])
 
 
 def test_an_unscaled_problem_keeps_its_data() -> None:
     for P, tau, _ in random_cases("pa3", seed=22, count=3):
-        result = TorqueQP(3, *box(3, HUGE), QPSettings(mode="exact"))(P, tau)
+        result = solved(arm_qp(3, *box(3, HUGE), QPSettings(mode="exact")), P, tau)
         assert result.scale == 1.0
         assert result.refinement == ""
         assert result.polish_shift == 0.0
@@ -266,8 +274,8 @@ def test_a_solution_near_a_bound_is_polished_onto_it(mode: str, name: str) -> No
     Python floats at 3 motors, by the rank-one guess at 6)."""
     for P, tau, B in random_cases(name, seed=23, count=6):
         n_active = B.shape[1]
-        qp = TorqueQP(n_active, *box(n_active, 1.0), QPSettings(mode=mode, r=1.5))
-        result = qp(P, 5.0 * tau)
+        qp = arm_qp(n_active, *box(n_active, 1.0), QPSettings(mode=mode, r=1.5))
+        result = solved(qp, P, 5.0 * tau)
         problem = result.problem
         expected, active = solve_box_qp_by_enumeration(
             problem.H, problem.g, problem.lower, problem.upper
@@ -282,7 +290,7 @@ def test_a_solution_near_a_bound_is_polished_onto_it(mode: str, name: str) -> No
 def test_build_returns_the_inspectable_problem_without_solving() -> None:
     P, tau, B = next(random_cases("pa3", seed=8, count=1))
     r = 3.0
-    problem = TorqueQP(3, *box(3, 10.0), QPSettings(mode="paper", r=r)).build(P, tau)
+    problem = arm_qp(3, *box(3, 10.0), QPSettings(mode="paper", r=r)).build(P, tau)
     np.testing.assert_allclose(problem.H, np.eye(3) + 2 * r * B.T @ P @ B, atol=1e-13)
     np.testing.assert_allclose(problem.g, -2 * r * B.T @ P @ tau, atol=1e-12)
     np.testing.assert_array_equal(problem.lower, -10.0)
@@ -291,10 +299,12 @@ def test_build_returns_the_inspectable_problem_without_solving() -> None:
 
 
 def test_warm_started_solves_agree_with_cold_ones() -> None:
-    warm = TorqueQP(3, *box(3, 2.0), QPSettings(mode="paper", r=1.5, warm_start=True))
+    warm = arm_qp(3, *box(3, 2.0), QPSettings(mode="paper", r=1.5, warm_start=True))
     for P, tau, _ in random_cases("pa3", seed=9, count=6):
-        cold = TorqueQP(3, *box(3, 2.0), QPSettings(mode="paper", r=1.5, warm_start=False))
-        np.testing.assert_allclose(warm(P, 3.0 * tau).u, cold(P, 3.0 * tau).u, atol=1e-8)
+        cold = arm_qp(3, *box(3, 2.0), QPSettings(mode="paper", r=1.5, warm_start=False))
+        np.testing.assert_allclose(
+            solved(warm, P, 3.0 * tau).u, solved(cold, P, 3.0 * tau).u, atol=1e-8
+        )
 
 
 @pytest.mark.parametrize("mode", ["paper", "exact"])
@@ -334,13 +344,13 @@ def test_a_problem_with_other_limits_is_solved_within_its_own_box(mode: str) -> 
     """
     for P, tau, B in random_cases("pa3", seed=11, count=3):
         n_active = B.shape[1]
-        qp = TorqueQP(n_active, *box(n_active, HUGE), QPSettings(mode=mode))
+        qp = arm_qp(n_active, *box(n_active, HUGE), QPSettings(mode=mode))
         wide = qp.build(P, tau)
-        free = qp.solve(wide).u
+        free = qp.solve(wide)
         half = np.abs(free) * np.array([0.5, 2.0, 2.0]) + 1e-3  # only the first bound binds
-        narrow = dataclasses.replace(wide, lower=-half, upper=half)
+        narrow = wide._replace(lower=-half, upper=half)
         for problem in (narrow, wide, narrow, wide):
-            result = qp.solve(problem)
+            result = result_of(qp, problem)
             expected, active = solve_box_qp_by_enumeration(
                 problem.H, problem.g, problem.lower, problem.upper
             )
@@ -350,14 +360,67 @@ def test_a_problem_with_other_limits_is_solved_within_its_own_box(mode: str) -> 
 
 @pytest.mark.parametrize("mode", ["paper", "exact"])
 def test_the_rank_one_structure_read_off_p_is_the_hessian(mode: str) -> None:
-    """H = α I − β w wᵀ with w from P's first row: the polish's O(n) guess relies on it."""
+    """H = α I − β w wᵀ with w from P's unactuated row: the polish's O(n) guess relies on it."""
+    r = 1.5
     for P, tau, B in random_cases("uniform7", seed=31, count=4):
         n_active = B.shape[1]
-        qp = TorqueQP(n_active, *box(n_active, 1.0), QPSettings(mode=mode, r=1.5))
+        qp = arm_qp(n_active, *box(n_active, 1.0), QPSettings(mode=mode, r=r))
         problem = qp.build(P, tau)
         for scale in (1.0, 250.0):
-            structure = qp._box.rank_one(P, scale)
+            beta = (2 * r if mode == "paper" else 1.0) / scale
+            alpha = 1.0 / scale + beta if mode == "paper" else beta
+            structure = qp.selection.rank_one(P, alpha, beta)
             assert structure is not None
-            alpha, beta, w = structure
-            rebuilt = alpha * np.eye(n_active) - beta * np.outer(w, w)
+            rebuilt = alpha * np.eye(n_active) - beta * np.outer(structure.w, structure.w)
             np.testing.assert_allclose(rebuilt, problem.H / scale, rtol=0, atol=1e-14)
+
+
+def test_the_rank_one_structure_is_found_wherever_the_one_unactuated_coordinate_is() -> None:
+    """B leaving out coordinate 3 of 7: BᵀPB = I − w wᵀ from P's row 3; with two left
+    out there is no such structure."""
+    rng = np.random.default_rng(32)
+    for _ in range(5):
+        normal = rng.normal(size=7)
+        normal /= np.linalg.norm(normal)
+        P = np.eye(7) - np.outer(normal, normal)
+        actuated = [0, 1, 2, 4, 5, 6]
+        qp = TorqueQP(actuated, *box(6, 1.0), QPSettings(mode="exact"))
+        problem = qp.build(P, rng.normal(size=7))
+        np.testing.assert_array_equal(problem.H, P[np.ix_(actuated, actuated)])
+        structure = qp.selection.rank_one(P, 1.0, 1.0)
+        assert structure is not None
+        rebuilt = np.eye(6) - np.outer(structure.w, structure.w)
+        np.testing.assert_allclose(rebuilt, problem.H, rtol=0, atol=1e-14)
+        assert TorqueQP([0, 2, 4, 6], *box(4, 1.0)).selection.rank_one(P, 1.0, 1.0) is None
+
+
+@pytest.mark.parametrize("mode", ["paper", "exact"])
+def test_any_selection_b_is_the_same_qp_against_enumeration(mode: str) -> None:
+    """Unordered, non-contiguous actuated indices: H = BᵀPB (+ I), g = −BᵀPτ, the
+    answer the enumerated minimizer, and realized = P(Bu − τ), for k = 1 and k = 2."""
+    rng = np.random.default_rng(33)
+    for passive in ([3], [1, 5]):
+        actuated = [i for i in (6, 0, 4, 2, 1, 5, 3) if i not in passive]
+        m = len(actuated)
+        B = np.eye(7)[:, actuated]
+        for _ in range(6):
+            S = rng.normal(size=(len(passive), 7))
+            P = np.eye(7) - S.T @ np.linalg.solve(S @ S.T, S)
+            tau = rng.normal(0.0, 6.0, 7)
+            qp = TorqueQP(actuated, *box(m, 1.0), QPSettings(mode=mode, r=1.5))
+            result = solved(qp, P, tau)
+            H, g = result.problem.H, result.problem.g
+            c = 3.0 if mode == "paper" else 1.0
+            np.testing.assert_allclose(H, c * B.T @ P @ B + (mode == "paper") * np.eye(m))
+            np.testing.assert_allclose(g, -c * B.T @ P @ tau, atol=1e-12)
+            expected, active = solve_box_qp_by_enumeration(H, g, *box(m, 1.0))
+            np.testing.assert_allclose(result.u, expected, atol=1e-12)
+            np.testing.assert_array_equal(result.saturated, active)
+            np.testing.assert_allclose(result.realized, P @ (B @ result.u - tau), atol=1e-12)
+
+
+@pytest.mark.parametrize("actuated", [[], [1, 1], [-1, 2]])
+def test_bad_actuated_indices_are_refused_with_the_fix(actuated: list[int]) -> None:
+    with pytest.raises(ConfigError, match="distinct velocity indices") as info:
+        TorqueQP(actuated, *box(max(len(actuated), 1), 1.0))
+    assert "range(1, n)" in str(info.value)

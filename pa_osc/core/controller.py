@@ -4,8 +4,8 @@ Two entry points share one lean computation (docs/performance.md):
 
 * :meth:`OperationalSpaceController.torques` computes only what u needs: the Pinocchio
   pass on the controller's own ``pinocchio.Data``, P and J, the law's kernel on the plain
-  arrays, and the QP through :meth:`TorqueQP.solve_u <pa_osc.core.qp.TorqueQP.solve_u>`
-  (Hessian filled in place; no value objects, no read-only flags, no diagnostics);
+  arrays, and the QP through :meth:`TorqueQP.solve <pa_osc.core.qp.TorqueQP.solve>`
+  (no QPResult, no read-only flags, no diagnostics);
 * :meth:`OperationalSpaceController.step` does the same and returns the
   :class:`ControlStep` (u, τ_osc, ‖e‖, σ_min, p1, the QP's report, the state), which
   :attr:`OperationalSpaceController.last` also gives after either call, built on demand.
@@ -26,7 +26,7 @@ from pa_osc.core.laws import Law
 from pa_osc.core.model import RobotModel, Terms
 from pa_osc.core.pa2_kernel import pa2_kernel
 from pa_osc.core.projection import ProjectedState, projector
-from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
+from pa_osc.core.qp import QPResult, QPSettings, TorqueQP, TorqueQPProblem
 from pa_osc.core.step_work import PA2StepArrays, StepArrays, StepDiagnostics, StepRecord
 from pa_osc.core.tasks import Reference, Task
 
@@ -109,7 +109,7 @@ class OperationalSpaceController:
         self.qp_settings = qp or QPSettings()
         lower, upper = torque_limits if torque_limits is not None else robot.torque_limits
         self.torque_limits = (np.asarray(lower, float), np.asarray(upper, float))
-        self._qp = TorqueQP(robot.n - 1, lower, upper, self.qp_settings)
+        self._qp = TorqueQP(range(1, robot.n), lower, upper, self.qp_settings)
         self._inverse_inertia = law.uses_inverse_inertia
         # the controller's own Pinocchio data: its pass never touches the robot's
         self._model = robot.model
@@ -120,6 +120,7 @@ class OperationalSpaceController:
         # rebuilt whenever the law or the QP is (the law setter, reset)
         self._pa2 = pa2_kernel(law, self._qp, robot.n)
         self._record: tuple[Any, ...] | None = None
+        self._problem: TorqueQPProblem | None = None  # the last step's
         self._last: ControlStep | None = None
 
     @property
@@ -137,7 +138,7 @@ class OperationalSpaceController:
         """Forget the previous step (a fresh QP from ``qp_settings`` and ``torque_limits``,
         no warm start from an old run)."""
         lower, upper = self.torque_limits
-        self._qp = TorqueQP(self.robot.n - 1, lower, upper, self.qp_settings)
+        self._qp = TorqueQP(range(1, self.robot.n), lower, upper, self.qp_settings)
         self._pa2 = pa2_kernel(self._law, self._qp, self.robot.n)
         self._record = None
         self._last = None
@@ -187,7 +188,7 @@ class OperationalSpaceController:
         xx, xy = arrays.xx, arrays.xy
         x_des = _desired(arrays, ref)
         xdx, xdy = x_des.tolist()
-        iterations, status_code, saturated = self._qp.last_report(u)
+        torque_qp = self._qp
         return StepDiagnostics(
             t,
             u,
@@ -197,11 +198,11 @@ class OperationalSpaceController:
             math.hypot(xdx - xx, xdy - xy),
             arrays.sigma_min(),
             arrays.momentum(),
-            iterations,
-            status_code,
-            saturated,
+            torque_qp.iterations,
+            torque_qp.report.status_code,
+            torque_qp.saturated(u),
             elapsed,
-            self._qp.last_refinement,
+            torque_qp.report.refinement,
         )
 
     def record(self) -> StepRecord:
@@ -216,7 +217,7 @@ class OperationalSpaceController:
         t, arrays, ref, tau, u, elapsed = self._record
         # the PA² float step keeps its reference values, the numpy path its Reference
         x_des = arrays.reference[:2] if ref is None else tuple(ref.x.tolist())
-        iterations, status_code = self._qp.last_counts()
+        qp = self._qp
         return StepRecord(
             t,
             u,
@@ -224,8 +225,8 @@ class OperationalSpaceController:
             (arrays.xx, arrays.xy),
             x_des,
             arrays.momentum(),
-            iterations,
-            status_code,
+            qp.iterations,
+            qp.report.status_code,
             elapsed,
             arrays.Jx,
             arrays.M[0],
@@ -281,8 +282,9 @@ class OperationalSpaceController:
             values = self.task.reference_values(t)
             done = self._pa2(M, C, Jx, dJx, Minv, dq, xx, xy, values)
             if done is not None:
-                tau, H, g, p1 = done
-                u = self._qp.solve_data(H, g, tau)
+                problem, p1 = done
+                self._problem = problem
+                tau, u = problem.tau_osc, self._qp.solve(problem)
                 floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, p1, values)
                 return floats, None, tau, u
             # declined: the matrix path, on the same reference (the task runs once a step)
@@ -292,7 +294,8 @@ class OperationalSpaceController:
         P = projector(M)[0]
         arrays = StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, P, Jx.dot(P))
         tau = self._law.tau_osc_arrays(arrays, ref)
-        return arrays, ref, tau, self._qp.solve_u(P, tau)
+        self._problem = problem = self._qp.build(P, tau)
+        return arrays, ref, tau, self._qp.solve(problem)
 
     def _diagnose(
         self,
@@ -312,7 +315,11 @@ class OperationalSpaceController:
         err = math.hypot(xdx - xx, xdy - xy)
         sigma = record.sigma_min()
         p1 = record.momentum()
-        result = self._qp.last_result(u, arrays.P)
+        problem = self._problem
+        assert problem is not None  # the step's, solved last
+        if problem.P is None:  # the float step's problem forms no P
+            problem = problem._replace(P=arrays.P)
+        result = self._qp.result(u, problem)
         x = np.array((xx, xy))
         x.setflags(write=False)
         if elapsed is None:

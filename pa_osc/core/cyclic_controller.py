@@ -1,15 +1,12 @@
 """The controller for cyclic robots: terms → projection (any k) → law → torque QP on P B → u.
 
-:class:`SelectionTorqueQP` is :class:`~pa_osc.core.qp.TorqueQP` (ProxQP, polish, box
-fallback, scaling) for any B that selects the actuated velocity coordinates: H = BᵀPB
-(+ I and the weight 2r in ``"paper"`` mode), g = −BᵀPτ. P is an orthogonal projector, so
-no entry of H exceeds 1 in magnitude in exact mode, as TorqueQP assumes.
+:class:`~pa_osc.core.qp.TorqueQP` with B = the robot's ``actuated`` columns of the
+identity: H = BᵀPB (+ I and the weight 2r in ``"paper"`` mode), g = −BᵀPτ.
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,55 +17,7 @@ from pa_osc.core.cyclic_projection import CyclicProjectedState, project_cyclic
 from pa_osc.core.qp import QPSettings, TorqueQP
 from pa_osc.core.tasks import Task
 
-__all__ = ["CyclicController", "CyclicDiagnostics", "SelectionTorqueQP"]
-
-
-class SelectionTorqueQP(TorqueQP):
-    """The torque QP for B = the columns ``actuated`` of the identity (nv × m).
-
-    Use :meth:`solve_u` (u only) and :meth:`realized`; the inherited
-    :meth:`~pa_osc.core.qp.TorqueQP.build` / ``QPResult.realized`` assume B = [0; I].
-
-    Args:
-        actuated: the actuated velocity indices, (m,).
-        lower: u_min [N·m], (m,).
-        upper: u_max [N·m], (m,).
-        settings: mode, weight, tolerances.
-    """
-
-    def __init__(
-        self,
-        actuated: Sequence[int],
-        lower: np.ndarray,
-        upper: np.ndarray,
-        settings: QPSettings | None = None,
-    ) -> None:
-        self.actuated = np.array(actuated, dtype=int)
-        super().__init__(len(self.actuated), lower, upper, settings)
-
-    def _fill(self, P: np.ndarray, tau_osc: np.ndarray, H: np.ndarray) -> np.ndarray:
-        rows = P[self.actuated]  # Bᵀ P
-        g = rows.dot(tau_osc)
-        block = rows[:, self.actuated]  # Bᵀ P B
-        if self._paper:
-            np.multiply(block, self._two_r, out=H)
-            H += self._eye
-            g *= self._minus_two_r
-        else:
-            H[...] = block
-            np.negative(g, out=g)
-        return g
-
-    RANK_ONE_HESSIAN = False  # BᵀPB for a general selection B: no rank-one structure
-
-    def _lean_data(self, P: np.ndarray, tau_osc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self._H, self._fill(P, tau_osc, self._H)
-
-    def realized(self, P: np.ndarray, u: np.ndarray, tau_osc: np.ndarray) -> np.ndarray:
-        """P(Bu − τ_osc) [N·m], (nv,): zero when the law is realized exactly."""
-        Bu = np.zeros(P.shape[0])
-        Bu[self.actuated] = u
-        return P.dot(Bu - tau_osc)
+__all__ = ["CyclicController", "CyclicDiagnostics"]
 
 
 @dataclass(frozen=True)
@@ -128,12 +77,12 @@ class CyclicController:
         self.robot, self.law, self.task = robot, law, task
         self.settings = qp or QPSettings()
         self.torque_limits = torque_limits or robot.torque_limits
-        self.qp = SelectionTorqueQP(robot.actuated, *self.torque_limits, self.settings)
+        self.qp = TorqueQP(robot.actuated, *self.torque_limits, self.settings)
         self._last: CyclicDiagnostics | None = None
 
     def reset(self) -> None:
         """Forget the warm start and the last step."""
-        self.qp = SelectionTorqueQP(self.robot.actuated, *self.torque_limits, self.settings)
+        self.qp = TorqueQP(self.robot.actuated, *self.torque_limits, self.settings)
         self._last = None
 
     def torques(self, t: float, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -142,8 +91,9 @@ class CyclicController:
         state = project_cyclic(self.robot.terms(q, v), self.robot.passive)
         ref = self.task.reference(t)
         tau = self.law.tau_osc(state, ref)
-        u = self.qp.solve_u(state.P, tau)
-        iterations, status, saturated = self.qp.last_report(u)
+        u = self.qp.solve(self.qp.build(state.P, tau))
+        iterations, status = self.qp.iterations, self.qp.report.status_code
+        saturated = self.qp.saturated(u)
         self._last = CyclicDiagnostics(
             t,
             u,

@@ -24,15 +24,15 @@ import math
 import numpy as np
 
 from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw
-from pa_osc.core.qp import TorqueQP
+from pa_osc.core.qp import TorqueQP, TorqueQPProblem
 from pa_osc.core.task_inverse import inverse_2x2
 
 __all__ = ["PA2Kernel", "PA2Result", "pa2_kernel"]
 
 
-PA2Result = tuple[np.ndarray, np.ndarray, np.ndarray, float]
-"""What the float step computed besides the Pinocchio pass: (τ_osc [N·m] (3,), the QP's
-H (2, 2) — the kernel's work array, valid until its next call —, g (2,), p1 [kg·m²/s])."""
+PA2Result = tuple[TorqueQPProblem, float]
+"""What the float step computed besides the Pinocchio pass: (the torque QP's problem,
+with τ_osc [N·m] (3,), H (2, 2) and g (2,) but no P, and p1 [kg·m²/s])."""
 
 
 def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:
@@ -42,7 +42,7 @@ def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:
     law is a PD or inverse-dynamics law in its default form (measured momentum, no
     secondary objective).
     """
-    if n != 3 or type(qp) is not TorqueQP:
+    if n != 3 or qp.actuated.tolist() != [1, 2]:
         return None
     if type(law) is PDLaw and law.momentum == "measured":
         return PA2Kernel(law, qp)
@@ -68,7 +68,7 @@ class PA2Kernel:
         self.c = 2.0 * qp.settings.r if paper else 1.0
         self.d = 1.0 if paper else 0.0
         self.threshold = qp.scale_threshold
-        self._H = np.empty((2, 2))
+        self._problem = (qp.lower, qp.upper, qp.settings.mode, qp.actuated)
 
     def __call__(
         self,
@@ -82,7 +82,7 @@ class PA2Kernel:
         xy: float,
         ref: tuple[float, float, float, float, float, float],
     ) -> PA2Result | None:
-        """The step's τ_osc, H, g and p1, or None where the numpy path must answer.
+        """The step's QP problem (τ_osc, H, g) and p1, or None where the numpy path must answer.
 
         ``ref`` is the task's :meth:`~pa_osc.core.tasks.Task.reference_values`. With
         a = M's first row and s = 1/‖a‖², τ = Jᵀ f = P (Jxᵀ f) = t − a s (a·t) for
@@ -153,8 +153,11 @@ class PA2Kernel:
         g1, g2 = -c * t1, -c * t2
         if not g1 * g1 + g2 * g2 <= self.threshold:
             return None  # far outside the box, or not finite: the QP's scaling and checks
-        H = self._H  # c P[1:, 1:] + d I, in place (ProxQP copies it)
+        H = np.empty((2, 2))  # c P[1:, 1:] + d I
         H[0, 0] = c * (1.0 - a1 * a1 * s) + self.d
         H[0, 1] = H[1, 0] = -c * a1 * a2 * s
         H[1, 1] = c * (1.0 - a2 * a2 * s) + self.d
-        return np.array((t0, t1, t2)), H, np.array((g1, g2)), a0 * d0 + a1 * d1 + a2 * d2
+        lower, upper, mode, actuated = self._problem
+        tau = np.array((t0, t1, t2))
+        problem = TorqueQPProblem(H, np.array((g1, g2)), lower, upper, tau, None, mode, actuated)
+        return problem, a0 * d0 + a1 * d1 + a2 * d2

@@ -99,7 +99,7 @@ class CaseRun:
 
         # the QP data of every step, for the floor (built outside any timing)
         controller = scenario.make_controller()
-        builder = TorqueQP(n - 1, lower, upper, scenario.qp)
+        builder = TorqueQP(range(1, n), lower, upper, scenario.qp)
         self.problems = []
         for t, q, dq in zip(self.times, self.qs, self.dqs, strict=True):
             step = controller.step(t, q, dq)
@@ -131,7 +131,7 @@ class CaseRun:
                 done = kernel(M, C, Jx, dJx, Minv, dq, xx, xy, values)
                 t3 = perf()
                 if done is not None:
-                    self.stage_qp.solve_data(done[1], done[2], done[0])
+                    self.stage_qp.solve(done[0])
                     t4 = perf()
                     return t1 - t0, 0.0, t3 - t2, t4 - t3, t2 - t1
             P = projector(M)[0]
@@ -142,12 +142,12 @@ class CaseRun:
             t3 = perf()
             tau = law_object.tau_osc_arrays(arrays, ref)
             t4 = perf()
-            self.stage_qp.solve_u(P, tau)
+            self.stage_qp.solve(self.stage_qp.build(P, tau))
             t5 = perf()
             return t1 - t0, t2 - t1, t4 - t3, t5 - t4, t3 - t2
 
         self.stage_split = stage_split
-        self.stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
+        self.stage_qp = TorqueQP(range(1, n), lower, upper, scenario.qp)
         self.stage_kernel = pa2_kernel(law_object, self.stage_qp, n)
         self.bare = (
             BareStep(
@@ -175,7 +175,7 @@ class CaseRun:
         self.controller.reset()
         self.full_controller.reset()
         self.floor.reset()
-        self.stage_qp = TorqueQP(n - 1, lower, upper, scenario.qp)
+        self.stage_qp = TorqueQP(range(1, n), lower, upper, scenario.qp)
         self.stage_kernel = pa2_kernel(law_object, self.stage_qp, n)
         self.next = 0
         self.step_times: list[float] = []

@@ -5,7 +5,7 @@ its states through a fresh :class:`~pa_osc.core.cyclic_controller.CyclicControll
 timing each ``torques()``, interleaved with the floor at the same state: the Pinocchio
 calls the step makes (crba, Coriolis, frame placement, Jacobian and its time variation,
 M⁻¹) and ProxQP's update and solve on the same QP data (H, g), on a solver of its own
-made by :func:`~pa_osc.core.proxqp.proxqp_solver`. It prints the medians and the ratio.
+made by :func:`~pa_osc.core.qp.proxqp_solver`. It prints the medians and the ratio.
 Times are this machine's; nothing in the tests asserts on them.
 """
 
@@ -21,7 +21,7 @@ import pinocchio as pin
 
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.reference import resolve
-from pa_osc.core.proxqp import proxqp_solver
+from pa_osc.core.qp import proxqp_solver
 from pa_osc.errors import ConfigError
 
 __all__ = ["main", "measure"]
@@ -42,14 +42,13 @@ def measure(scenario: CyclicScenario, steps: int | None = None) -> dict[str, flo
     timed = scenario.make_controller()
     lower, upper = timed.torque_limits
     solver = proxqp_solver(len(lower), scenario.qp)
-    H = np.empty((len(lower), len(lower)))
     perf = time.perf_counter
     step_times, pin_times, qp_times = [], [], []
     for k in range(count):
         t, q, v = float(rollout.t[k]), rollout.q[k], rollout.dq[k]
         reference.torques(t, q, v)
         d = reference.diagnostics()
-        g = reference.qp._fill(d.state.P, d.tau_osc, H)  # the data ProxQP is given
+        H, g = reference.qp.build(d.state.P, d.tau_osc)[:2]  # the data ProxQP is given
         start = perf()
         timed.torques(t, q, v)
         step_times.append(perf() - start)
