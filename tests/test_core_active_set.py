@@ -122,3 +122,29 @@ def test_the_two_entry_guess_on_every_side_is_the_minimizer_or_refuses() -> None
             np.testing.assert_allclose(u, exact, rtol=0, atol=1e-12 * (1 + np.abs(g).max()))
             agreed += 1
     assert agreed > 30 and refused > 30
+
+
+def test_the_written_out_two_entry_guess_is_the_general_guess_to_the_bit() -> None:
+    """The two-entry branch against the general one on H's entries: the same problem
+    with a third, decoupled entry held on its bound goes the general way; the first two
+    entries agree bit for bit (or both refuse)."""
+    rng = np.random.default_rng(12)
+    lower, upper = np.array([-1.0, -2.0]), np.array([1.5, 1.0])
+    lower3, upper3 = np.r_[lower, -0.5], np.r_[upper, 0.5]
+    compared = 0
+    for _ in range(500):
+        H, g, _, _ = _random_problem(rng, 2, g_scale=2.0)
+        H[1, 0] = H[0, 1]  # symmetric to the bit, as the torque QP builds it
+        H3 = np.zeros((3, 3))
+        H3[:2, :2], H3[2, 2] = H, 1.0
+        g3 = np.r_[g, 1.0]  # the third entry's optimum −1 lies below its bound −0.5
+        sides = rng.choice([-1.0, 0.0, 1.0], size=2)
+        near = np.where(sides < 0, lower, np.where(sides > 0, upper, rng.uniform(lower, upper)))
+        two = guess(H, g, (lower, upper), _band(lower, upper), near, 1.0)
+        general = guess(H3, g3, (lower3, upper3), _band(lower3, upper3), np.r_[near, -0.5], 1.0)
+        assert (two is None) == (general is None)
+        if two is not None:
+            assert general is not None and general[2] == -0.5
+            np.testing.assert_array_equal(two, general[:2])
+            compared += 1
+    assert compared > 30

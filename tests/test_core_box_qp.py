@@ -1,4 +1,4 @@
-"""pa_osc.core.qp.polish.solve_box_qp: the exact box solver against enumeration of every active set."""
+"""pa_osc.core.qp.polish.solve_box_qp: the exact box solver against enumeration of active sets."""
 
 from __future__ import annotations
 

@@ -18,8 +18,8 @@ from pa_osc.core.qp import QPResult, SolveReport, TorqueQPProblem
 from pa_osc.core.step_work import StepArrays
 from pa_osc.core.tasks import Reference
 
-DATACLASSES = (Terms, ProjectedState, QPResult, ControlStep, SolveReport)
-NAMED_TUPLES = (Reference, StepArrays, StepDiagnostics, TorqueQPProblem)
+DATACLASSES = (Terms, ProjectedState, QPResult, ControlStep)
+NAMED_TUPLES = (Reference, StepArrays, StepDiagnostics, TorqueQPProblem, SolveReport)
 
 
 @pytest.mark.parametrize("cls", DATACLASSES)

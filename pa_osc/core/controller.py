@@ -317,8 +317,8 @@ class OperationalSpaceController:
         p1 = record.momentum()
         problem = self._problem
         assert problem is not None  # the step's, solved last
-        if problem.P is None:  # the float step's problem forms no P
-            problem = problem._replace(P=arrays.P)
+        if problem.P is None:  # the float step's: no P, H its work array
+            problem = problem._replace(H=problem.H.copy(), P=arrays.P)
         result = self._qp.result(u, problem)
         x = np.array((xx, xy))
         x.setflags(write=False)

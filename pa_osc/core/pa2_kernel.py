@@ -32,7 +32,8 @@ __all__ = ["PA2Kernel", "PA2Result", "pa2_kernel"]
 
 PA2Result = tuple[TorqueQPProblem, float]
 """What the float step computed besides the Pinocchio pass: (the torque QP's problem,
-with τ_osc [N·m] (3,), H (2, 2) and g (2,) but no P, and p1 [kg·m²/s])."""
+with τ_osc [N·m] (3,), H (2, 2) — the kernel's work array, valid until its next call —
+and g (2,) but no P, and p1 [kg·m²/s])."""
 
 
 def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:
@@ -68,7 +69,9 @@ class PA2Kernel:
         self.c = 2.0 * qp.settings.r if paper else 1.0
         self.d = 1.0 if paper else 0.0
         self.threshold = qp.scale_threshold
+        self._H = np.empty((2, 2))
         self._problem = (qp.lower, qp.upper, qp.settings.mode, qp.actuated)
+        self._make = TorqueQPProblem._make
 
     def __call__(
         self,
@@ -153,11 +156,11 @@ class PA2Kernel:
         g1, g2 = -c * t1, -c * t2
         if not g1 * g1 + g2 * g2 <= self.threshold:
             return None  # far outside the box, or not finite: the QP's scaling and checks
-        H = np.empty((2, 2))  # c P[1:, 1:] + d I
+        H = self._H  # c P[1:, 1:] + d I, in place (ProxQP copies it)
         H[0, 0] = c * (1.0 - a1 * a1 * s) + self.d
         H[0, 1] = H[1, 0] = -c * a1 * a2 * s
         H[1, 1] = c * (1.0 - a2 * a2 * s) + self.d
         lower, upper, mode, actuated = self._problem
         tau = np.array((t0, t1, t2))
-        problem = TorqueQPProblem(H, np.array((g1, g2)), lower, upper, tau, None, mode, actuated)
+        problem = self._make((H, np.array((g1, g2)), lower, upper, tau, None, mode, actuated))
         return problem, a0 * d0 + a1 * d1 + a2 * d2

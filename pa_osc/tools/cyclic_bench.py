@@ -16,7 +16,6 @@ import statistics
 import time
 from collections.abc import Sequence
 
-import numpy as np
 import pinocchio as pin
 
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario

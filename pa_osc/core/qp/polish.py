@@ -57,6 +57,7 @@ Floats = np.ndarray | Sequence[float]
 """A vector as an array or as a sequence of Python floats."""
 
 _FREE, _LOWER, _UPPER = 0, -1, 1
+_make_report = SolveReport._make
 
 
 def _floats(values: Floats) -> Sequence[float]:
@@ -87,8 +88,11 @@ def guess(
             Sherman–Morrison, ρ = −g_f + β w_f (w_b · v_b),
             v_f = ρ/α + w_f β (w_f · ρ) / (α (α − β‖w_f‖²)), and every entry's KKT
             condition checked on the real ``H`` (so a wrong structure is refused).
-            Without it the reduced system is solved on H's entries.
+            Without it the reduced system is solved on H's entries (written out for
+            two entries, the PA²'s motors).
     """
+    if structure is None and u.shape[0] == 2:
+        return _on_two(H, g, limits, band, u, unit)
     values, gradient = u.tolist(), g.tolist()
     low, high = _floats(limits[0]), _floats(limits[1])
     band_lower, band_upper = _floats(band[0]), _floats(band[1])
@@ -148,6 +152,49 @@ def _on_entries(
             if (side < 0 and r < -tol) or (side > 0 and r > tol):
                 return None  # a bound that pulls the wrong way: not the optimum
     return np.array(values)
+
+
+def _on_two(
+    H: np.ndarray,
+    g: np.ndarray,
+    limits: tuple[Floats, Floats],
+    band: tuple[Floats, Floats],
+    u: np.ndarray,
+    unit: float,
+) -> np.ndarray | None:
+    """:func:`guess` on H's entries for two entries, written out: the same candidate
+    and certificate as :func:`_on_entries` (to the bit, for a symmetric H) without loops
+    or lists; ``pa-osc bench`` shows it at N = 3, where the PA² polishes most steps."""
+    (h00, h01), (h10, h11) = H.tolist()
+    g0, g1 = g.tolist()
+    x0, x1 = u.tolist()
+    (low0, low1), (high0, high1) = _floats(limits[0]), _floats(limits[1])
+    (band_low0, band_low1), (band_high0, band_high1) = _floats(band[0]), _floats(band[1])
+    side0 = -1 if x0 < band_low0 else (1 if x0 > band_high0 else 0)
+    side1 = -1 if x1 < band_low1 else (1 if x1 > band_high1 else 0)
+    v0 = low0 if side0 < 0 else high0
+    v1 = low1 if side1 < 0 else high1
+    if not side0 and not side1:  # both free: the unconstrained minimizer
+        det = h00 * h11 - h01 * h10
+        v0, v1 = (h01 * g1 - h11 * g0) / det, (h10 * g0 - h00 * g1) / det
+        if not (low0 <= v0 <= high0 and low1 <= v1 <= high1):
+            return None
+    elif not side0:  # H_00 v_0 = −g_0 − H_01 v_1
+        v0 = -(g0 + h01 * v1) / h00
+        if not low0 <= v0 <= high0:
+            return None  # a free entry outside the box
+    elif not side1:
+        v1 = -(g1 + h10 * v0) / h11
+        if not low1 <= v1 <= high1:
+            return None
+    tol = 1e-12 * (max(g0, -g0, g1, -g1) + unit)
+    r0 = h00 * v0 + h01 * v1 + g0
+    r1 = h10 * v0 + h11 * v1 + g1
+    if (side0 < 0 and r0 < -tol) or (side0 > 0 and r0 > tol):
+        return None  # a bound that pulls the wrong way: not the optimum
+    if (side1 < 0 and r1 < -tol) or (side1 > 0 and r1 > tol):
+        return None
+    return np.array((v0, v1))
 
 
 def _on_rank_one(
@@ -411,7 +458,9 @@ class BoxPolish:
             if not solution.converged:
                 return u, SolveReport(scale=scale)
             exact = np.array(solution.u)
-        return exact, SolveReport(refinement="polished", scale=scale, proxqp_u=x.copy())
+        # positional, by _make: a little cheaper than the keyword-aware constructor
+        report = _make_report(("PROXQP_SOLVED", "polished", "PROXQP_SOLVED", scale, x.copy()))
+        return exact, report
 
     def fallback(
         self,

@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -33,9 +34,8 @@ REFINEMENTS = ("", "polished", "fallback")
 """How the returned u was obtained: ProxQP's alone, polished, or the box solver alone."""
 
 
-@dataclass(frozen=True, slots=True)
-class SolveReport:
-    """How one solve's u was obtained.
+class SolveReport(NamedTuple):
+    """How one solve's u was obtained (a named tuple: a solve at a bound makes one).
 
     Attributes:
         status: ``PROXQP_SOLVED`` (ProxQP's answer, perhaps polished),

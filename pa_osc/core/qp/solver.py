@@ -37,6 +37,7 @@ SCALE_RATIO = 1e3
 """The data is scaled when ‖g‖ exceeds this many times max|H|·max|u_limit|."""
 
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_make_problem = TorqueQPProblem._make  # a little cheaper than the keyword-aware constructor
 
 
 def proxqp_solver(m: int, settings: QPSettings) -> Any:
@@ -94,7 +95,8 @@ class TorqueQP:
         self._initialized = False
         self._solver_lower, self._solver_upper = self.lower, self.upper
         self._eye = np.eye(m)
-        self._paper = self.settings.mode == "paper"
+        self._mode = self.settings.mode
+        self._paper = self._mode == "paper"
         # ±2r as 0-d arrays: numpy multiplies an array by a 0-d array faster than by a
         # Python float (no scalar conversion), with the same IEEE product
         self._two_r = np.array(2.0 * self.settings.r)
@@ -123,9 +125,7 @@ class TorqueQP:
         else:
             H = selection.block(P)  # Bᵀ P B (a view of P for a contiguous B), copied by ProxQP
             np.negative(g, out=g)
-        return TorqueQPProblem(
-            H, g, self.lower, self.upper, tau_osc, P, self.settings.mode, self.actuated
-        )
+        return _make_problem((H, g, self.lower, self.upper, tau_osc, P, self._mode, self.actuated))
 
     def solve(self, problem: TorqueQPProblem) -> np.ndarray:
         """u (m,) in [N·m] for ``problem``, warm-started from the previous solve.
@@ -144,13 +144,7 @@ class TorqueQP:
         gg = g.dot(g)
         scale = 1.0
         if not (gg <= self.scale_threshold and own_limits):  # large, inf, NaN or not own
-            if not own_limits or not math.isfinite(gg):
-                self._check_finite(H, g, problem)
-            # far outside the box: divide by s so that ProxQP's absolute tolerance can
-            # be met (the same minimizer)
-            scale = self._scale(g, gg, lower, upper, own_limits)
-            if scale > 1.0:
-                H, g = H / scale, g / scale
+            H, g, scale = self._screen(problem, gg, own_limits)
         solver = self._solver
         if self._initialized and lower is self._solver_lower and upper is self._solver_upper:
             solver.update(H=H, g=g, update_preconditioner=False)
@@ -182,6 +176,20 @@ class TorqueQP:
             return u
         self.report = PROXQP_SOLVED if scale == 1.0 else SolveReport(scale=scale)
         return x.copy()  # every entry inside the band, so inside the box
+
+    def _screen(
+        self, problem: TorqueQPProblem, gg: float, own_limits: bool
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        """(H, g, s) for ProxQP: the data checked, and divided by s where it lies far
+        outside the box, so that ProxQP's absolute tolerance can be met (the same
+        minimizer)."""
+        H, g, lower, upper = problem[:4]
+        if not own_limits or not math.isfinite(gg):
+            self._check_finite(H, g, problem)
+        scale = self._scale(g, gg, lower, upper, own_limits)
+        if scale > 1.0:
+            return H / scale, g / scale, scale
+        return H, g, scale
 
     def _check_finite(self, H: np.ndarray, g: np.ndarray, problem: TorqueQPProblem) -> None:
         """Raise :class:`QPError` naming the cause if H or g has a NaN or an infinity."""
