@@ -403,8 +403,8 @@ def test_the_formed_laws_equal_the_arm_kernels_at_k1(n: int) -> None:
 
 
 def test_the_controller_picks_its_path_from_the_robot_not_its_type() -> None:
-    """B = [0; I] with a 2-D task takes the lean QP; a floating base the selection QP."""
-    from pa_osc.core.controller import SelectionTorqueQP
+    """B = [0; I] with a 2-D task takes the float kernel; a floating base the formed path,
+    with the same torque QP on its actuated columns."""
     from pa_osc.core.model import RobotModel
 
     from cyclic_cases import planar_space_robot
@@ -418,7 +418,7 @@ def test_the_controller_picks_its_path_from_the_robot_not_its_type() -> None:
     controller = OperationalSpaceController(
         space, PDLaw(KP, KD), SetPoint(np.array([0.7, 1.3])), QPSettings(mode="exact")
     )
-    assert isinstance(controller._qp, SelectionTorqueQP) and controller._pa2 is None
+    assert controller._qp.actuated.tolist() == list(space.actuated) and controller._pa2 is None
     q, v = space.neutral([0.3, 1.2, 0.9]), np.zeros(space.nv)
     u = controller.torques(0.0, q, v)
     d = controller.diagnostics()

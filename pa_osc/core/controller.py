@@ -4,15 +4,15 @@ One :class:`OperationalSpaceController`, parametrised by the robot's actuation m
 For B = [0; I] with a 2-D task (a PA^(N-1) arm) it takes the lean path below; for any
 other B (a floating base, named passive joints, a 3-D task) each step projects the terms
 (:func:`~pa_osc.core.projection.project`, any k), runs the law on the projected state and
-solves :class:`SelectionTorqueQP`. The choice is made once, at construction, from what
+solves the same :class:`~pa_osc.core.qp.TorqueQP` on B's columns. The choice is made once, at construction, from what
 the robot is (``passive``, ``task_dim``), never from its type.
 
 For the arm, two entry points share one lean computation (docs/performance.md):
 
 * :meth:`OperationalSpaceController.torques` computes only what u needs: the Pinocchio
   pass on the controller's own ``pinocchio.Data``, P and J, the law's kernel on the plain
-  arrays, and the QP through :meth:`TorqueQP.solve_u <pa_osc.core.qp.TorqueQP.solve_u>`
-  (Hessian filled in place; no value objects, no read-only flags, no diagnostics);
+  arrays, and the QP through :meth:`TorqueQP.solve <pa_osc.core.qp.TorqueQP.solve>`
+  (no QPResult, no read-only flags, no diagnostics);
 * :meth:`OperationalSpaceController.step` does the same and returns the
   :class:`ControlStep` (u, τ_osc, ‖e‖, σ_min, p1, the QP's report, the state), which
   :attr:`OperationalSpaceController.last` also gives after either call, built on demand.
@@ -34,14 +34,13 @@ from pa_osc.core.laws import Law
 from pa_osc.core.model import RobotModel, Terms
 from pa_osc.core.pa2_kernel import pa2_kernel
 from pa_osc.core.projection import ProjectedState, project, projector
-from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
+from pa_osc.core.qp import QPResult, QPSettings, TorqueQP, TorqueQPProblem
 from pa_osc.core.step_work import PA2StepArrays, StepArrays, StepDiagnostics, StepRecord
 from pa_osc.core.tasks import Reference, Task
 
 __all__ = [
     "ControlStep",
     "OperationalSpaceController",
-    "SelectionTorqueQP",
     "StepDiagnostics",
     "StepRecord",
 ]
@@ -98,54 +97,6 @@ class ControlStep:
         return ProjectedState(terms, arrays.P, arrays.J, self.p1)
 
 
-class SelectionTorqueQP(TorqueQP):
-    """The torque QP for B = the columns ``actuated`` of the identity (nv × m).
-
-    Use :meth:`solve_u` (u only) and :meth:`realized`; the inherited
-    :meth:`~pa_osc.core.qp.TorqueQP.build` / ``QPResult.realized`` assume B = [0; I].
-
-    Args:
-        actuated: the actuated velocity indices, (m,).
-        lower: u_min [N·m], (m,).
-        upper: u_max [N·m], (m,).
-        settings: mode, weight, tolerances.
-    """
-
-    def __init__(
-        self,
-        actuated: Sequence[int],
-        lower: np.ndarray,
-        upper: np.ndarray,
-        settings: QPSettings | None = None,
-    ) -> None:
-        self.actuated = np.array(actuated, dtype=int)
-        super().__init__(len(self.actuated), lower, upper, settings)
-
-    def _fill(self, P: np.ndarray, tau_osc: np.ndarray, H: np.ndarray) -> np.ndarray:
-        rows = P[self.actuated]  # Bᵀ P
-        g = rows.dot(tau_osc)
-        block = rows[:, self.actuated]  # Bᵀ P B
-        if self._paper:
-            np.multiply(block, self._two_r, out=H)
-            H += self._eye
-            g *= self._minus_two_r
-        else:
-            H[...] = block
-            np.negative(g, out=g)
-        return g
-
-    RANK_ONE_HESSIAN = False  # BᵀPB for a general selection B: no rank-one structure
-
-    def _lean_data(self, P: np.ndarray, tau_osc: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return self._H, self._fill(P, tau_osc, self._H)
-
-    def realized(self, P: np.ndarray, u: np.ndarray, tau_osc: np.ndarray) -> np.ndarray:
-        """P(Bu − τ_osc) [N·m], (nv,): zero when the law is realized exactly."""
-        Bu = np.zeros(P.shape[0])
-        Bu[self.actuated] = u
-        return P.dot(Bu - tau_osc)
-
-
 class OperationalSpaceController:
     """terms → projection → law → torque QP on P B → u, for any robot and plant.
 
@@ -186,14 +137,13 @@ class OperationalSpaceController:
         # rebuilt whenever the law or the QP is (the law setter, reset)
         self._pa2 = self._float_kernel()
         self._record: tuple[Any, ...] | None = None
+        self._problem: TorqueQPProblem | None = None  # the last step's
         self._last: ControlStep | None = None
         self._formed: StepDiagnostics | None = None  # the last step of the formed path
 
     def _new_qp(self) -> TorqueQP:
         lower, upper = self.torque_limits
-        if self._lean:
-            return TorqueQP(self.robot.n - 1, lower, upper, self.qp_settings)
-        return SelectionTorqueQP(self.robot.actuated, lower, upper, self.qp_settings)
+        return TorqueQP(self.robot.actuated, lower, upper, self.qp_settings)
 
     def _float_kernel(self) -> Any:
         """The N = 3 float step (:mod:`~pa_osc.core.pa2_kernel`) where it covers the law."""
@@ -269,7 +219,7 @@ class OperationalSpaceController:
         xx, xy = arrays.xx, arrays.xy
         x_des = _desired(arrays, ref)
         xdx, xdy = x_des.tolist()
-        iterations, status_code, saturated = self._qp.last_report(u)
+        torque_qp = self._qp
         return StepDiagnostics(
             t,
             u,
@@ -279,11 +229,11 @@ class OperationalSpaceController:
             math.hypot(xdx - xx, xdy - xy),
             arrays.sigma_min(),
             arrays.momentum(),
-            iterations,
-            status_code,
-            saturated,
+            torque_qp.iterations,
+            torque_qp.report.status_code,
+            torque_qp.saturated(u),
             elapsed,
-            self._qp.last_refinement,
+            torque_qp.report.refinement,
         )
 
     def record(self) -> StepRecord:
@@ -298,7 +248,7 @@ class OperationalSpaceController:
         t, arrays, ref, tau, u, elapsed = self._record
         # the PA² float step keeps its reference values, the numpy path its Reference
         x_des = arrays.reference[:2] if ref is None else tuple(ref.x.tolist())
-        iterations, status_code = self._qp.last_counts()
+        qp = self._qp
         return StepRecord(
             t,
             u,
@@ -306,8 +256,8 @@ class OperationalSpaceController:
             (arrays.xx, arrays.xy),
             x_des,
             arrays.momentum(),
-            iterations,
-            status_code,
+            qp.iterations,
+            qp.report.status_code,
             elapsed,
             arrays.Jx,
             arrays.M[0],
@@ -339,8 +289,10 @@ class OperationalSpaceController:
         state = project(self.robot.terms(q, v))
         ref = self.task.reference(t)
         tau = self._law.tau_osc(state, ref)
-        u = self._qp.solve_u(state.P, tau)
-        iterations, status, saturated = self._qp.last_report(u)
+        torque_qp = self._qp
+        self._problem = problem = torque_qp.build(state.P, tau)
+        u = torque_qp.solve(problem)
+        report = torque_qp.report
         self._formed = StepDiagnostics(
             t,
             u,
@@ -350,11 +302,11 @@ class OperationalSpaceController:
             float(np.linalg.norm(ref.x - state.x)),
             state.sigma_min(),
             float(np.linalg.norm(state.momentum)),
-            iterations,
-            status,
-            saturated,
+            torque_qp.iterations,
+            report.status_code,
+            torque_qp.saturated(u),
             time.perf_counter() - start,
-            self._qp.last_refinement,
+            report.refinement,
         )
         return u
 
@@ -399,8 +351,9 @@ class OperationalSpaceController:
             values = self.task.reference_values(t)
             done = self._pa2(M, C, Jx, dJx, Minv, dq, xx, xy, values)
             if done is not None:
-                tau, H, g, p1 = done
-                u = self._qp.solve_data(H, g, tau)
+                problem, p1 = done
+                self._problem = problem
+                tau, u = problem.tau_osc, self._qp.solve(problem)
                 floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, p1, values)
                 return floats, None, tau, u
             # declined: the matrix path, on the same reference (the task runs once a step)
@@ -410,7 +363,8 @@ class OperationalSpaceController:
         P = projector(M)[0]
         arrays = StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, P, Jx.dot(P))
         tau = self._law.tau_osc_arrays(arrays, ref)
-        return arrays, ref, tau, self._qp.solve_u(P, tau)
+        self._problem = problem = self._qp.build(P, tau)
+        return arrays, ref, tau, self._qp.solve(problem)
 
     def _diagnose(
         self,
@@ -430,7 +384,11 @@ class OperationalSpaceController:
         err = math.hypot(xdx - xx, xdy - xy)
         sigma = record.sigma_min()
         p1 = record.momentum()
-        result = self._qp.last_result(u, arrays.P)
+        problem = self._problem
+        assert problem is not None  # the step's, solved last
+        if problem.P is None:  # the float step's: no P, H its work array
+            problem = problem._replace(H=problem.H.copy(), P=arrays.P)
+        result = self._qp.result(u, problem)
         x = np.array((xx, xy))
         x.setflags(write=False)
         if elapsed is None:

@@ -24,15 +24,16 @@ import math
 import numpy as np
 
 from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw
-from pa_osc.core.qp import TorqueQP
+from pa_osc.core.qp import TorqueQP, TorqueQPProblem
 from pa_osc.core.task_inverse import inverse_2x2
 
 __all__ = ["PA2Kernel", "PA2Result", "pa2_kernel"]
 
 
-PA2Result = tuple[np.ndarray, np.ndarray, np.ndarray, float]
-"""What the float step computed besides the Pinocchio pass: (τ_osc [N·m] (3,), the QP's
-H (2, 2) — the kernel's work array, valid until its next call —, g (2,), p1 [kg·m²/s])."""
+PA2Result = tuple[TorqueQPProblem, float]
+"""What the float step computed besides the Pinocchio pass: (the torque QP's problem,
+with τ_osc [N·m] (3,), H (2, 2) — the kernel's work array, valid until its next call —
+and g (2,) but no P, and p1 [kg·m²/s])."""
 
 
 def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:
@@ -44,7 +45,7 @@ def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:
     the class's own formulas). ``qp`` is the arm's torque QP for B = [0; I] (the
     controller passes it only for such a robot).
     """
-    if n != 3:
+    if n != 3 or qp.actuated.tolist() != [1, 2]:
         return None
     form = law.float_kernel
     if form == "pd" and isinstance(law, PDLaw):
@@ -72,6 +73,8 @@ class PA2Kernel:
         self.d = 1.0 if paper else 0.0
         self.threshold = qp.scale_threshold
         self._H = np.empty((2, 2))
+        self._problem = (qp.lower, qp.upper, qp.settings.mode, qp.actuated)
+        self._make = TorqueQPProblem._make
 
     def __call__(
         self,
@@ -85,7 +88,7 @@ class PA2Kernel:
         xy: float,
         ref: tuple[float, float, float, float, float, float],
     ) -> PA2Result | None:
-        """The step's τ_osc, H, g and p1, or None where the numpy path must answer.
+        """The step's QP problem (τ_osc, H, g) and p1, or None where the numpy path must answer.
 
         ``ref`` is the task's :meth:`~pa_osc.core.tasks.Task.reference_values`. With
         a = M's first row and s = 1/‖a‖², τ = Jᵀ f = P (Jxᵀ f) = t − a s (a·t) for
@@ -160,4 +163,7 @@ class PA2Kernel:
         H[0, 0] = c * (1.0 - a1 * a1 * s) + self.d
         H[0, 1] = H[1, 0] = -c * a1 * a2 * s
         H[1, 1] = c * (1.0 - a2 * a2 * s) + self.d
-        return np.array((t0, t1, t2)), H, np.array((g1, g2)), a0 * d0 + a1 * d1 + a2 * d2
+        lower, upper, mode, actuated = self._problem
+        tau = np.array((t0, t1, t2))
+        problem = self._make((H, np.array((g1, g2)), lower, upper, tau, None, mode, actuated))
+        return problem, a0 * d0 + a1 * d1 + a2 * d2

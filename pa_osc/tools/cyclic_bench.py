@@ -5,7 +5,7 @@ its states through a fresh :class:`~pa_osc.core.controller.OperationalSpaceContr
 timing each ``torques()``, interleaved with the floor at the same state: the Pinocchio
 calls the step makes (crba, Coriolis, frame placement, Jacobian and its time variation,
 M⁻¹) and ProxQP's update and solve on the same QP data (H, g), on a solver of its own
-made by :func:`~pa_osc.core.proxqp.proxqp_solver`. It prints the medians and the ratio.
+made by :func:`~pa_osc.core.qp.proxqp_solver`. It prints the medians and the ratio.
 Times are this machine's; nothing in the tests asserts on them.
 """
 
@@ -16,14 +16,12 @@ import statistics
 import time
 from collections.abc import Sequence
 
-import numpy as np
 import pinocchio as pin
 
 from pa_osc.config.reference import resolve
 from pa_osc.config.scenario import Scenario
-from pa_osc.core.controller import SelectionTorqueQP
 from pa_osc.core.projection import project
-from pa_osc.core.proxqp import proxqp_solver
+from pa_osc.core.qp import TorqueQP, proxqp_solver
 from pa_osc.errors import ConfigError
 
 __all__ = ["main", "measure"]
@@ -43,9 +41,8 @@ def measure(scenario: Scenario, steps: int | None = None) -> dict[str, float]:
     reference = scenario.make_controller()  # gives τ_osc of every step
     timed = scenario.make_controller()
     lower, upper = timed.torque_limits
-    selection = SelectionTorqueQP(robot.actuated, lower, upper, scenario.qp)  # its (H, g)
+    selection = TorqueQP(robot.actuated, lower, upper, scenario.qp)  # its (H, g)
     solver = proxqp_solver(len(lower), scenario.qp)
-    H = np.empty((len(lower), len(lower)))
     perf = time.perf_counter
     step_times, pin_times, qp_times = [], [], []
     for k in range(count):
@@ -53,7 +50,7 @@ def measure(scenario: Scenario, steps: int | None = None) -> dict[str, float]:
         reference.torques(t, q, v)
         d = reference.diagnostics()
         P = project(robot.terms(q, v)).P
-        g = selection._fill(P, d.tau_osc, H)  # the data ProxQP is given
+        H, g = selection.build(P, d.tau_osc)[:2]  # the data ProxQP is given
         start = perf()
         timed.torques(t, q, v)
         step_times.append(perf() - start)
