@@ -4,8 +4,9 @@ One :class:`OperationalSpaceController`, parametrised by the robot's actuation m
 For B = [0; I] with a 2-D task (a PA^(N-1) arm) it takes the lean path below; for any
 other B (a floating base, named passive joints, a 3-D task) each step projects the terms
 (:func:`~pa_osc.core.projection.project`, any k), runs the law on the projected state and
-solves the same :class:`~pa_osc.core.qp.TorqueQP` on B's columns. The choice is made once, at construction, from what
-the robot is (``passive``, ``task_dim``), never from its type.
+solves the same :class:`~pa_osc.core.qp.TorqueQP` on B's columns. The choice is made
+once, at construction, from what the robot is (``passive``, ``task_dim``), never from
+its type.
 
 For the arm, two entry points share one lean computation (docs/performance.md):
 
