@@ -80,8 +80,7 @@ def _own_members(module: ModuleType) -> list[str]:
 def public_modules() -> list[str]:
     """Every module of pa_osc that defines public API, in import order.
 
-    Re-export shims (old module paths that only import from their new home) and
-    private modules are left out: each object is documented once, where it lives.
+    Private modules are left out: each object is documented once, where it lives.
     Packages are kept: their page shows the package docstring and what it re-exports.
     """
     import pa_osc
@@ -169,8 +168,7 @@ def write_api_pages() -> None:
     toc = "\n".join(modules)
     index = (
         "# API reference\n\n"
-        "One page per public module, generated from the docstrings. Old module paths that\n"
-        "only re-export (`pa_osc.model`, `pa_osc.qp`, ...) are not listed: each object is\n"
+        "One page per public module, generated from the docstrings: each object is\n"
         "documented where it lives.\n\n"
         f"```{{toctree}}\n:maxdepth: 1\n\n{toc}\n```\n"
     )

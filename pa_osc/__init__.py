@@ -7,7 +7,8 @@ with the corrections recorded in docs/mathematics.md. Nothing heavy runs at impo
 from pa_osc.config.cyclic_robot import load_cyclic_robot
 from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
 from pa_osc.config.friction import JointFriction
-from pa_osc.config.robot import Robot, RobotConfig
+from pa_osc.config.robot import Robot
+from pa_osc.config.robot_params import RobotConfig
 from pa_osc.config.scenario import Scenario
 from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.core.cyclic_projection import CyclicProjectedState, project_cyclic

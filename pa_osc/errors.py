@@ -23,7 +23,7 @@ class QPError(PaOscError, RuntimeError):
     """The torque QP failed or is infeasible; carries the problem data.
 
     Attributes:
-        problem: the :class:`pa_osc.qp.TorqueQPProblem` that was solved, or None.
+        problem: the :class:`pa_osc.core.qp.TorqueQPProblem` that was solved, or None.
         status: the solver's status text.
     """
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pa_osc.config.robot import LinkParams, RobotConfig
+from pa_osc.config.robot_params import LinkParams, RobotConfig
 
 
 def direction(convention: str, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:

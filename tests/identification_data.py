@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from pa_osc import Robot, RobotConfig
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 from pa_osc.simulation import CHANNELS, Friction, Plant
 
 

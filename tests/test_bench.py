@@ -1,4 +1,4 @@
-"""pa_osc.bench and ``pa-osc bench``: a smoke run with a tiny iteration count.
+"""pa_osc.tools.bench and ``pa-osc bench``: a smoke run with a tiny iteration count.
 
 Only the structure of the report is checked, never a time: wall-clock numbers
 depend on the machine and its load, and belong in the benchmark's own output.
@@ -18,6 +18,8 @@ from pa_osc.config.scenario import Scenario
 from pa_osc.errors import ConfigError
 from pa_osc.simulation.rollout import Rollout
 from pa_osc.tools import bench
+from pa_osc.tools.bench_case import case_scenario
+from pa_osc.tools.bench_report import format_table
 
 CASE_KEYS = {
     "n",
@@ -93,7 +95,7 @@ def test_floor_makes_the_same_pinocchio_calls_as_the_lean_step(law: str) -> None
     # on a solver made by the library's factory with the controller's settings
     from pa_osc.tools.bench_floor import Floor
 
-    scenario = bench.case_scenario(4, law, duration=0.01)
+    scenario = case_scenario(4, law, duration=0.01)
     robot = scenario.robot
     minverse = law == "id"
     floor = Floor(robot, scenario.qp, *robot.torque_limits, minverse=minverse)
@@ -122,7 +124,7 @@ def test_the_bare_step_computes_the_controllers_torques(law: str) -> None:
     the bare step's u is the controller's: it times the same arithmetic, cut short."""
     from pa_osc.tools.bench_bare import BareStep
 
-    scenario = bench.case_scenario(3, law, duration=2.0)
+    scenario = case_scenario(3, law, duration=2.0)
     rollout = simulate_quietly(scenario)
     robot = scenario.robot
     lower, upper = robot.torque_limits
@@ -160,7 +162,7 @@ def test_bench_bare_adds_its_table(capsys: pytest.CaptureFixture[str]) -> None:
     assert case.to_dict()["bare_ratio"] == pytest.approx(case.bare_median / case.floor_median)
     plain = bench.run(5, sizes=(3,), laws=("pd",), rollout_duration=0.01)
     assert plain.cases[0].to_dict()["bare_median"] is None
-    assert "bare step" not in bench.format_table(plain)
+    assert "bare step" not in format_table(plain)
 
 
 def test_a_bad_scenario_fails_before_any_timing(capsys: pytest.CaptureFixture[str]) -> None:

@@ -165,7 +165,7 @@ def test_template_nests_log_n_deep_so_n_300_renders_and_loads_in_pinocchio() -> 
 
     import pinocchio as pin
 
-    from pa_osc.config.robot import RobotConfig
+    from pa_osc.config.robot_params import RobotConfig
     from pa_osc.config.urdf import MAX_JOINTS, render_urdf
 
     limit = sys.getrecursionlimit()

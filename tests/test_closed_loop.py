@@ -16,8 +16,9 @@ import numpy as np
 import pytest
 
 from pa_osc import Robot, Scenario, simulate
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.qp import QPSettings
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task
+from pa_osc.core.tasks import SetPoint, Sinusoid, Task
 
 ROOT = Path(__file__).resolve().parent.parent
 KP, KD = 25.0, 6.0  # [1/s²], [1/s]: characteristic roots −3 ± 4i

@@ -12,7 +12,7 @@ import yaml
 from pa_osc import ConfigError, RobotConfig
 from pa_osc.config import io
 from pa_osc.config.coerce import FieldError
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 
 from config_rules_support import ROBOTS, ROD, refused
 

@@ -18,6 +18,7 @@ import pytest
 from pa_osc import ConfigError
 from pa_osc.config import coerce, io, rules
 from pa_osc.config.coerce import FieldError, Range
+from pa_osc.config.expression import expressions, parse_expression
 
 from config_rules_support import refused
 
@@ -122,10 +123,7 @@ def test_per_joint_is_one_number_or_one_per_joint() -> None:
     )
 
 
-def test_check_keys_lives_in_coerce_and_is_re_exported() -> None:
-    import pa_osc.description
-
-    assert io.check_keys is coerce.check_keys is pa_osc.description.check_keys
+def test_check_keys_names_the_unknown_and_the_missing_keys() -> None:
     data = {"a": 1, "z": 2}
     refused(
         lambda: coerce.check_keys(data, required=("a",), optional=("b",), where="f: s"),
@@ -137,24 +135,17 @@ def test_check_keys_lives_in_coerce_and_is_re_exported() -> None:
     refused(lambda: coerce.mapping([1], "f: s", required=("a",)), "f: s: expected a mapping")
 
 
-def test_parse_expression_is_the_one_parser_under_its_old_name_too() -> None:
-    import pa_osc.config.scenario
-    import pa_osc.scenario
-
-    assert pa_osc.config.scenario.parse_angle is coerce.parse_expression
-    assert pa_osc.scenario.parse_angle is coerce.parse_expression
-    assert pa_osc.scenario.parse_expression is coerce.parse_expression
-    assert coerce.expression is coerce.parse_expression
-    assert coerce.parse_expression("2*pi/4") == pytest.approx(math.pi / 2)
-    assert coerce.parse_expression("1e-3") == 1e-3  # a tolerance, not an angle
-    refused(lambda: coerce.parse_expression("1e400", where="dt"), "dt: ", "not finite")
-    refused(lambda: coerce.parse_expression("lots", where="gains.kp"), "gains.kp: ", "'lots'")
+def test_parse_expression_reads_numbers_and_arithmetic_in_pi() -> None:
+    assert parse_expression("2*pi/4") == pytest.approx(math.pi / 2)
+    assert parse_expression("1e-3") == 1e-3  # a tolerance, not an angle
+    refused(lambda: parse_expression("1e400", where="dt"), "dt: ", "not finite")
+    refused(lambda: parse_expression("lots", where="gains.kp"), "gains.kp: ", "'lots'")
 
 
 def test_expressions_keep_the_nesting() -> None:
-    assert coerce.expressions([["pi", 0], [0, "2"]], "k") == [[math.pi, 0.0], [0.0, 2.0]]
-    assert coerce.expressions([[1], [2, 3]], "k") == [[1.0], [2.0, 3.0]]  # ragged stays ragged
-    refused(lambda: coerce.expressions([1, ["x"]], "k"), "k[1][0]: ")
+    assert expressions([["pi", 0], [0, "2"]], "k") == [[math.pi, 0.0], [0.0, 2.0]]
+    assert expressions([[1], [2, 3]], "k") == [[1.0], [2.0, 3.0]]  # ragged stays ragged
+    refused(lambda: expressions([1, ["x"]], "k"), "k[1][0]: ")
 
 
 def test_located_puts_file_and_parent_in_front_once() -> None:

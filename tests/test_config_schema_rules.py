@@ -20,7 +20,7 @@ from pa_osc.config.rig import (
     SafetySpec,
     load_rig,
 )
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 from pa_osc.config.sweep import SweepSpec
 from pa_osc.core.tasks import SetPoint
 
@@ -118,7 +118,6 @@ def test_scenario_constructor_checks_what_the_loader_checks() -> None:
         ("duration", math.inf, "duration: "),
         ("substeps", 1.5, "substeps: "),
         ("q0", [0.0, 0.0, "x"], "q0[2]: "),
-        ("kv", -1.0, "secondary.kv: "),
         ("null_space_damping", -1.0, "null_space_damping: "),
         ("null_space_damping", "lots", "null_space_damping: "),
         ("sigma0", math.nan, "sigma0: "),
@@ -288,19 +287,6 @@ def test_every_name_in_all_exists(name: str) -> None:
     assert module.__all__
     for item in module.__all__:
         assert hasattr(module, item), f"pa_osc.config.{name}.__all__ names missing {item!r}"
-
-
-def test_old_import_paths_keep_every_rig_and_sweep_name() -> None:
-    import pa_osc.config.rig as rig
-    import pa_osc.config.sweep as sweep
-    import pa_osc.hardware.config as hardware_config
-    import pa_osc.sweep.spec as sweep_spec
-
-    for item in hardware_config.__all__:
-        assert getattr(hardware_config, item) is getattr(rig, item)
-    for item in sweep_spec.__all__:
-        assert getattr(sweep_spec, item) is getattr(sweep, item)
-    assert rig.RigConfig.__module__ == "pa_osc.config.rig_config"
 
 
 def test_rig_controller_null_space_keys(tmp_path: Path) -> None:

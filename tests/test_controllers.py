@@ -1,4 +1,5 @@
-"""pa_osc.controllers: the laws against eqs. 15, 20 and 22 computed here, and the controller."""
+"""pa_osc.core.laws and pa_osc.core.controller: the laws against eqs. 15, 20 and 22
+computed here, and the controller."""
 
 from __future__ import annotations
 
@@ -11,8 +12,9 @@ import pytest
 from pa_osc import ConfigError, Robot, project
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw, gain_matrix
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.qp import QPSettings
-from pa_osc.core.tasks import JointRangeObjective, Reference, SetPoint, Sinusoid
+from pa_osc.core.tasks import Reference, SetPoint, Sinusoid
 
 ROOT = Path(__file__).resolve().parent.parent
 KP = np.array([[40.0, 5.0], [5.0, 25.0]])  # symmetric, not diagonal: catches transposes
@@ -333,16 +335,13 @@ def test_the_null_space_term_has_no_effect_at_n_3(n: int) -> None:
             assert np.max(np.abs(P @ (damped - plain))) > 1e-3
 
 
-def test_null_space_damping_defaults_kv_alias_and_errors() -> None:
+def test_null_space_damping_defaults_and_errors() -> None:
     from pa_osc.core.laws import DEFAULT_NULL_SPACE_DAMPING, DEFAULT_SIGMA0
 
     assert InverseDynamicsLaw(KP, KD).damping == DEFAULT_NULL_SPACE_DAMPING > 0
     assert InverseDynamicsLaw(KP, KD).sigma0 == DEFAULT_SIGMA0 > 0
     assert InverseDynamicsLaw(KP, KD, null_space_damping=0.0).damping == 0.0
-    assert InverseDynamicsLaw(KP, KD, kv=3.5).damping == 3.5  # the old name
-    assert InverseDynamicsLaw(KP, KD, kv=3.5, null_space_damping=3.5).damping == 3.5
-    with pytest.raises(ConfigError, match="same gain"):
-        InverseDynamicsLaw(KP, KD, kv=1.0, null_space_damping=2.0)
+    assert InverseDynamicsLaw(KP, KD, null_space_damping=3.5).damping == 3.5
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ConfigError, match="null_space_damping must be"):
             InverseDynamicsLaw(KP, KD, null_space_damping=bad)

@@ -11,11 +11,12 @@ import pytest
 from pa_osc import Robot
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.pa2_kernel import PA2Kernel, pa2_kernel
 from pa_osc.core.projection import projector
 from pa_osc.core.qp import QPSettings, TorqueQP
 from pa_osc.core.step_work import PA2StepArrays, StepArrays
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid
+from pa_osc.core.tasks import SetPoint, Sinusoid
 from pa_osc.tools.campaign import RANGES, make_robot
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED

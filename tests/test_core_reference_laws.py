@@ -14,11 +14,12 @@ import numpy as np
 import pytest
 
 from pa_osc import Robot, project
-from pa_osc.config.robot import CONVENTIONS
+from pa_osc.config.robot_params import CONVENTIONS
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.reference_laws import inverse_dynamics_reference, pd_reference
-from pa_osc.core.tasks import JointRangeObjective, Reference, SetPoint
+from pa_osc.core.tasks import Reference, SetPoint
 
 from closed_form import ChainParams
 
@@ -103,7 +104,7 @@ def test_inverse_dynamics_kernel_is_eq_20_and_22(
     robot = arm(n)
     h = objective(n) if secondary else None
     kv = 1.5 if secondary else 0.0
-    law = InverseDynamicsLaw(KP, KD, secondary=h, kv=kv, null_space_damping=kv, momentum=momentum)
+    law = InverseDynamicsLaw(KP, KD, secondary=h, null_space_damping=kv, momentum=momentum)
     worst = 0.0
     for q, dq, ref in states(n, seed=2):
         state = project(robot.terms(q, dq))

@@ -11,11 +11,11 @@ import pytest
 
 import pa_osc.core as core
 from pa_osc import Robot, project
-from pa_osc.core.controller import ControlStep, StepDiagnostics
+from pa_osc.core.controller import ControlStep
 from pa_osc.core.model import Terms
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.qp import QPResult, TorqueQPProblem
-from pa_osc.core.step_work import StepArrays
+from pa_osc.core.step_work import StepArrays, StepDiagnostics
 from pa_osc.core.tasks import Reference
 
 DATACLASSES = (Terms, ProjectedState, QPResult, ControlStep, TorqueQPProblem)

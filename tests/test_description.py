@@ -1,4 +1,5 @@
-"""pa_osc.description: shipped configs, the generated URDF, its cache and atomic writes."""
+"""pa_osc.config.robot, .urdf and .io: shipped configs, the generated URDF, its cache and
+atomic writes."""
 
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ import yourdfpy
 
 from pa_osc import Robot, RobotConfig
 from pa_osc.config.io import atomic_write_bytes, atomic_write_text
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 from pa_osc.config.urdf import render_urdf, write_urdf
 
 # (file, N, convention) as the configs are documented (docs/mathematics.md, Conventions)

@@ -19,7 +19,8 @@ from pa_osc.simulation.diagnosis import (
     reported_error,
 )
 from pa_osc.simulation.integration import IntegrationWarning
-from pa_osc.simulation.rollout import Rollout, RolloutBuffer
+from pa_osc.simulation.rollout import Rollout
+from pa_osc.simulation.rollout_buffer import RolloutBuffer
 from pa_osc.simulation.simulate import simulate
 
 

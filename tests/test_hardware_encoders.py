@@ -113,7 +113,7 @@ def test_missing_spidev_names_the_install() -> None:
 
 def test_core_does_not_import_the_hardware_layer() -> None:
     code = (
-        "import sys, pa_osc, pa_osc.model, pa_osc.simulation, pa_osc.controllers;"
+        "import sys, pa_osc, pa_osc.core.model, pa_osc.simulation, pa_osc.core.controller;"
         "bad = [m for m in sys.modules if m == 'can' or m.startswith('pa_osc.hardware')];"
         "print(bad); sys.exit(1 if bad else 0)"
     )

@@ -12,7 +12,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from pa_osc import Robot
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 from pa_osc.identification import (
     ExcitationError,
     base_parameters,

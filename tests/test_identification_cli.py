@@ -208,7 +208,7 @@ def test_the_truth_takes_the_plants_own_lengths_and_identify_notes_a_difference(
     """A twin whose plant has other link lengths than the model: the truth is built with the
     plant's lengths (meta['twin']['links'][i]['length']), and `rig identify` says that the
     fit takes the model's lengths as known."""
-    from pa_osc.config.robot import LinkParams
+    from pa_osc.config.robot_params import LinkParams
     from pa_osc.identification import link_parameters
     from pa_osc.identification import logs as rig_logs
 

@@ -1,4 +1,4 @@
-"""pa_osc.model: Pinocchio terms against an independent closed form and finite differences."""
+"""pa_osc.core.model: Pinocchio terms against an independent closed form and finite differences."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 import yaml
 
 from pa_osc import Robot, Terms
-from pa_osc.config.robot import CONVENTIONS
+from pa_osc.config.robot_params import CONVENTIONS
 
 from closed_form import ChainParams
 

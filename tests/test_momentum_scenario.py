@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from pa_osc import Scenario, simulate
+from pa_osc.core.objectives import ManipulabilityObjective
 from pa_osc.core.self_motion import hold_obstruction, self_motion_loop
-from pa_osc.core.tasks import ManipulabilityObjective
 from pa_osc.errors import ConfigError
 from pa_osc.simulation.momentum import hold_summary, momentum_diagnosis
 
@@ -102,7 +102,7 @@ def test_manipulability_objective_climbs_log_det(reference_robot) -> None:
 
 def test_manipulability_secondary_from_yaml(scenario_path) -> None:
     case = Scenario.from_yaml(scenario_path("momentum_pa3_hover"))
-    assert isinstance(case.secondary, ManipulabilityObjective) and case.kv == 2.0
+    assert isinstance(case.secondary, ManipulabilityObjective) and case.null_space_damping == 2.0
     assert _p1(case) == pytest.approx(0.1, abs=1e-14)
     assert case.make_law().momentum == "measured"
 

@@ -1,4 +1,4 @@
-"""pa_osc.projection: the projector, its derivative, the constrained dynamics and J̇."""
+"""pa_osc.core.projection: the projector, its derivative, the constrained dynamics and J̇."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pinocchio as pin
 import pytest
 
 from pa_osc import ProjectedState, Robot, project
-from pa_osc.config.robot import CONVENTIONS
+from pa_osc.config.robot_params import CONVENTIONS
 
 from closed_form import ChainParams
 

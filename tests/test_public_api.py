@@ -1,11 +1,15 @@
-"""The public surface: ``__all__`` is honest, old module paths still work, and the state
-handed out is read-only."""
+"""The public surface: every ``__all__`` name exists, every object is imported from the
+module that defines it (no re-export shims, no old module paths), and the state handed
+out is read-only."""
 
 from __future__ import annotations
 
 import dataclasses
 import importlib
+import inspect
+import pkgutil
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,53 +17,34 @@ import pytest
 import pa_osc
 from pa_osc import ProjectedState, Robot, Terms, project
 
-# every public module of the layers (docs/architecture.md) ...
-MODULES = [
-    "pa_osc",
-    "pa_osc.errors",
-    "pa_osc.core",
-    "pa_osc.core.model",
-    "pa_osc.core.projection",
-    "pa_osc.core.tasks",
-    "pa_osc.core.laws",
-    "pa_osc.core.qp",
-    "pa_osc.core.controller",
-    "pa_osc.core.cyclic_checks",
-    "pa_osc.core.cyclic_model",
-    "pa_osc.core.cyclic_projection",
-    "pa_osc.core.cyclic_laws",
-    "pa_osc.core.cyclic_controller",
-    "pa_osc.core.point_tasks",
-    "pa_osc.config.io",
-    "pa_osc.config.robot",
-    "pa_osc.config.robot_params",
-    "pa_osc.config.friction",
-    "pa_osc.config.urdf",
-    "pa_osc.config.scenario",
-    "pa_osc.config.scenario_checks",
-    "pa_osc.config.cyclic_robot",
-    "pa_osc.config.cyclic_scenario",
+
+def _modules() -> list[tuple[str, bool]]:
+    """(name, is a package) of every module of pa_osc but the ``python -m`` entry points."""
+    found = [("pa_osc", True)]
+    for info in pkgutil.walk_packages(pa_osc.__path__, "pa_osc."):
+        if info.name.rsplit(".", 1)[-1] != "__main__":
+            found.append((info.name, info.ispkg))
+    return found
+
+
+MODULES = [name for name, _ in _modules()]
+PLAIN_MODULES = [name for name, package in _modules() if not package]
+PACKAGES = [name for name, package in _modules() if package]
+
+# Modules that still gather names defined in their siblings, each until its folder
+# becomes a package (whose ``__init__`` then lists them): the rig config
+# (config/rig.py, rig_config.py, rig_specs.py), the QP (core/qp*.py), the rig runner's
+# entry points and the Meshcat scene of the URDF replay.
+FACADES = {
     "pa_osc.config.rig",
-    "pa_osc.config.sweep",
-    "pa_osc.config.reference",
-    "pa_osc.simulation",
-    "pa_osc.simulation.cyclic",
-    "pa_osc.identification",
-    "pa_osc.tools.cyclic_bench",
-    "pa_osc.viz",
-    "pa_osc.viz.mesh_visuals",
-    "pa_osc.viz.model_scene",
-    "pa_osc.viz.model_replay",
-    "pa_osc.hardware",
-    "pa_osc.sweep",
-    "pa_osc.tools.bench",
-    "pa_osc.tools.paper",
-    "pa_osc.tools.identification_study",
-    "pa_osc.tools.study_runs",
-    "pa_osc.cli",
-]
-# ... and the old paths, kept as re-exports of the objects' new homes
-SHIMS = [
+    "pa_osc.core.qp",
+    "pa_osc.hardware.runner",
+    "pa_osc.viz.meshcat_scene",
+}
+
+# Old module paths, removed (each object is imported from the module named in the
+# CHANGELOG): none may come back as a re-export shim.
+REMOVED = [
     "pa_osc.model",
     "pa_osc.projection",
     "pa_osc.tasks",
@@ -67,14 +52,27 @@ SHIMS = [
     "pa_osc.qp",
     "pa_osc.description",
     "pa_osc.scenario",
+    "pa_osc.paper",
+    "pa_osc.bench",
     "pa_osc.hardware.config",
     "pa_osc.sweep.spec",
-    "pa_osc.bench",
-    "pa_osc.paper",
 ]
 
 
-@pytest.mark.parametrize("module_name", MODULES + SHIMS)
+def _exported(module_name: str) -> list[tuple[str, object]]:
+    """The classes and functions a module lists in ``__all__``."""
+    module = importlib.import_module(module_name)
+    values = [(name, getattr(module, name)) for name in getattr(module, "__all__", ())]
+    return [(n, v) for n, v in values if inspect.isclass(v) or inspect.isfunction(v)]
+
+
+def test_the_walk_finds_every_layer() -> None:
+    for layer in ("core", "config", "simulation", "hardware", "sweep", "viz", "tools", "cli"):
+        assert f"pa_osc.{layer}" in PACKAGES
+    assert len(PLAIN_MODULES) > 100
+
+
+@pytest.mark.parametrize("module_name", MODULES)
 def test_every_name_in_all_exists(module_name: str) -> None:
     module = importlib.import_module(module_name)
     names = getattr(module, "__all__", None)
@@ -85,22 +83,43 @@ def test_every_name_in_all_exists(module_name: str) -> None:
     assert len(set(names or [])) == len(names or [])
 
 
-@pytest.mark.parametrize("old", SHIMS)
-def test_old_module_paths_re_export_the_objects_of_the_new_ones(old: str) -> None:
-    """An old path hands out the very objects of their new home, not copies or wrappers."""
-    module = importlib.import_module(old)
-    names = list(getattr(module, "__all__", ()))
-    assert names, f"{old} re-exports nothing"
-    moved = 0
-    for name in names:
-        value = getattr(module, name)
-        home = getattr(value, "__module__", None)
-        if not (isinstance(value, type) or callable(value)) or home is None:
-            continue  # a constant: its existence is checked above
-        assert home != old, f"{old}.{name} is defined in the shim, not re-exported"
-        assert getattr(importlib.import_module(home), value.__name__) is value, (old, name)
-        moved += 1
-    assert moved, f"{old} re-exports no class or function"
+@pytest.mark.parametrize("module_name", sorted(set(PLAIN_MODULES) - FACADES))
+def test_a_module_exports_only_what_it_defines(module_name: str) -> None:
+    """No module re-exports a class or function of another one: each has one home."""
+    foreign = [
+        f"{name} (from {value.__module__})"  # type: ignore[attr-defined]
+        for name, value in _exported(module_name)
+        if value.__module__ != module_name  # type: ignore[attr-defined]
+    ]
+    assert not foreign, f"{module_name} re-exports {', '.join(foreign)}: import them from there"
+
+
+@pytest.mark.parametrize("module_name", sorted(FACADES))
+def test_the_remaining_facades_still_gather_names(module_name: str) -> None:
+    """Each entry of FACADES is still one: delete it there once its module is cleaned."""
+    assert any(
+        value.__module__ != module_name  # type: ignore[attr-defined]
+        for _, value in _exported(module_name)
+    ), f"{module_name} defines all it exports now: remove it from FACADES"
+
+
+@pytest.mark.parametrize("package", PACKAGES)
+def test_a_package_hands_out_the_objects_of_their_home_module(package: str) -> None:
+    """What ``pa_osc``, ``pa_osc.core``, ... list is the very object of the module that
+    defines it: the package itself or a plain module, not another package or a shim."""
+    for name, value in _exported(package):
+        home = value.__module__  # type: ignore[attr-defined]
+        if not home.startswith("pa_osc."):
+            continue
+        assert home == package or home in PLAIN_MODULES, f"{package}.{name} is from {home}"
+        assert getattr(importlib.import_module(home), value.__name__) is value, (package, name)  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("old", REMOVED)
+def test_old_module_paths_are_gone(old: str) -> None:
+    path = Path(pa_osc.__file__).parent.joinpath(*old.split(".")[1:])
+    assert not path.with_suffix(".py").exists(), f"{old} is back: import from the real module"
+    assert not path.is_dir(), f"{old} is back as a package"
 
 
 def test_every_exception_derives_from_the_root() -> None:

@@ -1,4 +1,4 @@
-"""pa_osc.qp: the torque QP of eq. 26 against closed forms, KKT enumeration and its errors."""
+"""pa_osc.core.qp: the torque QP of eq. 26 against closed forms, KKT enumeration and its errors."""
 
 from __future__ import annotations
 
@@ -14,8 +14,9 @@ import pytest
 from pa_osc import ConfigError, QPError, Robot, project
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.qp import QPSettings, TorqueQP, TorqueQPProblem
-from pa_osc.core.tasks import JointRangeObjective, SetPoint
+from pa_osc.core.tasks import SetPoint
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = {

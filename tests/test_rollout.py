@@ -268,7 +268,7 @@ def test_the_lean_records_give_the_diagnostics_numbers(
 
 
 def test_a_buffer_with_pending_records_refuses_to_freeze() -> None:
-    from pa_osc.core.controller import StepRecord
+    from pa_osc.core.step_work import StepRecord
 
     buffer = RolloutBuffer(3, 3)
     record = StepRecord(

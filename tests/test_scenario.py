@@ -1,4 +1,5 @@
-"""pa_osc.scenario: every shipped YAML loads; bad files are refused naming the file and key."""
+"""pa_osc.config.scenario: every shipped YAML loads; bad files are refused naming the file
+and key."""
 
 from __future__ import annotations
 
@@ -13,10 +14,11 @@ import yaml
 
 from pa_osc import ConfigError, Robot, Scenario
 from pa_osc.config.cyclic_scenario import is_cyclic_scenario_file
-from pa_osc.config.scenario import parse_angle
+from pa_osc.config.expression import parse_expression
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid
+from pa_osc.core.objectives import JointRangeObjective
+from pa_osc.core.tasks import SetPoint, Sinusoid
 
 ROOT = Path(__file__).resolve().parent.parent
 # the PA^(N-1) scenarios; the floating-base ones (a cyclic robot) are in test_cyclic_*.py
@@ -86,8 +88,8 @@ def test_angle_expressions_and_degrees_are_parsed() -> None:
         (0.25, 0.25),
     ],
 )
-def test_parse_angle_accepts_arithmetic_in_pi(text: Any, value: float) -> None:
-    assert parse_angle(text) == pytest.approx(value, abs=1e-15)
+def test_parse_expression_accepts_arithmetic_in_pi(text: Any, value: float) -> None:
+    assert parse_expression(text) == pytest.approx(value, abs=1e-15)
 
 
 @pytest.mark.parametrize(
@@ -111,9 +113,9 @@ def test_parse_angle_accepts_arithmetic_in_pi(text: Any, value: float) -> None:
         [1.0],
     ],
 )
-def test_parse_angle_refuses_everything_else(text: Any) -> None:
+def test_parse_expression_refuses_everything_else(text: Any) -> None:
     with pytest.raises(ConfigError, match="q0"):
-        parse_angle(text, where="q0")
+        parse_expression(text, where="q0")
 
 
 # --------------------------------------------------------------- YAML errors

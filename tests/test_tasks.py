@@ -1,4 +1,4 @@
-"""pa_osc.tasks: references against finite differences, waypoints, reachability."""
+"""pa_osc.core.tasks: references against finite differences, waypoints, reachability."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pa_osc import ConfigError, Robot, RobotConfig, Scenario, TargetError
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 from pa_osc.core.tasks import MinimumJerk, SetPoint, Sinusoid, Waypoints, check_reachable
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from pa_osc import ConfigError, Robot, RobotConfig
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 
 ROD: dict[str, Any] = {"mass": 1.0, "length": 1.0, "com": 0.5, "inertia": 0.08}
 

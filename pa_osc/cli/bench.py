@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
     from pa_osc.config.io import atomic_write_text
     from pa_osc.errors import ConfigError
     from pa_osc.tools import bench
+    from pa_osc.tools.bench_report import format_table
 
     try:
         sizes = tuple(int(item) for item in str(args.sizes).split(",") if item.strip())
@@ -89,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
         progress=lambda message: print(f"bench: {message}", file=sys.stderr, flush=True),
         bare=bool(args.bare),
     )
-    print(bench.format_table(report))
+    print(format_table(report))
     if args.json is not None:
         atomic_write_text(args.json, report.to_json() + "\n")
         print(f"wrote {args.json}")

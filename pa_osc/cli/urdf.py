@@ -36,7 +36,8 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from pa_osc.config.io import atomic_write_text
-    from pa_osc.config.robot import Robot, RobotConfig
+    from pa_osc.config.robot import Robot
+    from pa_osc.config.robot_params import RobotConfig
     from pa_osc.config.urdf import MAX_JOINTS, pinocchio_data_bytes, render_urdf
     from pa_osc.errors import ConfigError
 

@@ -8,7 +8,7 @@ allowed range and the fix. The rules are the same everywhere:
 * a number is an ``int`` or ``float`` (numpy scalars too), finite and inside its
   :class:`Range`; booleans and strings are **not** numbers (``true`` is not 1 kg, and
   ``"1.0"`` is a string). Fields that take arithmetic (``pi/2``) parse strings
-  explicitly through :func:`parse_expression` first;
+  explicitly through :func:`~pa_osc.config.expression.parse_expression` first;
 * an integer is an ``int`` (not a bool, not ``2.0``);
 * a vector has a fixed length (or any), each element a number in the range;
 * a per-joint value is one number for every joint or exactly one per joint;
@@ -36,8 +36,6 @@ __all__ = [
     "FieldError",
     "Range",
     "check_keys",
-    "expression",
-    "expressions",
     "flag",
     "integer",
     "join",
@@ -45,7 +43,6 @@ __all__ = [
     "mapping",
     "number",
     "one_of",
-    "parse_expression",
     "per_joint",
     "text",
     "vector",
@@ -328,7 +325,3 @@ def mapping(
     if check:
         check_keys(value, required=required, optional=optional, where=where)
     return value
-
-
-# parse_expression, expression and expressions live in pa_osc.config.expression
-from pa_osc.config.expression import expression, expressions, parse_expression  # noqa: E402

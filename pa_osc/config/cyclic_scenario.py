@@ -40,8 +40,6 @@ from pa_osc.config.coerce import (
     ANY,
     FieldError,
     check_keys,
-    expression,
-    expressions,
     integer,
     located,
     mapping,
@@ -52,6 +50,7 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.cyclic_robot import is_cyclic_robot_file, load_cyclic_robot
+from pa_osc.config.expression import expressions, parse_expression
 from pa_osc.config.io import load_yaml_mapping, relative_path
 from pa_osc.config.rules import ANGLE, DURATION, GAIN, TORQUE_LIMIT
 from pa_osc.config.scenario import Scenario
@@ -205,8 +204,8 @@ class CyclicScenario:
                 kp=expressions(gains["kp"], "gains.kp"),
                 kd=expressions(gains["kd"], "gains.kd"),
                 task=parse_point_task(data["task"]),
-                duration=expression(data["duration"], where="duration"),
-                dt=expression(data["dt"], where="dt"),
+                duration=parse_expression(data["duration"], where="duration"),
+                dt=parse_expression(data["dt"], where="dt"),
                 substeps=data.get("substeps", 1),
                 null_space_damping=number(
                     data.get("null_space_damping", DEFAULT_NULL_SPACE_DAMPING),
@@ -241,17 +240,17 @@ def parse_point_task(data: Any, where: str = "task") -> Task:
         if data["type"] == "setpoint":
             return PointTarget(np.array(vector(expressions(data["target"], "target"), "target")))
         center = np.array(vector(expressions(data["center"], "center"), "center"))
-        omega = number(expression(data["omega"], where="omega"), "omega")
+        omega = number(parse_expression(data["omega"], where="omega"), "omega")
         if data["type"] == "circle":
             axes = _circle_axes(data.get("axes", [0, 1]), len(center))
-            radius = number(expression(data["radius"], where="radius"), "radius")
+            radius = number(parse_expression(data["radius"], where="radius"), "radius")
             return point_circle(center, radius, omega, axes)
         amplitude = np.array(vector(expressions(data["amplitude"], "amplitude"), "amplitude"))
         phase = data.get("phase", 0.0)
         phase = (
             expressions(phase, "phase")
             if isinstance(phase, list)
-            else expression(phase, where="phase")
+            else parse_expression(phase, where="phase")
         )
         return PointSinusoid(center, amplitude, omega, np.asarray(phase, dtype=float))
 

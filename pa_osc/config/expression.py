@@ -2,7 +2,7 @@
 
 Scenario and sweep fields that may be written as arithmetic (angles ``pi/2``, durations,
 tolerances, gains) go through :func:`parse_expression`; nothing is evaluated by
-Python's ``eval``. :mod:`pa_osc.config.coerce` re-exports these names.
+Python's ``eval``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 
 from pa_osc.config.coerce import FieldError, _is_number
 
-__all__ = ["expression", "expressions", "parse_expression"]
+__all__ = ["expressions", "parse_expression"]
 
 
 # ------------------------------------------------------------------ expressions
@@ -90,10 +90,6 @@ def _evaluate(value: str, where: str) -> float:
         raise FieldError(
             where, f"{value!r} has no finite value ({exc}); fix the arithmetic"
         ) from None
-
-
-expression = parse_expression
-"""Short name of :func:`parse_expression`."""
 
 
 def expressions(value: Any, where: str) -> Any:

@@ -12,13 +12,11 @@ from typing import Any
 
 import yaml
 
-from pa_osc.config.coerce import check_keys  # re-exported: it lived here
 from pa_osc.errors import ConfigError
 
 __all__ = [
     "atomic_write_bytes",
     "atomic_write_text",
-    "check_keys",
     "load_yaml_mapping",
     "relative_path",
 ]

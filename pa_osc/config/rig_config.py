@@ -42,7 +42,7 @@ class RigConfig:
     """A validated rig config bound to its robot (see the module docstring).
 
     Attributes:
-        robot: the arm the rig drives (:class:`pa_osc.model.Robot`).
+        robot: the arm the rig drives (:class:`pa_osc.config.robot.Robot`).
         joints: one :class:`JointSpec` per URDF joint, base to tip.
         loop_rate: control rate in [Hz].
         staleness_timeout: largest age of an encoder sample or motor STATUS, in [s].

@@ -1,7 +1,7 @@
 """Robot configs and :class:`Robot`, the model with its loaders.
 
 The robot configs themselves (``configs/robots/*.yaml``: :class:`RobotConfig`,
-:class:`LinkParams`) live in :mod:`pa_osc.config.robot_params` and are re-exported here.
+:class:`LinkParams`) live in :mod:`pa_osc.config.robot_params`.
 :class:`Robot` is :class:`pa_osc.core.model.RobotModel` (URDF text in, Pinocchio model
 out) with the loaders that read files: :meth:`Robot.from_config` renders a config
 through the xacro template (:mod:`pa_osc.config.urdf`), or loads a floating-base config
@@ -16,13 +16,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, overload
 
-from pa_osc.config.robot_params import CONVENTIONS, LinkParams, RobotConfig
+from pa_osc.config.robot_params import RobotConfig
 from pa_osc.config.urdf import render_urdf
 from pa_osc.core.cyclic_model import CyclicRobotModel
 from pa_osc.core.model import RobotModel
 from pa_osc.errors import ModelError
 
-__all__ = ["CONVENTIONS", "LinkParams", "Robot", "RobotConfig"]
+__all__ = ["Robot"]
 
 
 class Robot(RobotModel):

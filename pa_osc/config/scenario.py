@@ -46,16 +46,14 @@ from pa_osc.config.coerce import (
     FieldError,
     Range,
     check_keys,
-    expression,
-    expressions,
     located,
     mapping,
     number,
     one_of,
-    parse_expression,
     text,
     vector,
 )
+from pa_osc.config.expression import expressions, parse_expression
 from pa_osc.config.io import load_yaml_mapping, relative_path
 from pa_osc.config.robot import Robot
 from pa_osc.config.rules import (
@@ -94,22 +92,14 @@ from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import DEFAULT_SIGMA0, InverseDynamicsLaw, Law, PDLaw
 from pa_osc.core.model import RobotModel
 from pa_osc.core.momentum import check_momentum_mode
+from pa_osc.core.objectives import JointRangeObjective, ManipulabilityObjective
 from pa_osc.core.qp import QP_MODES, QPSettings
-from pa_osc.core.tasks import (
-    JointRangeObjective,
-    ManipulabilityObjective,
-    SetPoint,
-    Task,
-    check_reachable,
-)
+from pa_osc.core.tasks import SetPoint, Task, check_reachable
 from pa_osc.errors import ConfigError
 
-__all__ = ["LAWS", "Scenario", "parse_angle", "parse_expression"]
+__all__ = ["LAWS", "Scenario"]
 
 LAWS = ("pd", "id")
-
-parse_angle = parse_expression
-"""Old name of :func:`pa_osc.config.coerce.parse_expression` (it parses more than angles)."""
 
 
 _SCENARIO_REQUIRED = ("name", "robot", "law", "gains", "task", "duration", "dt")
@@ -155,11 +145,10 @@ class Scenario:
         kd: 2×2 velocity gain in [N·s/m] (as ``kp``).
         task: the end-effector reference.
         secondary: joint-range objective (ID law only), or None.
-        kv: velocity feedback of the secondary task [1/s]: the old name of
-            ``null_space_damping``, used when that is None.
-        null_space_damping: k_n of the ID law's null-space damping [1/s]; None: ``kv``
-            if > 0, else :data:`~pa_osc.core.laws.DEFAULT_NULL_SPACE_DAMPING`; 0: the
-            paper's form (file: ``null_space: none``).
+        null_space_damping: k_n of the ID law's null-space damping [1/s] (file:
+            ``null_space_damping``, or the secondary task's velocity feedback
+            ``secondary.kv``); None: :data:`~pa_osc.core.laws.DEFAULT_NULL_SPACE_DAMPING`;
+            0: the paper's form (file: ``null_space: none``).
         sigma0: σ₀ of the ID law's robust Λ [m/rad]; None:
             :data:`~pa_osc.core.laws.DEFAULT_SIGMA0`; 0: the plain inverse.
         qp: QP settings.
@@ -190,7 +179,6 @@ class Scenario:
     dt: float
     dq0: np.ndarray | None = None
     secondary: JointRangeObjective | ManipulabilityObjective | None = None
-    kv: float = 0.0
     null_space_damping: float | None = None
     sigma0: float | None = None
     qp: QPSettings = field(default_factory=QPSettings)
@@ -233,15 +221,8 @@ class Scenario:
             raise FieldError("task", f"expected a Task, got {type(self.task).__name__}")
         if self.secondary is not None:
             check_secondary(self.secondary, self.law, n)
-        object.__setattr__(self, "kv", number(self.kv, "secondary.kv", GAIN))
         if self.null_space_damping is not None:
             damping = number(self.null_space_damping, "null_space_damping", GAIN)
-            if self.kv > 0 and damping != self.kv:
-                raise FieldError(
-                    "null_space_damping",
-                    f"{damping} and secondary.kv = {self.kv} name the same gain k_n "
-                    "[1/s]; give only null_space_damping",
-                )
             object.__setattr__(self, "null_space_damping", damping)
         if self.sigma0 is not None:
             object.__setattr__(self, "sigma0", number(self.sigma0, "sigma0", _SIGMA0))
@@ -274,7 +255,6 @@ class Scenario:
             self.kp,
             self.kd,
             secondary=self.secondary,
-            kv=self.kv,
             null_space_damping=self.null_space_damping,
             sigma0=DEFAULT_SIGMA0 if self.sigma0 is None else self.sigma0,
             momentum=self.law_momentum,
@@ -367,7 +347,7 @@ class Scenario:
                 momentum=(
                     None
                     if "momentum" not in data
-                    else expression(data["momentum"], where="momentum")
+                    else parse_expression(data["momentum"], where="momentum")
                 ),
                 law_momentum=data.get("law_momentum", "measured"),
                 law=data["law"],
@@ -375,17 +355,18 @@ class Scenario:
                 kd=expressions(gains["kd"], "gains.kd"),
                 task=parse_task(data["task"]),
                 secondary=secondary,
-                kv=kv,
-                null_space_damping=null_space_damping(data),
-                sigma0=None if "sigma0" not in data else expression(data["sigma0"], where="sigma0"),
+                null_space_damping=null_space_damping(data, kv),
+                sigma0=None
+                if "sigma0" not in data
+                else parse_expression(data["sigma0"], where="sigma0"),
                 qp=parse_qp(data.get("qp") or {}),
                 torque_limits=(
                     torque_box(data["torque_limit"], robot.n - 1, "torque_limit")
                     if "torque_limit" in data
                     else None
                 ),
-                duration=expression(data["duration"], where="duration"),
-                dt=expression(data["dt"], where="dt"),
+                duration=parse_expression(data["duration"], where="duration"),
+                dt=parse_expression(data["dt"], where="dt"),
                 substeps=data.get("substeps", SUBSTEPS_AUTO),
                 description=data.get("description", ""),
                 paper=dict(mapping(data.get("paper") or {}, "paper", check=False)),

@@ -13,7 +13,7 @@ import numpy as np
 from pa_osc.config.coerce import FieldError, Range, flag, number, vector
 from pa_osc.config.friction import JointFriction
 from pa_osc.config.rules import COMPENSATION_ERROR_RANGE, DURATION, MAX_TORQUE
-from pa_osc.core.tasks import JointRangeObjective, ManipulabilityObjective
+from pa_osc.core.objectives import JointRangeObjective, ManipulabilityObjective
 
 __all__ = [
     "check_compensation",

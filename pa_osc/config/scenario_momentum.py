@@ -13,12 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.config.coerce import FieldError, Range, expression, located, mapping, number, one_of
+from pa_osc.config.coerce import FieldError, Range, located, mapping, number, one_of
+from pa_osc.config.expression import parse_expression
 from pa_osc.config.rules import GAIN
 from pa_osc.core.model import RobotModel
 from pa_osc.core.momentum import velocity_with_momentum as _velocity
+from pa_osc.core.objectives import ManipulabilityObjective
 from pa_osc.core.self_motion import hold_obstruction
-from pa_osc.core.tasks import ManipulabilityObjective, Task
+from pa_osc.core.tasks import Task
 
 __all__ = [
     "HOLD_TOLERANCE",
@@ -89,8 +91,8 @@ def parse_manipulability(
     mapping(data, where, required=("type", "k0"), optional=("kv",))
     with located("", where):
         one_of(data["type"], ("manipulability",), "type")
-        k0 = number(expression(data["k0"], where="k0"), "k0", GAIN)
+        k0 = number(parse_expression(data["k0"], where="k0"), "k0", GAIN)
         if not k0 > 0:
             raise FieldError("k0", f"must be > 0, got {k0}; give the gain of q̇0 = −k0 ∇H")
-        kv = expression(data.get("kv", 0.0), where="kv")
+        kv = parse_expression(data.get("kv", 0.0), where="kv")
     return ManipulabilityObjective(robot, k0=k0), kv

@@ -2,7 +2,7 @@
 
 Each function maps the keys of one section to the arguments of a core value object
 (:mod:`pa_osc.core.tasks`, :mod:`pa_osc.core.qp`), evaluating ``pi/2``-style
-expressions on the way (:func:`pa_osc.config.coerce.parse_expression`). Key paths in
+expressions on the way (:func:`pa_osc.config.expression.parse_expression`). Key paths in
 messages are relative to the file; :meth:`pa_osc.config.scenario.Scenario.from_mapping`
 puts the file in front.
 """
@@ -19,8 +19,6 @@ from pa_osc.config.coerce import (
     ANY,
     FieldError,
     Range,
-    expression,
-    expressions,
     flag,
     integer,
     located,
@@ -30,9 +28,11 @@ from pa_osc.config.coerce import (
     per_joint,
     vector,
 )
+from pa_osc.config.expression import expressions, parse_expression
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, TORQUE_LIMIT
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.qp import QP_MODES, QPSettings
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task, Waypoints
+from pa_osc.core.tasks import SetPoint, Sinusoid, Task, Waypoints
 from pa_osc.errors import ConfigError
 
 __all__ = [
@@ -78,8 +78,10 @@ def parse_task(data: Any, where: str = "task") -> Task:
             return Sinusoid(
                 center=np.array(_numbers(data["center"], "center", 2)),
                 amplitude=np.array(_numbers(data["amplitude"], "amplitude", 2)),
-                omega=number(expression(data["omega"], where="omega"), "omega", _RATE),
-                phase=number(expression(data.get("phase", 0.0), where="phase"), "phase", ANGLE),
+                omega=number(parse_expression(data["omega"], where="omega"), "omega", _RATE),
+                phase=number(
+                    parse_expression(data.get("phase", 0.0), where="phase"), "phase", ANGLE
+                ),
             )
         points = data["points"]
         if not isinstance(points, list):
@@ -109,11 +111,11 @@ def parse_secondary(
         def bounds(key: str) -> tuple[float, ...]:
             return per_joint(expressions(data[key], key), count, key, ANGLE, what="listed joint")
 
-        k0 = number(expression(data["k0"], where="k0"), "k0", GAIN)
+        k0 = number(parse_expression(data["k0"], where="k0"), "k0", GAIN)
         objective = JointRangeObjective(
             joints=tuple(j - 1 for j in joints), lower=bounds("lower"), upper=bounds("upper"), k0=k0
         )
-        kv = expression(data.get("kv", 0.0), where="kv")
+        kv = parse_expression(data.get("kv", 0.0), where="kv")
     return objective, kv
 
 
@@ -125,7 +127,7 @@ def _qp_value(key: str, value: Any) -> Any:
     if key == "max_iter":
         return integer(value, key, 1, 10**6)
     rule = {"r": QP_WEIGHT, "eps_abs": _TOLERANCE, "eps_rel": _RELATIVE_TOLERANCE}[key]
-    return number(expression(value, where=key), key, rule)
+    return number(parse_expression(value, where=key), key, rule)
 
 
 def parse_qp(data: Any, where: str = "qp") -> QPSettings:
@@ -162,7 +164,23 @@ def check_substeps(value: Any, where: str) -> int | str:
 _NULL_SPACE_FORMS = ("none",)
 
 
-def null_space_damping(data: Mapping[str, Any]) -> float | None:
+def null_space_damping(data: Mapping[str, Any], kv: float = 0.0) -> float | None:
+    """k_n from ``null_space_damping: <number>``, ``null_space: none`` (= 0) or the
+    secondary task's velocity feedback ``kv`` [1/s] (> 0: the same gain), or None."""
+    kv = number(kv, "secondary.kv", GAIN)
+    damping = _null_space_key(data)
+    if kv == 0.0:
+        return damping
+    if damping is not None and damping != kv:
+        raise FieldError(
+            "null_space_damping",
+            f"{damping} and secondary.kv = {kv} name the same gain k_n [1/s]; give only "
+            "null_space_damping",
+        )
+    return kv
+
+
+def _null_space_key(data: Mapping[str, Any]) -> float | None:
     """k_n from ``null_space_damping: <number>`` or ``null_space: none`` (= 0), or None."""
     if "null_space" in data:
         if "null_space_damping" in data:
@@ -173,4 +191,4 @@ def null_space_damping(data: Mapping[str, Any]) -> float | None:
         return 0.0
     if "null_space_damping" not in data:
         return None
-    return expression(data["null_space_damping"], where="null_space_damping")
+    return parse_expression(data["null_space_damping"], where="null_space_damping")

@@ -54,7 +54,6 @@ from pa_osc.config.coerce import (
     FieldError,
     Range,
     check_keys,
-    expression,
     integer,
     located,
     mapping,
@@ -62,15 +61,14 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
+from pa_osc.config.expression import parse_expression
 from pa_osc.config.io import load_yaml_mapping, relative_path
-from pa_osc.config.robot import RobotConfig
+from pa_osc.config.robot_params import RobotConfig
 from pa_osc.config.rules import joint_count
 from pa_osc.config.sweep_axes import (
     AXES,
     FIXED,
-    MISMATCH_AXES,
     Distribution,
-    annulus_grid,
     axis_value,
     distribution,
     fixed_value,
@@ -78,12 +76,7 @@ from pa_osc.config.sweep_axes import (
 )
 from pa_osc.errors import ConfigError
 
-__all__ = [
-    "AXES",
-    "MISMATCH_AXES",
-    "SweepSpec",
-    "annulus_grid",
-]
+__all__ = ["SweepSpec"]
 
 _SPEC_REQUIRED = ("name", "base")
 _SPEC_OPTIONAL = ("description", "seed", "tolerance", "overrides", "grid", "random")
@@ -284,7 +277,7 @@ class SweepSpec:
                 n=robot_config.n,
                 reach=(max(0.0, 2 * max(lengths) - sum(lengths)), float(sum(lengths))),
                 seed=data.get("seed", 0),
-                tolerance=expression(data.get("tolerance", 1e-3), where="tolerance"),
+                tolerance=parse_expression(data.get("tolerance", 1e-3), where="tolerance"),
                 overrides=data.get("overrides") or {},
                 grid=data.get("grid") or {},
                 count=count,

@@ -4,7 +4,7 @@ Every value is normalized to plain JSON-able data by :func:`axis_value` with the
 shared rules (:mod:`pa_osc.config.rules`): gains and torque limits obey the same
 ranges as in scenario and robot files; relative link errors stay above −1 (the
 plant's value stays > 0); friction is ≥ 0. Values may be written as ``pi/2``-style
-expressions (:func:`pa_osc.config.coerce.parse_expression`). Messages name ``where``.
+expressions (:func:`pa_osc.config.expression.parse_expression`). Messages name ``where``.
 """
 
 from __future__ import annotations
@@ -16,18 +16,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pa_osc.config.coerce import (
-    ANY,
-    Range,
-    check_keys,
-    expression,
-    expressions,
-    number,
-    one_of,
-    per_joint,
-    vector,
-)
-from pa_osc.config.robot import CONVENTIONS
+from pa_osc.config.coerce import ANY, Range, check_keys, number, one_of, per_joint, vector
+from pa_osc.config.expression import expressions, parse_expression
+from pa_osc.config.robot_params import CONVENTIONS
 from pa_osc.config.rules import ANGLE, DURATION, QP_WEIGHT, TORQUE_LIMIT, gain
 from pa_osc.core.qp import QP_MODES
 from pa_osc.errors import ConfigError
@@ -79,7 +70,7 @@ _SPACING = Range(0.0, 1e3, low_open=True, unit="m")
 
 
 def _number(value: Any, where: str, rule: Range = ANY) -> float:
-    return number(expression(value, where=where), where, rule)
+    return number(parse_expression(value, where=where), where, rule)
 
 
 def _vector(value: Any, length: int, where: str, rule: Range = ANY) -> list[float]:

@@ -23,7 +23,7 @@ from pa_osc.config.io import atomic_write_text
 from pa_osc.errors import ConfigError
 
 if TYPE_CHECKING:
-    from pa_osc.config.robot import RobotConfig
+    from pa_osc.config.robot_params import RobotConfig
 
 __all__ = ["MAX_JOINTS", "pinocchio_data_bytes", "render_urdf", "template_path", "write_urdf"]
 

@@ -5,9 +5,10 @@ no optional dependency. Everything above it (configs, simulation, hardware, view
 command line) imports from here; nothing here imports from above.
 """
 
-from pa_osc.core.controller import ControlStep, OperationalSpaceController, StepDiagnostics
+from pa_osc.core.controller import ControlStep, OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, Law, PDLaw, gain_matrix
-from pa_osc.core.model import RobotModel, Terms, Transmission, inverse_inertia
+from pa_osc.core.model import RobotModel, Terms, inverse_inertia
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.projection import ProjectedState, project, projector, sigma_min
 from pa_osc.core.qp import (
     QP_MODES,
@@ -18,10 +19,9 @@ from pa_osc.core.qp import (
     proxqp_solver,
 )
 from pa_osc.core.reference_laws import inverse_dynamics_reference, pd_reference
-from pa_osc.core.step_work import StepArrays
+from pa_osc.core.step_work import StepArrays, StepDiagnostics
 from pa_osc.core.tasks import (
     CallableTask,
-    JointRangeObjective,
     Reference,
     SetPoint,
     Sinusoid,
@@ -29,6 +29,7 @@ from pa_osc.core.tasks import (
     Waypoints,
     check_reachable,
 )
+from pa_osc.core.urdf_checks import Transmission
 
 __all__ = [
     "QP_MODES",

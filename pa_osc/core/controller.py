@@ -30,7 +30,7 @@ from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
 from pa_osc.core.step_work import PA2StepArrays, StepArrays, StepDiagnostics, StepRecord
 from pa_osc.core.tasks import Reference, Task
 
-__all__ = ["ControlStep", "OperationalSpaceController", "StepDiagnostics", "StepRecord"]
+__all__ = ["ControlStep", "OperationalSpaceController"]
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -16,11 +16,12 @@ from typing import ClassVar
 import numpy as np
 
 from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_mode
+from pa_osc.core.objectives import NullSpaceObjective
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.reference_laws import inverse_dynamics_bound
 from pa_osc.core.step_work import StepArrays
 from pa_osc.core.task_inverse import eigenvalue_threshold, inverse_2x2, robust_inverse
-from pa_osc.core.tasks import NullSpaceObjective, Reference
+from pa_osc.core.tasks import Reference
 from pa_osc.errors import ConfigError
 
 __all__ = [
@@ -162,11 +163,9 @@ class InverseDynamicsLaw(Law):
         kp: position gain Kp, 2×2 in [1/s²].
         kd: velocity gain Kd, 2×2 in [1/s].
         secondary: the objective H for τ0 (joint range, eq. 23, or any
-            :class:`~pa_osc.core.tasks.NullSpaceObjective`), or None (q̇0 = 0).
-        kv: the old name of ``null_space_damping`` (its value is used when
-            ``null_space_damping`` is None and kv > 0), in [1/s].
-        null_space_damping: k_n in [1/s]; None: ``kv`` if > 0, else
-            :data:`DEFAULT_NULL_SPACE_DAMPING`; 0: the paper's form.
+            :class:`~pa_osc.core.objectives.NullSpaceObjective`), or None (q̇0 = 0).
+        null_space_damping: k_n in [1/s]; None: :data:`DEFAULT_NULL_SPACE_DAMPING`;
+            0: the paper's form.
         sigma0: σ₀ in [m/rad], the σ_min(J) below which Λ is truncated (0: never).
         momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
             or a given p1 in [kg·m²/s].
@@ -175,7 +174,6 @@ class InverseDynamicsLaw(Law):
     kp: np.ndarray
     kd: np.ndarray
     secondary: NullSpaceObjective | None = None
-    kv: float = 0.0
     null_space_damping: float | None = None
     sigma0: float = DEFAULT_SIGMA0
     momentum: MomentumMode = "measured"
@@ -203,22 +201,16 @@ class InverseDynamicsLaw(Law):
         )
 
     def _resolve_damping(self) -> float:
-        """k_n from ``null_space_damping`` and its old name ``kv``."""
-        for name in ("kv", "null_space_damping"):
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and value >= 0.0):
-                raise ConfigError(
-                    f"{name} must be a finite number ≥ 0 [1/s], got {value!r}; give 0 for "
-                    f"the paper's form or e.g. {DEFAULT_NULL_SPACE_DAMPING}"
-                )
-        if self.null_space_damping is None:
-            return float(self.kv) if self.kv > 0 else DEFAULT_NULL_SPACE_DAMPING
-        if self.kv > 0 and self.kv != self.null_space_damping:
+        """k_n from ``null_space_damping``, checked."""
+        value = self.null_space_damping
+        if value is None:
+            return DEFAULT_NULL_SPACE_DAMPING
+        if not (math.isfinite(value) and value >= 0.0):
             raise ConfigError(
-                f"kv = {self.kv} and null_space_damping = {self.null_space_damping} name "
-                "the same gain k_n [1/s] with two values; give only null_space_damping"
+                f"null_space_damping must be a finite number ≥ 0 [1/s], got {value!r}; give 0 "
+                f"for the paper's form or e.g. {DEFAULT_NULL_SPACE_DAMPING}"
             )
-        return float(self.null_space_damping)
+        return float(value)
 
     @property
     def damping(self) -> float:

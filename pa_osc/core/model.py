@@ -14,7 +14,6 @@ import numpy as np
 import pinocchio as pin
 
 from pa_osc.core.urdf_checks import (
-    Transmission,
     check_horizontal,
     check_inertia,
     check_xml,
@@ -25,7 +24,7 @@ from pa_osc.core.urdf_checks import (
 )
 from pa_osc.errors import ModelError
 
-__all__ = ["RobotModel", "Terms", "Transmission", "inverse_inertia"]
+__all__ = ["RobotModel", "Terms", "inverse_inertia"]
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -71,7 +71,6 @@ __all__ = [
     "proxqp_solver",
 ]
 
-_STATUS_CODES = STATUS_CODES  # the old name
 
 SCALE_RATIO = 1e3
 """The data is scaled when ‖g‖ exceeds this many times max|H|·max|u_limit|."""
@@ -322,7 +321,7 @@ class TorqueQP:
     def last_counts(self) -> tuple[int, int]:
         """(iterations, status code) of the last solve: :meth:`last_report` without the
         saturation mask (which :meth:`saturated` gives for many u at once)."""
-        return int(self._solver.results.info.iter), _STATUS_CODES.get(self._report[0], -1)
+        return int(self._solver.results.info.iter), STATUS_CODES.get(self._report[0], -1)
 
     def saturated(self, u: np.ndarray) -> np.ndarray:
         """Which torques sit at a limit (within the QP's tolerance): ``u`` (..., N−1) → bool."""
@@ -350,7 +349,7 @@ class TorqueQP:
         return QPResult(
             u,
             status,
-            _STATUS_CODES.get(status, -1),
+            STATUS_CODES.get(status, -1),
             int(info.iter),
             float(info.pri_res),
             float(info.dua_res),

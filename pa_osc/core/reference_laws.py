@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from pa_osc.core.objectives import NullSpaceObjective
 from pa_osc.core.projection import ProjectedState
-from pa_osc.core.tasks import NullSpaceObjective, Reference
+from pa_osc.core.tasks import Reference
 
 __all__ = [
     "assumed_velocity_reference",

@@ -5,8 +5,7 @@
 pass and of the projection, nothing copied, nothing flagged. It lives for one step;
 :meth:`StepArrays.state` turns it into the read-only value objects on demand;
 :class:`PA2StepArrays` is what the PA² step on floats keeps instead. What a step hands
-to rollouts, :class:`StepDiagnostics` and :class:`StepRecord`, is defined here too and
-re-exported by :mod:`pa_osc.core.controller`.
+to rollouts, :class:`StepDiagnostics` and :class:`StepRecord`, is defined here too.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Task references x_d(t), ẋ_d(t), ẍ_d(t); the secondary objectives (paper eq. 23) are
-in :mod:`pa_osc.core.objectives` and re-exported here."""
+in :mod:`pa_osc.core.objectives`."""
 
 from __future__ import annotations
 
@@ -11,11 +11,6 @@ from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
-from pa_osc.core.objectives import (
-    JointRangeObjective,
-    ManipulabilityObjective,
-    NullSpaceObjective,
-)
 from pa_osc.errors import ConfigError, TargetError
 
 if TYPE_CHECKING:
@@ -23,10 +18,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "CallableTask",
-    "JointRangeObjective",
-    "ManipulabilityObjective",
     "MinimumJerk",
-    "NullSpaceObjective",
     "Reference",
     "SetPoint",
     "Sinusoid",

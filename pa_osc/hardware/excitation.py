@@ -32,8 +32,8 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
-from pa_osc.core.controller import StepDiagnostics
 from pa_osc.core.model import RobotModel
+from pa_osc.core.step_work import StepDiagnostics
 from pa_osc.errors import PaOscError
 
 __all__ = ["FourierExcitation", "JointPD", "JointStep", "NoQP"]

@@ -27,7 +27,8 @@ from pa_osc.errors import PaOscError
 from pa_osc.hardware.mapping import VelocityFilter
 from pa_osc.simulation import Friction, Plant
 from pa_osc.simulation.compensation import FrictionFeedForward
-from pa_osc.simulation.rollout import Rollout, RolloutBuffer
+from pa_osc.simulation.rollout import Rollout
+from pa_osc.simulation.rollout_buffer import RolloutBuffer
 
 __all__ = ["LAWS", "SINGULAR_SIGMA", "Verdict", "make_law", "rig_controller", "simulate_run"]
 

@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 from pa_osc.config.rig_specs import MotorSpec
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 from pa_osc.errors import ConfigError, RolloutError
 from pa_osc.identification.filtering import differentiate, lowpass, wide_velocity
 from pa_osc.identification.physical import link_parameters

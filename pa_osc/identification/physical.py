@@ -1,7 +1,7 @@
 """From identified base parameters back to physically consistent link parameters.
 
 A robot config describes link i by its mass m_i, length L_i, COM c_i on the link's axis
-and its inertia I_i about the COM (:class:`pa_osc.config.robot.LinkParams`); the lengths
+and its inertia I_i about the COM (:class:`pa_osc.config.robot_params.LinkParams`); the lengths
 are known (the kinematics the regressor was built on) and kept. The other 3 N unknowns
 θ = (m, c, I) are fitted so that their base parameters K π(θ) match the identified β̂::
 
@@ -30,7 +30,7 @@ import numpy as np
 import pinocchio as pin
 import scipy.optimize
 
-from pa_osc.config.robot import LinkParams
+from pa_osc.config.robot_params import LinkParams
 from pa_osc.errors import ConfigError
 from pa_osc.identification.base import BaseParameters
 

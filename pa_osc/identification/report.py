@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 import yaml
 
-from pa_osc.config.robot import RobotConfig
+from pa_osc.config.robot_params import RobotConfig
 from pa_osc.identification.fit import Identification
 from pa_osc.identification.physical import PhysicalFit
 

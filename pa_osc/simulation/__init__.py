@@ -10,7 +10,8 @@ from pa_osc.simulation.integration import (
     NonFiniteStateError,
 )
 from pa_osc.simulation.plant import Friction, Plant
-from pa_osc.simulation.rollout import CHANNELS, Rollout, RolloutBuffer
+from pa_osc.simulation.rollout import CHANNELS, Rollout
+from pa_osc.simulation.rollout_buffer import RolloutBuffer
 from pa_osc.simulation.simulate import (
     SimulationFailedWarning,
     SingularityWarning,

@@ -32,10 +32,9 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.config.rules import COMPENSATION_ERROR
 from pa_osc.simulation.plant import Friction
 
-__all__ = ["COMPENSATION_ERROR", "COMPENSATION_SMOOTHING", "FrictionFeedForward"]
+__all__ = ["COMPENSATION_SMOOTHING", "FrictionFeedForward"]
 
 COMPENSATION_SMOOTHING = 0.05
 """v_s of the feed-forward's Coulomb term in [rad/s] by default: wider than the plant's, so

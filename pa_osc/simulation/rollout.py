@@ -33,7 +33,7 @@ from pa_osc.errors import OutputError, RolloutError
 if TYPE_CHECKING:
     from pa_osc.config.outputs import Written
 
-__all__ = ["CHANNELS", "FORMAT", "Rollout", "RolloutBuffer"]
+__all__ = ["CHANNELS", "FORMAT", "Rollout"]
 
 FORMAT = "pa_osc.rollout"
 VERSION = 1
@@ -283,8 +283,3 @@ def _json_default(value: Any) -> Any:
     if isinstance(value, Path):
         return str(value)
     raise TypeError(f"cannot store {type(value).__name__} in rollout metadata")
-
-
-# the buffer lives in its own module and is re-exported here, where it was first (the
-# import comes last: rollout_buffer imports this module's Rollout and CHANNELS)
-from pa_osc.simulation.rollout_buffer import RolloutBuffer  # noqa: E402

@@ -5,8 +5,7 @@
 (:meth:`~RolloutBuffer.append_step`) or from the controller's lean record
 (:meth:`~RolloutBuffer.append_record`, whose σ_min, ‖e‖ and saturation mask
 :meth:`~RolloutBuffer.complete_records` computes for the whole run at once) — and
-:meth:`~RolloutBuffer.freeze` makes the rollout. Re-exported from
-:mod:`pa_osc.simulation.rollout`.
+:meth:`~RolloutBuffer.freeze` makes the rollout.
 """
 
 from __future__ import annotations
@@ -21,7 +20,7 @@ from pa_osc.errors import RolloutError
 from pa_osc.simulation.rollout import Rollout
 
 if TYPE_CHECKING:
-    from pa_osc.core.controller import StepDiagnostics, StepRecord
+    from pa_osc.core.step_work import StepDiagnostics, StepRecord
 
 __all__ = ["RolloutBuffer"]
 
@@ -89,7 +88,7 @@ class RolloutBuffer:
     def append_record(
         self, q: np.ndarray, dq: np.ndarray, record: StepRecord, **extra: Any
     ) -> None:
-        """Store one row from a controller's :class:`~pa_osc.core.controller.StepRecord`.
+        """Store one row from a controller's :class:`~pa_osc.core.step_work.StepRecord`.
 
         ``err``, ``sigma_min`` and ``saturated`` are left for :meth:`complete_records`,
         which computes them for every such row at once (from x and x_des, from the

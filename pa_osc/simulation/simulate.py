@@ -13,7 +13,8 @@ from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.model import RobotModel
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
-from pa_osc.simulation.rollout import Rollout, RolloutBuffer
+from pa_osc.simulation.rollout import Rollout
+from pa_osc.simulation.rollout_buffer import RolloutBuffer
 
 if TYPE_CHECKING:
     from pa_osc.config.cyclic_scenario import CyclicScenario

@@ -6,7 +6,8 @@ writes a resumable Parquet table; :func:`write_report` draws the workspace conve
 map and histograms. Needs the ``sweep`` extra (pandas, pyarrow; dask for clusters).
 """
 
-from pa_osc.config.sweep import AXES, SweepSpec, annulus_grid
+from pa_osc.config.sweep import SweepSpec
+from pa_osc.config.sweep_axes import AXES, annulus_grid
 from pa_osc.sweep.execute import SweepSummary, run_sweep
 from pa_osc.sweep.results import DamagedChunkWarning, ResultStore, load_results
 from pa_osc.sweep.worker import columns, rollout_metrics, run_row, settle_time

@@ -23,7 +23,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pa_osc.config.sweep import MISMATCH_AXES, SweepSpec
+from pa_osc.config.sweep import SweepSpec
+from pa_osc.config.sweep_axes import MISMATCH_AXES
 
 if TYPE_CHECKING:
     from pa_osc.config.robot import Robot
@@ -188,7 +189,8 @@ def _prepare(payload: Mapping[str, Any]) -> _Prepared:
 
 
 def _build(prepared: _Prepared, values: Mapping[str, Any]) -> tuple[Scenario, Plant]:
-    from pa_osc.config.robot import LinkParams, Robot
+    from pa_osc.config.robot import Robot
+    from pa_osc.config.robot_params import LinkParams
     from pa_osc.config.urdf import render_urdf
     from pa_osc.simulation import Friction, Plant
 

@@ -37,41 +37,24 @@ from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 from pa_osc.config.reference import resolve
-from pa_osc.tools.bench_case import LAWS, CaseRun, case_scenario
-from pa_osc.tools.bench_floor import Floor
+from pa_osc.tools.bench_case import LAWS, CaseRun
 from pa_osc.tools.bench_report import (
     BenchReport,
     CaseTiming,
     RolloutTiming,
-    format_table,
     machine_info,
 )
 
 if TYPE_CHECKING:
     from pa_osc.config.scenario import Scenario
 
-__all__ = [
-    "LAWS",
-    "SIZES",
-    "BenchReport",
-    "CaseTiming",
-    "Floor",
-    "RolloutTiming",
-    "case_scenario",
-    "format_table",
-    "machine_info",
-    "measure_case",
-    "measure_rollout",
-    "rollout_scenario",
-    "run",
-]
+__all__ = ["SIZES", "measure_case", "measure_rollout", "rollout_scenario", "run"]
 
 SIZES = (3, 4, 10, 30)
 """Joint counts N benchmarked by default."""
 REFERENCE_ROLLOUT = "pa2_stabilization"
 """The reference rollout (a shipped scenario): PA² stabilization, 20 s at 1 kHz with RK4."""
 
-_Floor = Floor  # the name before the floor had a module of its own
 _ROUND = 100  # states per case and round
 
 

@@ -3,7 +3,7 @@
 :func:`case_scenario` builds the (N, law) case; :class:`CaseRun` runs its closed loop
 once, keeps the states, and times the lean step, the full step, the floor, the stage
 split (and the bare step) at each of them, interleaved. :mod:`pa_osc.tools.bench`
-cycles the cases and reports; ``case_scenario`` is re-exported there.
+cycles the cases and reports.
 """
 
 from __future__ import annotations

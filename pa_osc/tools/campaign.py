@@ -22,7 +22,8 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.config.robot import LinkParams, Robot, RobotConfig
+from pa_osc.config.robot import Robot
+from pa_osc.config.robot_params import LinkParams, RobotConfig
 from pa_osc.config.scenario import Scenario
 from pa_osc.core.projection import project
 from pa_osc.core.qp import QPSettings
