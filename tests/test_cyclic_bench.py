@@ -1,12 +1,12 @@
-"""pa_osc.tools.cyclic_bench: the report's shape (tests never assert on times)."""
+"""benchmarks.cyclic_bench: the report's shape (tests never assert on times)."""
 
 from __future__ import annotations
 
 import pytest
 
+from benchmarks import cyclic_bench
 from pa_osc.config.cyclic_scenario import load_scenario
 from pa_osc.config.reference import resolve
-from pa_osc.tools import cyclic_bench
 
 
 def test_measure_reports_step_floor_and_ratio() -> None:

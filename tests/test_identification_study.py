@@ -1,4 +1,4 @@
-"""``python -m pa_osc.tools.identification_study``: excite → identify → track → stabilize.
+"""``python -m benchmarks.identification_study``: excite → identify → track → stabilize.
 
 The quick run (short excitations and runs, trials 1 and 4) checks that every part runs on
 the twin and that its numbers are the ones the table prints; the full run's numbers are in
@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 import yaml
 
+from benchmarks import identification_study as study
+from benchmarks.study_runs import EXACT_COUNTS, TRIALS, rig_variant
 from pa_osc import ConfigError
-from pa_osc.tools import identification_study as study
-from pa_osc.tools.study_runs import EXACT_COUNTS, TRIALS, rig_variant
 
 pytest.importorskip("can")
 
@@ -49,7 +49,7 @@ def test_quick_study_runs_and_prints_its_numbers(
     options = study.StudyOptions(**study.QUICK)  # type: ignore[arg-type]
     result = study.run_study(options, tmp_path, out=lambda _: None)
     free, bits = result.identified["noise-free"], result.identified["14-bit"]
-    assert free.worst(("Izz", "mx", "my")) < 0.02  # the issue's bar, noise-free
+    assert free.worst(("Izz", "mx", "my")) < 0.02  # the 2 % bar, noise-free
     assert bits.worst(("Izz", "mx", "my")) < 0.05  # 14-bit encoders and latency
     assert (tmp_path / "identified_14_bit.yaml").is_file()
     assert set(result.tracking) == {

@@ -143,7 +143,7 @@ def test_a_far_step_becomes_a_minimum_jerk_move_tracked_by_the_id_law(config) ->
 def test_an_accepted_run_ends_on_the_twin_where_the_model_said(
     config, q_default, start, target
 ) -> None:
-    from pa_osc.tools.rig_campaign import run_case
+    from benchmarks.rig_campaign import run_case
 
     q0 = q_default if start is None else np.array(start)
     case = run_case(config, q0, np.array(target), 10.0)
@@ -238,7 +238,7 @@ def test_a_bad_task_file_is_refused_naming_the_key(tmp_path: Path, text: str, ph
 
 @pytest.mark.slow
 def test_a_small_campaign_either_refuses_or_ends_within_the_tolerance(config, q_default) -> None:
-    from pa_osc.tools.rig_campaign import draw_pair, draw_target, run_case
+    from benchmarks.rig_campaign import draw_pair, draw_target, run_case
 
     rng = np.random.default_rng(3)
     cases = [run_case(config, q_default, draw_target(config, rng), 8.0) for _ in range(4)]

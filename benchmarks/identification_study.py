@@ -1,4 +1,4 @@
-"""``python -m pa_osc.tools.identification_study``: identification on the twin, side by side.
+"""``python -m benchmarks.identification_study``: identification on the twin, side by side.
 
 On a rig's emulated twin (default ``configs/rigs/pa2_rig_twin.yaml``, whose true plant is
 off from the estimate by up to ±20 % and has friction):
@@ -9,7 +9,7 @@ off from the estimate by up to ±20 % and has friction):
 2. ID tracking of a task file (default ``configs/tasks/pa2_rig_sinusoid.yaml``) with the
    estimated, the identified (14-bit) and the true model: RMS and max of the true
    tracking error over the run's last half;
-3. PD stabilization over the convergence table's trials (:data:`~pa_osc.tools.study_runs.TRIALS`)
+3. PD stabilization over the convergence table's trials (:data:`~benchmarks.study_runs.TRIALS`)
    with the estimated model, and with the identified one without and with friction
    compensation: median and max of the true final error, the count below 3 mm.
 
@@ -29,8 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pa_osc.errors import PaOscError
-from pa_osc.tools.study_runs import (
+from benchmarks.study_runs import (
     TRIALS,
     Identified,
     excite,
@@ -39,6 +38,7 @@ from pa_osc.tools.study_runs import (
     stabilize,
     track,
 )
+from pa_osc.errors import PaOscError
 
 __all__ = [
     "COMPENSATED",
@@ -51,7 +51,7 @@ __all__ = [
     "run_study",
 ]
 
-_ROOT = Path(__file__).resolve().parents[2]
+_ROOT = Path(__file__).resolve().parents[1]
 PAPER_ERROR = 3e-3
 """The paper's rig final error [m] (~3 mm), the bar of the PD trials."""
 
@@ -220,7 +220,7 @@ def format_study(result: StudyResult) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the study and print its tables; 0 on success, 2 on a refused step."""
     parser = argparse.ArgumentParser(
-        prog="python -m pa_osc.tools.identification_study",
+        prog="python -m benchmarks.identification_study",
         description="excite → identify → tracking and PD stabilization on the twin, "
         "with the estimated, identified and true models, as Markdown tables",
     )

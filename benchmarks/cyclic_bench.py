@@ -1,6 +1,6 @@
 """Step time of a floating-base (cyclic) scenario against its floor.
 
-``python -m pa_osc.tools.cyclic_bench space_arm_point`` runs the scenario, then replays
+``python -m benchmarks.cyclic_bench space_arm_point`` runs the scenario, then replays
 its states through a fresh :class:`~pa_osc.core.cyclic_controller.CyclicController`,
 timing each ``torques()``, interleaved with the floor at the same state: the Pinocchio
 calls the step makes (crba, Coriolis, frame placement, Jacobian and its time variation,
@@ -83,10 +83,8 @@ def measure(scenario: CyclicScenario, steps: int | None = None) -> dict[str, flo
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: ``python -m pa_osc.tools.cyclic_bench SCENARIO [--steps K]``."""
-    parser = argparse.ArgumentParser(
-        prog="python -m pa_osc.tools.cyclic_bench", description=__doc__
-    )
+    """Command line: ``python -m benchmarks.cyclic_bench SCENARIO [--steps K]``."""
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.cyclic_bench", description=__doc__)
     parser.add_argument("scenario", help="a shipped floating-base scenario name or a YAML path")
     parser.add_argument("--steps", type=int, default=None, help="timed steps (default: all)")
     args = parser.parse_args(argv)

@@ -1,13 +1,13 @@
 """The rig's random campaign on the twin: preflight, then the run, for random targets.
 
-Two sets of seeded cases (issue 14): targets drawn uniformly by area in the reach
+Two sets of seeded cases: targets drawn uniformly by area in the reach
 (10 % … 95 % of it) from the twin's default pose, and random start/target pairs (start
 angles uniform, joints 2 and 3 inside 90 % of the envelope). Each case is planned by
 :func:`~pa_osc.hardware.planning.plan_run`; a refused case is counted with its reason;
 an accepted one is run on the emulated rig (lock-step, friction on, the rig's envelope)
 with the planned task and law, and its final error (true angles) and fault recorded.
 
-Run ``python -m pa_osc.tools.rig_campaign [RIG.yaml] [--cases 50] [--duration 10]``.
+Run ``python -m benchmarks.rig_campaign [RIG.yaml] [--cases 50] [--duration 10]``.
 """
 
 from __future__ import annotations
@@ -207,8 +207,8 @@ def reach_map(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """The two 50-case campaigns of issue 14 (seeded), printed."""
-    parser = argparse.ArgumentParser(prog="python -m pa_osc.tools.rig_campaign")
+    """The two seeded 50-case campaigns, printed."""
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.rig_campaign")
     parser.add_argument("rig", nargs="?", type=Path, default=Path("configs/rigs/pa2_rig.yaml"))
     parser.add_argument("--cases", type=int, default=50)
     parser.add_argument("--duration", type=float, default=10.0)
