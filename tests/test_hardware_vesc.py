@@ -14,7 +14,7 @@ pytest.importorskip("can")
 
 
 def test_set_current_known_vector() -> None:
-    # the vector: 51 A to controller 23 → id 0x0117, payload 00 00 C7 38
+    # a vector worked by hand: 51 A to controller 23 → id 0x0117, payload 00 00 C7 38
     frame = vesc.encode_set_current(23, 51.0)
     assert frame.arbitration_id == 0x0117
     assert frame.data == bytes.fromhex("0000C738")

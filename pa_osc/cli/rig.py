@@ -136,7 +136,7 @@ def register(subparsers: Any) -> None:
     recover.add_argument("--out", type=Path, help="the log to write (default: LOG.npz)")
     recover.set_defaults(func=recover_command)
     register_excite(rig_sub)
-    from pa_osc.cli.rig_identify import register_identify  # pa-osc rig identify (issue 16)
+    from pa_osc.cli.rig_identify import register_identify  # pa-osc rig identify
 
     register_identify(rig_sub)
 

@@ -36,18 +36,14 @@ __all__ = [
 DEFAULT_NULL_SPACE_DAMPING = 20.0
 """Default gain k_n of the null-space damping q̈0 = … + k_n (q̇0 − q̇), in [1/s].
 
-Chosen on the random campaign (docs/mathematics.md, "Null-space damping"): with the
-paper's τ0 = 0 the self-motion of redundant arms is undamped (53 % of 60 random cases
-converged, 5 exceptions); k_n = 2, 5, 10, 20 /s gave 82, 85, 87, 90 % and 6, 2, 1, 0
-exceptions. The task dynamics do not see it; 0 gives the paper's form.
+The task dynamics do not see it; 0 gives the paper's form. Chosen on the random
+campaign: docs/mathematics.md, "Null-space damping", has the table.
 """
 
 DEFAULT_SIGMA0 = 1e-2
 """Default threshold σ₀ on σ_min(J) in [m/rad] below which Λ is truncated.
 
-On the random campaign it cut ‖τ_osc‖ in singular passages tenfold against 1e-3 (an
-N = 3 case through σ_min = 2e-6: 1.1e7 → 9.6e5 N·m) with the same share converged;
-the paper's cases state σ₀ = 0 (``pa2_tracking`` passes σ_min(J) = 3.5e-6 m/rad), see
+The paper's cases state σ₀ = 0. Why this value, and the bound on ‖τ_osc‖ it gives:
 docs/mathematics.md, "Singular passages".
 """
 

@@ -18,15 +18,9 @@ The first and last :data:`EDGE_PERIODS` cutoff periods, where the filter starts 
 dropped.
 
 Choosing f_c: above the excitation's content, below the band where the encoders'
-quantization noise dominates the acceleration. One count of a 14-bit encoder is 0.38 mrad;
-as white noise at 500 Hz, twice differentiated and low-passed, it leaves an rms error in q̈
-that grows as f_c^(5/2): about 0.2 rad/s² at 20 Hz, 0.04 rad/s² at 10 Hz. That error in
-the regressor biases the estimate towards zero (errors in the variables), most on the
-passive joint's row, whose measured torque is zero: on the twin's 14-bit angles the base
-parameters come out 20 % low at 20 Hz, within 1 % at 8-10 Hz. Too low a cutoff distorts
-the motion itself (the nonlinear terms no longer commute with the filter): 2-9 % off at
-6 Hz for an excitation up to 1.3 Hz. The default 10 Hz passes a 3 Hz sinusoid's amplitude
-to 7e-5 (|H|² = 1/(1 + (f/f_c)^8)).
+quantization noise dominates the acceleration (its error in q̈ grows as f_c^(5/2) and
+biases the estimate towards zero); the default 10 Hz suits excitations up to about 3 Hz.
+The trade-off, with the twin's numbers, is in docs/identification.md, "Filtering".
 """
 
 from __future__ import annotations
