@@ -5,7 +5,8 @@ with the corrections recorded in docs/mathematics.md. Nothing heavy runs at impo
 """
 
 from pa_osc.config.friction import JointFriction
-from pa_osc.config.robot import Robot, RobotConfig
+from pa_osc.config.robot import Robot
+from pa_osc.config.robot_params import RobotConfig
 from pa_osc.config.scenario import Scenario
 from pa_osc.core.model import Terms
 from pa_osc.core.projection import ProjectedState, project

@@ -13,8 +13,9 @@ import pytest
 from pa_osc import ConfigError, QPError, Robot, project
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.qp import QPResult, QPSettings, TorqueQP, TorqueQPProblem
-from pa_osc.core.tasks import JointRangeObjective, SetPoint
+from pa_osc.core.tasks import SetPoint
 
 ROOT = Path(__file__).resolve().parent.parent
 ROBOTS = {

@@ -1,7 +1,7 @@
 """Robot configs and :class:`Robot`, the model with its loaders.
 
-The PA^(N-1) robot configs (``configs/robots/*.yaml`` with ``links``: :class:`RobotConfig`,
-:class:`LinkParams`) live in :mod:`pa_osc.config.robot_params` and are re-exported here.
+The robot configs themselves (``configs/robots/*.yaml``: :class:`RobotConfig`,
+:class:`LinkParams`) live in :mod:`pa_osc.config.robot_params`.
 :class:`Robot` is :class:`pa_osc.core.model.RobotModel` (URDF text in, Pinocchio model
 out) with the loaders that read files: :meth:`Robot.from_config` renders a PA^(N-1)
 config through the xacro template (:mod:`pa_osc.config.urdf`), or loads a URDF-based
@@ -47,22 +47,14 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.io import load_yaml_mapping, relative_path
-from pa_osc.config.robot_params import CONVENTIONS, LinkParams, RobotConfig
+from pa_osc.config.robot_params import RobotConfig
 from pa_osc.config.rules import MASS, MAX_INERTIA, MAX_LENGTH, TORQUE_LIMIT
 from pa_osc.config.urdf import render_urdf
 from pa_osc.core.cyclic_checks import BASES
 from pa_osc.core.model import RobotModel
 from pa_osc.errors import ConfigError, ModelError
 
-__all__ = [
-    "CONVENTIONS",
-    "EXAMPLE_ROBOTS",
-    "LinkParams",
-    "Robot",
-    "RobotConfig",
-    "example_robot_urdf",
-    "names_a_base",
-]
+__all__ = ["EXAMPLE_ROBOTS", "Robot", "example_robot_urdf", "names_a_base"]
 
 
 class Robot(RobotModel):

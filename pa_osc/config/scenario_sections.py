@@ -2,7 +2,7 @@
 
 Each function maps the keys of one section to the arguments of a core value object
 (:mod:`pa_osc.core.tasks`, :mod:`pa_osc.core.qp`), evaluating ``pi/2``-style
-expressions on the way (:func:`pa_osc.config.coerce.parse_expression`). Key paths in
+expressions on the way (:func:`pa_osc.config.expression.parse_expression`). Key paths in
 messages are relative to the file; :meth:`pa_osc.config.scenario.Scenario.from_mapping`
 puts the file in front.
 """
@@ -19,8 +19,6 @@ from pa_osc.config.coerce import (
     ANY,
     FieldError,
     Range,
-    expression,
-    expressions,
     flag,
     integer,
     located,
@@ -30,10 +28,12 @@ from pa_osc.config.coerce import (
     per_joint,
     vector,
 )
+from pa_osc.config.expression import expressions, parse_expression
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, TORQUE_LIMIT
+from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.point_tasks import PointSinusoid, PointTarget, point_circle
 from pa_osc.core.qp import QP_MODES, QPSettings
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task, Waypoints
+from pa_osc.core.tasks import SetPoint, Sinusoid, Task, Waypoints
 from pa_osc.errors import ConfigError
 
 __all__ = [
@@ -80,8 +80,10 @@ def parse_task(data: Any, where: str = "task") -> Task:
             return Sinusoid(
                 center=np.array(_numbers(data["center"], "center", 2)),
                 amplitude=np.array(_numbers(data["amplitude"], "amplitude", 2)),
-                omega=number(expression(data["omega"], where="omega"), "omega", _RATE),
-                phase=number(expression(data.get("phase", 0.0), where="phase"), "phase", ANGLE),
+                omega=number(parse_expression(data["omega"], where="omega"), "omega", _RATE),
+                phase=number(
+                    parse_expression(data.get("phase", 0.0), where="phase"), "phase", ANGLE
+                ),
             )
         points = data["points"]
         if not isinstance(points, list):
@@ -111,11 +113,11 @@ def parse_secondary(
         def bounds(key: str) -> tuple[float, ...]:
             return per_joint(expressions(data[key], key), count, key, ANGLE, what="listed joint")
 
-        k0 = number(expression(data["k0"], where="k0"), "k0", GAIN)
+        k0 = number(parse_expression(data["k0"], where="k0"), "k0", GAIN)
         objective = JointRangeObjective(
             joints=tuple(j - 1 for j in joints), lower=bounds("lower"), upper=bounds("upper"), k0=k0
         )
-        kv = expression(data.get("kv", 0.0), where="kv")
+        kv = parse_expression(data.get("kv", 0.0), where="kv")
     return objective, kv
 
 
@@ -127,7 +129,7 @@ def _qp_value(key: str, value: Any) -> Any:
     if key == "max_iter":
         return integer(value, key, 1, 10**6)
     rule = {"r": QP_WEIGHT, "eps_abs": _TOLERANCE, "eps_rel": _RELATIVE_TOLERANCE}[key]
-    return number(expression(value, where=key), key, rule)
+    return number(parse_expression(value, where=key), key, rule)
 
 
 def parse_qp(data: Any, where: str = "qp") -> QPSettings:
@@ -164,7 +166,23 @@ def check_substeps(value: Any, where: str) -> int | str:
 _NULL_SPACE_FORMS = ("none",)
 
 
-def null_space_damping(data: Mapping[str, Any]) -> float | None:
+def null_space_damping(data: Mapping[str, Any], kv: float = 0.0) -> float | None:
+    """k_n from ``null_space_damping: <number>``, ``null_space: none`` (= 0) or the
+    secondary task's velocity feedback ``kv`` [1/s] (> 0: the same gain), or None."""
+    kv = number(kv, "secondary.kv", GAIN)
+    damping = _null_space_key(data)
+    if kv == 0.0:
+        return damping
+    if damping is not None and damping != kv:
+        raise FieldError(
+            "null_space_damping",
+            f"{damping} and secondary.kv = {kv} name the same gain k_n [1/s]; give only "
+            "null_space_damping",
+        )
+    return kv
+
+
+def _null_space_key(data: Mapping[str, Any]) -> float | None:
     """k_n from ``null_space_damping: <number>`` or ``null_space: none`` (= 0), or None."""
     if "null_space" in data:
         if "null_space_damping" in data:
@@ -175,7 +193,7 @@ def null_space_damping(data: Mapping[str, Any]) -> float | None:
         return 0.0
     if "null_space_damping" not in data:
         return None
-    return expression(data["null_space_damping"], where="null_space_damping")
+    return parse_expression(data["null_space_damping"], where="null_space_damping")
 
 
 _POINT_TASKS = {
@@ -197,17 +215,17 @@ def parse_point_task(data: Any, where: str = "task") -> Task:
         if data["type"] == "setpoint":
             return PointTarget(np.array(vector(expressions(data["target"], "target"), "target")))
         center = np.array(vector(expressions(data["center"], "center"), "center"))
-        omega = number(expression(data["omega"], where="omega"), "omega")
+        omega = number(parse_expression(data["omega"], where="omega"), "omega")
         if data["type"] == "circle":
             axes = _circle_axes(data.get("axes", [0, 1]), len(center))
-            radius = number(expression(data["radius"], where="radius"), "radius")
+            radius = number(parse_expression(data["radius"], where="radius"), "radius")
             return point_circle(center, radius, omega, axes)
         amplitude = np.array(vector(expressions(data["amplitude"], "amplitude"), "amplitude"))
         phase = data.get("phase", 0.0)
         phase = (
             expressions(phase, "phase")
             if isinstance(phase, list)
-            else expression(phase, where="phase")
+            else parse_expression(phase, where="phase")
         )
         return PointSinusoid(center, amplitude, omega, np.asarray(phase, dtype=float))
 

@@ -18,6 +18,7 @@ from typing import ClassVar
 import numpy as np
 
 from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_mode
+from pa_osc.core.objectives import NullSpaceObjective
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.reference_laws import inverse_dynamics_bound
 from pa_osc.core.step_work import StepArrays
@@ -27,7 +28,7 @@ from pa_osc.core.task_inverse import (
     robust_inverse,
     robust_inverse_sym,
 )
-from pa_osc.core.tasks import NullSpaceObjective, Reference
+from pa_osc.core.tasks import Reference
 from pa_osc.errors import ConfigError
 
 __all__ = [
@@ -42,18 +43,14 @@ __all__ = [
 DEFAULT_NULL_SPACE_DAMPING = 20.0
 """Default gain k_n of the null-space damping q̈0 = … + k_n (q̇0 − q̇), in [1/s].
 
-Chosen on the random campaign (docs/mathematics.md, "Null-space damping"): with the
-paper's τ0 = 0 the self-motion of redundant arms is undamped (53 % of 60 random cases
-converged, 5 exceptions); k_n = 2, 5, 10, 20 /s gave 82, 85, 87, 90 % and 6, 2, 1, 0
-exceptions. The task dynamics do not see it; 0 gives the paper's form.
+The task dynamics do not see it; 0 gives the paper's form. Chosen on the random
+campaign: docs/mathematics.md, "Null-space damping", has the table.
 """
 
 DEFAULT_SIGMA0 = 1e-2
 """Default threshold σ₀ on σ_min(J) in [m/rad] below which Λ is truncated.
 
-On the random campaign it cut ‖τ_osc‖ in singular passages tenfold against 1e-3 (an
-N = 3 case through σ_min = 2e-6: 1.1e7 → 9.6e5 N·m) with the same share converged;
-the paper's cases state σ₀ = 0 (``pa2_tracking`` passes σ_min(J) = 3.5e-6 m/rad), see
+The paper's cases state σ₀ = 0. Why this value, and the bound on ‖τ_osc‖ it gives:
 docs/mathematics.md, "Singular passages".
 """
 
@@ -199,12 +196,9 @@ class InverseDynamicsLaw(Law):
         kp: position gain Kp, d×d in [1/s²].
         kd: velocity gain Kd, d×d in [1/s].
         secondary: the objective H for τ0 (joint range, eq. 23, or any
-            :class:`~pa_osc.core.tasks.NullSpaceObjective`), or None (q̇0 = 0); a
-            PA^(N-1) arm only.
-        kv: the old name of ``null_space_damping`` (its value is used when
-            ``null_space_damping`` is None and kv > 0), in [1/s].
-        null_space_damping: k_n in [1/s]; None: ``kv`` if > 0, else
-            :data:`DEFAULT_NULL_SPACE_DAMPING`; 0: the paper's form.
+            :class:`~pa_osc.core.objectives.NullSpaceObjective`), or None (q̇0 = 0).
+        null_space_damping: k_n in [1/s]; None: :data:`DEFAULT_NULL_SPACE_DAMPING`;
+            0: the paper's form.
         sigma0: σ₀ in [m/rad], the σ_min(J) below which Λ is truncated (0: never).
         momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
             or a given p1 in [kg·m²/s]; robots other than a PA^(N-1) arm take
@@ -215,7 +209,6 @@ class InverseDynamicsLaw(Law):
     kp: np.ndarray
     kd: np.ndarray
     secondary: NullSpaceObjective | None = None
-    kv: float = 0.0
     null_space_damping: float | None = None
     sigma0: float = DEFAULT_SIGMA0
     momentum: MomentumMode = "measured"
@@ -242,22 +235,16 @@ class InverseDynamicsLaw(Law):
         object.__setattr__(self, "_gains", _float_gains(self.kp, self.kd))
 
     def _resolve_damping(self) -> float:
-        """k_n from ``null_space_damping`` and its old name ``kv``."""
-        for name in ("kv", "null_space_damping"):
-            value = getattr(self, name)
-            if value is not None and not (math.isfinite(value) and value >= 0.0):
-                raise ConfigError(
-                    f"{name} must be a finite number ≥ 0 [1/s], got {value!r}; give 0 for "
-                    f"the paper's form or e.g. {DEFAULT_NULL_SPACE_DAMPING}"
-                )
-        if self.null_space_damping is None:
-            return float(self.kv) if self.kv > 0 else DEFAULT_NULL_SPACE_DAMPING
-        if self.kv > 0 and self.kv != self.null_space_damping:
+        """k_n from ``null_space_damping``, checked."""
+        value = self.null_space_damping
+        if value is None:
+            return DEFAULT_NULL_SPACE_DAMPING
+        if not (math.isfinite(value) and value >= 0.0):
             raise ConfigError(
-                f"kv = {self.kv} and null_space_damping = {self.null_space_damping} name "
-                "the same gain k_n [1/s] with two values; give only null_space_damping"
+                f"null_space_damping must be a finite number ≥ 0 [1/s], got {value!r}; give 0 "
+                f"for the paper's form or e.g. {DEFAULT_NULL_SPACE_DAMPING}"
             )
-        return float(self.null_space_damping)
+        return float(value)
 
     @property
     def float_kernel(self) -> str | None:

@@ -24,7 +24,6 @@ from pa_osc.core.cyclic_checks import (
     torque_limit_override,
 )
 from pa_osc.core.urdf_checks import (
-    Transmission,
     check_horizontal,
     check_inertia,
     check_xml,
@@ -35,7 +34,7 @@ from pa_osc.core.urdf_checks import (
 )
 from pa_osc.errors import ModelError
 
-__all__ = ["RobotModel", "Terms", "Transmission", "inverse_inertia"]
+__all__ = ["RobotModel", "Terms", "inverse_inertia"]
 
 _LOCAL_WORLD_ALIGNED = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _ROOT_JOINTS = {"planar": pin.JointModelPlanar, "free": pin.JointModelFreeFlyer}
