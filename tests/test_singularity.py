@@ -98,3 +98,90 @@ def test_singular_stall_needs_both_a_singular_j_and_a_large_error() -> None:
     error, t_singular, _ = parse_stall(singular_stall(synthetic(np.full(3, far), np.full(3, low))))
     assert t_singular == 0.0
     assert singular_stall(synthetic(np.zeros(0), np.zeros(0))) == ""
+
+
+STALL_ROBOT = """\
+name: pa2_standard
+convention: standard
+torque_limit: 10.0
+links:
+  - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.08333333333333333}
+  - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.08333333333333333}
+  - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.08333333333333333}
+"""
+STALL_SCENARIO = """\
+name: pa2_rocking_stall
+robot: robot.yaml
+q0: [0.2, 0.4, 0.4]
+law: pd
+gains: {kp: 50, kd: 50}
+task: {type: setpoint, target: [2.1457045, 1.7047828]}
+qp: {mode: exact}
+duration: 15.0
+dt: 0.002
+"""
+
+
+def test_cli_warns_on_a_pd_stall_that_rocks_through_the_singularity(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Uniform PA², standard convention: the tip stops 5.9 cm short from t ≈ 3 s while the
+    arm rocks through a constrained singularity (σ_min(J) dips to 1e-7 and back to 1e-2),
+    so σ_min(J) at the end is above the threshold; the stall must still be named."""
+    from pa_osc.cli import main
+
+    (tmp_path / "robot.yaml").write_text(STALL_ROBOT)
+    (tmp_path / "stall.yaml").write_text(STALL_SCENARIO)
+    out = tmp_path / "run.npz"
+    code = main(["simulate", str(tmp_path / "stall.yaml"), "--no-progress", "--out", str(out)])
+    text = capsys.readouterr().out
+    assert code == 0
+    rollout = Rollout.load(out)
+    assert 0.05 < rollout.final_error() < 0.07
+    assert rollout.sigma_min[-1] > SINGULAR_SIGMA > float(np.min(rollout.sigma_min))
+    warned = [line for line in text.splitlines() if line.startswith("  warning:")]
+    assert len(warned) == 1, text
+    found = re.search(
+        r"ended ([0-9.e+-]+) m from the target, stalled there since t = ([0-9.]+) s .*"
+        r"fell to ([0-9.e+-]+) at t = ([0-9.]+) s, at q = \[([^\]]+)\] rad",
+        warned[0],
+    )
+    assert found is not None, warned[0]
+    assert "PD law" in warned[0] and "inverse-dynamics law" in warned[0]
+    assert float(found.group(1)) == pytest.approx(rollout.final_error(), rel=1e-2)
+    settled, least = float(found.group(2)), float(found.group(4))
+    # the error stays within 5 % of its final value from the named time on, not before
+    k = round(settled / 0.002)
+    assert np.all(np.abs(rollout.err[k:] - rollout.err[-1]) <= 0.05 * rollout.err[-1])
+    assert abs(rollout.err[k - 1] - rollout.err[-1]) > 0.05 * rollout.err[-1]
+    assert 1.0 < settled < 4.0 < least
+    # the named minimum is σ_min(J)'s over the settled tail, at the configuration named
+    i = round(least / 0.002)
+    assert rollout.sigma_min[i] == pytest.approx(float(np.min(rollout.sigma_min[k:])))
+    assert float(found.group(3)) == pytest.approx(rollout.sigma_min[i], rel=1e-2)
+    q = np.array([float(v) for v in found.group(5).split(",")])
+    np.testing.assert_allclose(q, rollout.q[i], atol=1e-4)
+
+
+def test_singular_stall_names_a_settled_run_that_passes_the_singularity() -> None:
+    far = 10 * STALL_ERROR
+    low, high = 0.1 * SINGULAR_SIGMA, 10 * SINGULAR_SIGMA
+    err = np.array([5 * far, 2 * far, far, 1.01 * far, far, far])
+    sigma = np.array([high, low, high, 0.5 * low, high, high])
+    message = singular_stall(synthetic(err, sigma))
+    assert "stalled there since t = 1.000 s" in message  # row 2: ‖e‖ within 5 % from there
+    assert f"fell to {0.5 * low:.2e} at t = 1.500 s" in message  # row 3, not row 1
+    assert "below 0.001 in 25.0% of the steps" in message
+    # a run still converging, or settled with J regular, is no stall
+    assert singular_stall(synthetic(np.array([4, 3, 2, 1.0]) * far, sigma[1:5])) == ""
+    sigma[3] = high
+    assert singular_stall(synthetic(err, sigma)) == ""
+
+
+def test_the_stall_advice_follows_the_law() -> None:
+    far, low = 10 * STALL_ERROR, 0.1 * SINGULAR_SIGMA
+    rollout = synthetic(np.full(3, far), np.full(3, low))
+    inverse_dynamics = dataclasses.replace(rollout, meta={"law": "id"})
+    assert "PD law" in singular_stall(rollout)
+    message = singular_stall(inverse_dynamics)
+    assert "inverse-dynamics law" in message and "PD law" not in message

@@ -26,6 +26,9 @@ SINGULAR_SIGMA = 1e-3
 """σ_min(J) below this counts as a constrained singularity."""
 STALL_ERROR = 1e-3
 """A final ‖e‖ above this [m] at a singularity counts as a stall."""
+STALL_BAND = 0.05
+"""A run has settled from the row on after which ‖e‖ stays within this fraction of its
+final value."""
 
 
 class SingularityWarning(UserWarning):
@@ -217,23 +220,59 @@ def _meta(scenario: Scenario, wall_time: float) -> dict[str, object]:
 
 
 def singular_stall(rollout: Rollout) -> str:
-    """A message if the run ended with e ≠ 0 at a constrained singularity, else ''.
+    """A message if the run settled with e ≠ 0 at a constrained singularity, else ''.
 
-    The run stalls when the final ‖e‖ exceeds :data:`STALL_ERROR` while σ_min(J)
-    is below :data:`SINGULAR_SIGMA`; the message names when σ_min(J) last crossed
-    below the threshold and the configuration there.
+    The run stalls when its final ‖e‖ exceeds :data:`STALL_ERROR` and σ_min(J) is below
+    :data:`SINGULAR_SIGMA` either at its end or somewhere in its settled tail: the
+    trailing rows whose ‖e‖ stays within :data:`STALL_BAND` × the final ‖e‖ of it. (A
+    PD arm can stall without resting at the singularity: the tip stays put while the arm
+    rocks through it, σ_min(J) dipping to 1e-8 and back.) The message names the final
+    error, the law's likely cause and the times: when σ_min(J) last crossed below the
+    threshold and the configuration there (ending at the singularity), or when the
+    error settled and when σ_min(J) was least (passing through it).
     """
-    if len(rollout) == 0:
+    if len(rollout) == 0 or not rollout.err[-1] > STALL_ERROR:
         return ""
-    if rollout.err[-1] <= STALL_ERROR or rollout.sigma_min[-1] >= SINGULAR_SIGMA:
+    sigma = np.asarray(rollout.sigma_min, dtype=float)
+    err = np.asarray(rollout.err, dtype=float)
+    final = float(err[-1])
+    advice = _stall_advice(str(rollout.meta.get("law", "pd")))
+    if sigma[-1] < SINGULAR_SIGMA:
+        above = np.nonzero(sigma >= SINGULAR_SIGMA)[0]
+        index = min(int(above[-1] + 1) if above.size else 0, len(rollout) - 1)
+        q = ", ".join(f"{v:.4f}" for v in rollout.q[index])
+        return (
+            f"the run ended {final:.3g} m from the target at a constrained "
+            f"singularity: σ_min(J) = {sigma[-1]:.2e} since t = {rollout.t[index]:.3f} s, "
+            f"at q = [{q}] rad; {advice}"
+        )
+    moved = np.nonzero(~(np.abs(err - final) <= STALL_BAND * final))[0]
+    settled = int(moved[-1] + 1) if moved.size else 0
+    tail = sigma[settled:]
+    if not tail.size or not np.nanmin(tail) < SINGULAR_SIGMA:
         return ""
-    above = np.nonzero(rollout.sigma_min >= SINGULAR_SIGMA)[0]
-    index = int(above[-1] + 1) if above.size else 0
-    index = min(index, len(rollout) - 1)
-    q = ", ".join(f"{v:.4f}" for v in rollout.q[index])
+    least = settled + int(np.nanargmin(tail))
+    below = float(np.mean(tail < SINGULAR_SIGMA))
+    q = ", ".join(f"{v:.4f}" for v in rollout.q[least])
     return (
-        f"the run ended {rollout.err[-1]:.3g} m from the target at a constrained "
-        f"singularity: σ_min(J) = {rollout.sigma_min[-1]:.2e} since t = {rollout.t[index]:.3f} s, "
-        f"at q = [{q}] rad; the PD law (eq. 15) can settle where J is rank-deficient — "
+        f"the run ended {final:.3g} m from the target, stalled there since "
+        f"t = {rollout.t[settled]:.3f} s (‖e‖ within {100 * STALL_BAND:g}% of its final "
+        f"value) at a constrained singularity it keeps passing: σ_min(J) fell to "
+        f"{sigma[least]:.2e} at t = {rollout.t[least]:.3f} s, at q = [{q}] rad, and was "
+        f"below {SINGULAR_SIGMA:g} in {100 * below:.1f}% of the steps since; {advice}"
+    )
+
+
+def _stall_advice(law: str) -> str:
+    """Why the ``law`` (``"pd"`` or ``"id"``) can stall at a constrained singularity, and
+    what to try."""
+    if law == "id":
+        return (
+            "along the singular direction the inverse-dynamics law (eq. 20, robust Λ) "
+            "commands only a fraction of the task acceleration — try another initial "
+            "posture, another convention, or a reference that avoids the singularity"
+        )
+    return (
+        "the PD law (eq. 15) can settle where J is rank-deficient — "
         "try the inverse-dynamics law, another initial posture, or another convention"
     )
