@@ -20,18 +20,23 @@ from pa_osc.config.robot import LinkParams
 from pa_osc.simulation import CHANNELS, Friction, Plant
 
 
-def random_chain(n: int, rng: np.random.Generator, *, torque_limit: float = 5.0) -> RobotConfig:
-    """N links with random lengths, masses, COMs on the link and inertias."""
+def random_chain(
+    n: int, rng: np.random.Generator, *, torque_limit: float = 5.0, off_axis: bool = False
+) -> RobotConfig:
+    """N links with random lengths, masses, COMs and inertias; the COMs on the link, or
+    with ``off_axis`` at x in [−0.3 L, 1.2 L] and y in [−0.3 L, 0.3 L]."""
     links = []
     for _ in range(n):
         length = rng.uniform(0.1, 0.5)
         mass = rng.uniform(0.05, 1.0)
+        com = rng.uniform(-0.3, 1.2) if off_axis else rng.uniform(0.1, 0.9)
         links.append(
             LinkParams(
                 mass=mass,
                 length=length,
-                com=rng.uniform(0.1, 0.9) * length,
+                com=com * length,
                 inertia=mass * length**2 * rng.uniform(0.02, 0.15),
+                com_y=rng.uniform(-0.3, 0.3) * length if off_axis else 0.0,
             )
         )
     return RobotConfig(

@@ -52,8 +52,11 @@ ROBOT_CASES: list[tuple[str, dict[str, Any], tuple[str, ...]]] = [
     ("length 1e300", with_link("length", 1e300), ("links[1].length: ", "≤ 1000 [m]")),
     ("inertia 1e300", with_link("inertia", 1e300), ("links[1].inertia: ", "≤ 1e+12 [kg·m²]")),
     ("inertia nan", with_link("inertia", math.nan), ("links[1].inertia: ", "finite")),
-    ("com beyond", with_link("com", 5.0), ("links[1].com: ", "≥ 0 and ≤ 1 [m]", "on the link")),
-    ("com behind", with_link("com", -0.1), ("links[1].com: ", "≥ 0 and ≤ 1 [m]")),
+    ("com 1e300", with_link("com", 1e300), ("links[1].com: ", "≤ 1000 [m]", "link frame")),
+    ("com nan", with_link("com", math.nan), ("links[1].com: ", "finite")),
+    ("com three", with_link("com", [0.1, 0.2, 0.3]), ("links[1].com: ", "expected 2 numbers")),
+    ("com y inf", with_link("com", [0.1, math.inf]), ("links[1].com[1]: ", "finite")),
+    ("com string", with_link("com", "0.5"), ("links[1].com: ", "a string is not a number")),
     ("torque true", robot_data(torque_limit=True), ("torque_limit: ", "a boolean is not")),
     ("torque 1e300", robot_data(torque_limit=1e300), ("torque_limit: ", "≤ 1e+06 [N·m]")),
     (
@@ -109,7 +112,8 @@ def test_robot_schema_table(tmp_path: Path, data: dict[str, Any], fragments: tup
         ("mass", 1e300),
         ("mass", 0.0),
         ("length", 1e300),
-        ("com", 5.0),
+        ("com", 5e3),
+        ("com", [0.1, -2e3]),
         ("inertia", -1.0),
     ],
 )
@@ -119,8 +123,9 @@ def test_link_constructor_and_yaml_give_the_same_problem(key: str, value: Any) -
     with pytest.raises(FieldError) as loaded:
         RobotConfig.from_mapping(with_link(key, value), source="r.yaml")
     assert direct.value.problem == loaded.value.problem
-    assert direct.value.path == key and loaded.value.path == f"links[1].{key}"
-    assert str(loaded.value).startswith(f"r.yaml: links[1].{key}: ")
+    where = f"{key}[1]" if isinstance(value, list) else key  # the entry of a pair
+    assert direct.value.path == where and loaded.value.path == f"links[1].{where}"
+    assert str(loaded.value).startswith(f"r.yaml: links[1].{where}: ")
 
 
 def test_robot_friction_constructor_and_yaml_give_the_same_rule() -> None:

@@ -189,7 +189,7 @@ def test_the_physical_fit_is_physical_and_matches_the_base_parameters(n: int, se
     beta = base.of(np.concatenate([link_parameters(true_links), np.zeros(2 * n)]))
     fit = fit_links(base, beta, prior.links)
     for link, start in zip(fit.links, prior.links, strict=True):
-        assert link.mass > 0 and link.inertia > 0 and 0 <= link.com <= link.length
+        assert link.mass > 0 and link.inertia > 0
         assert link.length == start.length
         assert 0.5 * start.mass <= link.mass <= 1.5 * start.mass
     assert fit.max_mismatch < 1e-6
@@ -210,3 +210,31 @@ def test_a_truth_beyond_the_bounds_is_reported_as_a_mismatch() -> None:
     assert all(
         lk.mass <= 1.5 * p.mass * (1 + 1e-12) for lk, p in zip(fit.links, prior.links, strict=True)
     )
+
+
+def test_an_off_axis_com_is_identified_and_fitted() -> None:
+    """COMs beside the axis (and behind the joint): the planar regressor's base parameters
+    (3 N − 2 inertial: I_zz about each joint lumped, m·c_x + L·(distal masses) and m·c_y of
+    links 2..N) hold m·c_y ≠ 0, identified to 1e-6; the physical fit, started from an
+    on-axis estimate, matches them through c_y."""
+    n = 4
+    rng = np.random.default_rng(22)
+    config = random_chain(n, rng, off_axis=True)
+    robot = Robot.from_config(config)
+    np.testing.assert_allclose(
+        link_parameters(config.links), link_dynamic_parameters(robot.model), atol=1e-15
+    )
+    friction = random_friction(n, rng, SMOOTHING)
+    s = _states(robot, friction, 40 * n, 3)
+    result = identify(robot.model, s["q"], s["dq"], s["ddq"], s["tau"], smoothing=SMOOTHING)
+    assert result.base.rank == (3 * n - 2) + 2 * n  # unchanged by the offsets
+    truth = result.base.of(_truth(robot, friction))
+    assert np.all(truth != 0)  # no m·c_y is zero now
+    assert np.max(np.abs(result.errors(truth))) < 1e-6
+    on_axis = tuple(dataclasses.replace(lk, com_y=0.0) for lk in config.links)
+    fit = fit_links(result.base, result.estimate, on_axis)
+    assert fit.max_mismatch < 1e-6 and not fit.at_bound
+    assert max(abs(lk.com_y) for lk in fit.links[1:]) > 0.01
+    # the first moments beside the axis of links 2..N are the truth's, each a base parameter
+    for link, true in zip(fit.links[1:], config.links[1:], strict=True):
+        assert link.mass * link.com_y == pytest.approx(true.mass * true.com_y, rel=1e-5)

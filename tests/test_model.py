@@ -228,3 +228,113 @@ def test_shipped_configs_match_closed_form(repo_root: Path, filename: str) -> No
         reference = params.terms(raw["convention"], q, dq)
         for name in ("M", "h", "x", "Jx"):
             assert relative_error(getattr(terms, name), getattr(reference, name)) <= CLOSED_FORM_TOL
+
+
+# ----------------------------------------------------------- COM anywhere in the link frame
+
+
+@pytest.mark.parametrize("convention", CONVENTIONS)
+@pytest.mark.parametrize("n", [3, 4, 6])
+def test_coms_anywhere_match_closed_form_and_finite_differences(n: int, convention: str) -> None:
+    """COMs behind the joint, beyond the end and off the axis: M, h, Ṁ, J̇x exact."""
+    rng = np.random.default_rng([n, CONVENTIONS.index(convention), 22])
+    params = ChainParams.random(rng, n, anywhere=True)
+    assert params.coms_y is not None and min(params.coms) < 0 < max(np.abs(params.coms_y))
+    assert params.coms[-1] > params.lengths[-1]
+    robot = Robot.from_config(params.config(convention))
+    for q, dq in random_states(n, seed=4):
+        terms = robot.terms(q, dq)
+        reference = params.terms(convention, q, dq)
+        for name in ("M", "h", "Mdot", "x", "Jx", "dJx"):
+            error = relative_error(getattr(terms, name), getattr(reference, name))
+            assert error <= CLOSED_FORM_TOL, f"{name}: {error:.2e} (N={n}, {convention})"
+        for name, derivative in (("M", "Mdot"), ("Jx", "dJx")):
+            numeric = central_difference(robot, q, dq, name)
+            error = relative_error(getattr(terms, derivative), numeric)
+            assert error <= FD_TOL, f"{derivative}: {error:.2e} (N={n}, {convention})"
+
+
+COM_FORMS = {
+    # a counterweight behind the joint, a COM beyond the end, one off the axis
+    "behind the joint": ([-0.15, 0.5, 0.5], [0.0, 0.0, 0.0]),
+    "beyond the end": ([0.5, 1.4, 0.5], [0.0, 0.0, 0.0]),
+    "off the axis": ([0.5, [0.4, 0.2], [0.3, -0.25]], [0.0, 0.2, -0.25]),
+}
+
+
+@pytest.mark.parametrize("form", list(COM_FORMS))
+@pytest.mark.parametrize("convention", CONVENTIONS)
+def test_a_robot_config_takes_the_com_anywhere(tmp_path: Path, form: str, convention: str) -> None:
+    coms, side = COM_FORMS[form]
+    links = [
+        {"mass": m, "length": 1.0, "com": c, "inertia": i}
+        for m, c, i in zip([1.0, 2.0, 0.5], coms, [0.08, 0.1, 0.03], strict=True)
+    ]
+    path = tmp_path / "robot.yaml"
+    data = {"name": "anywhere", "convention": convention, "torque_limit": 10.0, "links": links}
+    path.write_text(yaml.safe_dump(data))
+    robot = Robot.from_config(path)
+    assert robot.config is not None
+    # the config reads back as written: a number on the axis, [x, y] off it
+    assert [lk["com"] for lk in robot.config.to_mapping()["links"]] == coms
+    x = [c[0] if isinstance(c, list) else c for c in coms]
+    params = ChainParams((1.0, 2.0, 0.5), (1.0,) * 3, tuple(x), (0.08, 0.1, 0.03), tuple(side))
+    for q, dq in random_states(3, seed=5):
+        terms, reference = robot.terms(q, dq), params.terms(convention, q, dq)
+        for name in ("M", "h", "Mdot", "x", "Jx", "dJx"):
+            assert relative_error(getattr(terms, name), getattr(reference, name)) <= CLOSED_FORM_TOL
+
+
+def _rotation(rpy: tuple[float, float, float]) -> np.ndarray:
+    """The URDF's R = Rz(yaw) Ry(pitch) Rx(roll), written out (independent of Pinocchio)."""
+    (cr, sr), (cp, sp), (cy, sy) = ((np.cos(a), np.sin(a)) for a in rpy)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def test_a_urdf_with_offset_coms_and_rotated_inertias_loads_exactly() -> None:
+    """<inertial><origin xyz="x y z" rpy="…"/>: the planar dynamics see the COM's (x, y)
+    and the z-z entry of the inertia turned into the link frame, R I Rᵀ."""
+    coms = [(-0.2, 0.1, 0.05), (0.6, -0.3, 0.0), (1.2, 0.25, -0.1)]
+    rpys = [(0.3, -0.2, 0.7), (0.0, 0.0, 1.1), (-0.5, 0.4, 0.0)]
+    tensors = [(0.02, 0.05, 0.09, 0.003), (0.01, 0.03, 0.04, -0.002), (0.05, 0.05, 0.07, 0.0)]
+    masses, lengths = [1.5, 0.8, 1.2], [1.0, 0.7, 0.9]
+    links, joints = [], []
+    for i in range(3):
+        (x, y, z), (r, p, w), (ixx, iyy, izz, ixy) = coms[i], rpys[i], tensors[i]
+        links.append(
+            f'<link name="l{i + 1}"><inertial><origin xyz="{x} {y} {z}" rpy="{r} {p} {w}"/>'
+            f'<mass value="{masses[i]}"/><inertia ixx="{ixx}" ixy="{ixy}" ixz="0" '
+            f'iyy="{iyy}" iyz="0" izz="{izz}"/></inertial></link>'
+        )
+        parent = "base" if i == 0 else f"l{i}"
+        offset = 0.0 if i == 0 else lengths[i - 1]
+        effort = 0 if i == 0 else 5
+        joints.append(
+            f'<joint name="j{i + 1}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="l{i + 1}"/><origin xyz="{offset} 0 0"/><axis xyz="0 0 1"/>'
+            f'<limit effort="{effort}" velocity="100" lower="-100" upper="100"/></joint>'
+        )
+    tip = (
+        f'<joint name="tip" type="fixed"><parent link="l3"/><child link="ee"/>'
+        f'<origin xyz="{lengths[2]} 0 0"/></joint><link name="ee"/>'
+    )
+    urdf = f'<robot name="offset"><link name="base"/>{"".join(links + joints)}{tip}</robot>'
+    robot = Robot.from_urdf(urdf)
+    izz = []
+    for (ixx, iyy, izz_, ixy), rpy in zip(tensors, rpys, strict=True):
+        tensor = np.array([[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, izz_]])
+        izz.append(float((_rotation(rpy) @ tensor @ _rotation(rpy).T)[2, 2]))
+    params = ChainParams(
+        tuple(masses),
+        tuple(lengths),
+        tuple(c[0] for c in coms),
+        tuple(izz),
+        tuple(c[1] for c in coms),
+    )
+    for q, dq in random_states(3, seed=7):
+        terms, reference = robot.terms(q, dq), params.terms("standard", q, dq)
+        for name in ("M", "h", "Mdot", "x", "Jx", "dJx"):
+            assert relative_error(getattr(terms, name), getattr(reference, name)) <= CLOSED_FORM_TOL

@@ -148,3 +148,35 @@ def test_twin_logs_record_the_true_parameters(tmp_path: Path) -> None:
         assert link["length"] == pytest.approx(params.length, rel=1e-12)  # the plant's own
     assert twin["friction"]["smoothing"] == config.emulator.friction_smoothing
     assert meta["robot_urdf"] == config.robot.urdf  # the model, as before
+
+
+def test_a_twin_with_off_axis_coms_records_them_and_the_truth_reads_back(tmp_path: Path) -> None:
+    """A true plant whose COMs sit behind the joint and beside the axis: the twin's
+    metadata holds both coordinates, read from Pinocchio, and the identification's truth
+    (the 10 N dynamic parameters) is the true links' own."""
+    from pa_osc.hardware.emulator import RigTwin
+    from pa_osc.identification.logs import truth_parameters
+    from pa_osc.identification.physical import link_parameters
+
+    data = yaml.safe_load(TRUE.read_text())
+    data["links"][0]["com"] = -0.02
+    data["links"][1]["com"] = [data["links"][1]["com"], 0.03]
+    data["links"][2]["com"] = [1.1 * data["links"][2]["length"], -0.01]
+    plant = tmp_path / "plant.yaml"
+    plant.write_text(yaml.safe_dump(data))
+    truth = RobotConfig.from_yaml(plant)
+    config = load_rig(_rig(tmp_path, plant=str(plant)))
+    bus = can.Bus(interface="virtual", channel=f"test-twin-com-{uuid.uuid4().hex}")
+    try:
+        meta = RigTwin(config, bus, q0=np.zeros(3)).truth_meta()
+    finally:
+        bus.shutdown()
+    links = meta["twin"]["links"]
+    assert [link["com_y"] for link in links] == pytest.approx([0.0, 0.03, -0.01], abs=1e-15)
+    assert [link["com"] for link in links] == pytest.approx([lk.com for lk in truth.links])
+    assert RobotConfig.from_mapping(meta["twin"]["robot"]).links == truth.links
+    lengths = [lk.length for lk in truth.links]
+    theta = truth_parameters(meta, lengths)
+    assert theta is not None
+    expected = link_parameters(truth.links)
+    np.testing.assert_allclose(theta[: expected.size], expected, rtol=0, atol=1e-15)

@@ -7,6 +7,11 @@ A robot config (``configs/robots/*.yaml``) names a PA^(N-1) arm::
     torque_limit: 10.0         # [N·m], one number or one per active joint
     links:                     # one entry per link; joint 1 is passive
       - {mass: 1.0, length: 1.0, com: 0.5, inertia: 0.0833333}
+      - {mass: 1.0, length: 1.0, com: [0.4, 0.05], inertia: 0.0833333}
+
+``com`` is the centre of mass in the link frame [m] (origin at the link's joint, x along
+the link): a number on the axis, ``[x, y]`` beside it; any finite values, behind the joint
+or beyond the end too.
 
 Optional keys: ``reduction`` (one number or one per active joint, default 1),
 ``position_limit`` [rad] (default 100), ``velocity_limit`` [rad/s] (default 100),
@@ -40,16 +45,17 @@ from pa_osc.config.coerce import (
     one_of,
     per_joint,
     text,
+    vector,
 )
 from pa_osc.config.friction import FRICTION_KEYS, JointFriction
 from pa_osc.config.io import atomic_write_text, load_yaml_mapping
 from pa_osc.config.rules import (
+    COM,
     INERTIA,
     LENGTH,
     MASS,
     REDUCTION,
     TORQUE_LIMIT,
-    com_range,
     joint_count,
 )
 from pa_osc.errors import ConfigError
@@ -64,26 +70,53 @@ CONVENTIONS = ("standard", "y_cw", "y_ccw")
 class LinkParams:
     """Inertial and geometric parameters of one link (ranges: :mod:`pa_osc.config.rules`).
 
+    The link frame has its origin at the link's joint and its x axis along the link
+    (towards the next joint); z is the joint axis.
+
     Attributes:
         mass: link mass in [kg], in (0, 1e6].
         length: distance from this link's joint to the next joint (or the tip) in [m],
             in (0, 1e3].
-        com: distance of the centre of mass along the link's x axis in [m], in
-            [0, length]: on the link.
+        com: x of the centre of mass in the link frame [m] (along the link): any finite
+            value of magnitude ≤ 1e3, behind the joint (< 0) or beyond the end
+            (> length) too. The constructor also takes the pair ``[x, y]`` (the YAML
+            form of an off-axis COM) and splits it into ``com`` and ``com_y``.
         inertia: moment of inertia about the COM, about z, in [kg·m²], in (0, 1e12].
+        com_y: y of the centre of mass in the link frame [m] (beside the axis; default 0).
     """
 
     mass: float
     length: float
     com: float
     inertia: float
+    com_y: float = 0.0
 
     def __post_init__(self) -> None:
         # store plain floats: numpy scalars would not survive the YAML dump for xacro
         with located("link"):
             for name, rule in (("mass", MASS), ("length", LENGTH), ("inertia", INERTIA)):
                 object.__setattr__(self, name, number(getattr(self, name), name, rule))
-            object.__setattr__(self, "com", number(self.com, "com", com_range(self.length)))
+            com: Any = self.com
+            if isinstance(com, (list, tuple)):
+                if self.com_y != 0.0:
+                    raise FieldError(
+                        "com", f"got com = {com!r} and com_y = {self.com_y!r}; give y once"
+                    )
+                x, y = vector(com, "com", COM, length=2)
+            else:
+                x, y = number(com, "com", COM), number(self.com_y, "com_y", COM)
+            object.__setattr__(self, "com", x)
+            object.__setattr__(self, "com_y", y)
+
+    @property
+    def com_xy(self) -> tuple[float, float]:
+        """The centre of mass (x, y) in the link frame [m]."""
+        return (self.com, self.com_y)
+
+    def to_mapping(self) -> dict[str, Any]:
+        """The YAML mapping of the link: ``com`` a number on the axis, else ``[x, y]``."""
+        com: float | list[float] = self.com if self.com_y == 0.0 else [self.com, self.com_y]
+        return {"mass": self.mass, "length": self.length, "com": com, "inertia": self.inertia}
 
     @classmethod
     def uniform_rod(cls, mass: float = 1.0, length: float = 1.0) -> LinkParams:
@@ -279,10 +312,7 @@ class RobotConfig:
         }
         if self.description:
             data["description"] = self.description
-        data["links"] = [
-            {"mass": lk.mass, "length": lk.length, "com": lk.com, "inertia": lk.inertia}
-            for lk in self.links
-        ]
+        data["links"] = [lk.to_mapping() for lk in self.links]
         assert self.friction is not None  # set in __post_init__
         if not self.friction.is_zero():
             data["friction"] = self.friction.to_mapping()
@@ -309,10 +339,7 @@ class RobotConfig:
         """The parameter mapping the xacro template reads (``params:=FILE``)."""
         return {
             "convention": self.convention,
-            "links": [
-                {"mass": lk.mass, "length": lk.length, "com": lk.com, "inertia": lk.inertia}
-                for lk in self.links
-            ],
+            "links": [{**lk.to_mapping(), "com": lk.com, "com_y": lk.com_y} for lk in self.links],
             "efforts": [0.0, *self.torque_limits],
             "reductions": list(self.reductions),
             "position_limit": self.position_limit,

@@ -41,6 +41,7 @@ from pa_osc.errors import ConfigError
 
 __all__ = [
     "ANGLE",
+    "COM",
     "DURATION",
     "FRICTION",
     "GAIN",
@@ -55,7 +56,6 @@ __all__ = [
     "TORQUE_LIMIT",
     "VELOCITY",
     "check_gain",
-    "com_range",
     "gain",
     "joint_count",
 ]
@@ -99,18 +99,15 @@ QP_WEIGHT = Range(0.0, 1e8, low_open=True, fix="give the QP weight r > 0")
 ANGLE = Range(-1e4, 1e4, unit="rad")
 VELOCITY = Range(-1e6, 1e6, unit="rad/s")
 DURATION = Range(0.0, 1e6, low_open=True, unit="s", fix="give a time > 0 in [s]")
+COM = Range(
+    -MAX_LENGTH,
+    MAX_LENGTH,
+    unit="m",
+    fix="give the centre of mass in the link frame [m]: x along the link, y beside it",
+)
+"""Each coordinate of a link's COM in its frame: any finite value of magnitude ≤ 1e3 m."""
 FRICTION = Range(0.0, 1e6, fix="give a friction coefficient ≥ 0")
 """A viscous [N·m·s/rad] or Coulomb [N·m] joint friction coefficient (robot and rig configs)."""
-
-
-def com_range(length: float) -> Range:
-    """The COM lies on the link: in [0, length] [m] from its joint."""
-    return Range(
-        0.0,
-        length,
-        unit="m",
-        fix=f"put the centre of mass on the link, between its joint (0) and its end ({length:g})",
-    )
 
 
 def joint_count(n: int, where: str) -> None:

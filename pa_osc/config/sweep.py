@@ -324,8 +324,5 @@ def _robot_mapping(config: RobotConfig) -> dict[str, Any]:
         "velocity_limit": config.velocity_limit,
         "width": config.width,
         "description": config.description,
-        "links": [
-            {"mass": lk.mass, "length": lk.length, "com": lk.com, "inertia": lk.inertia}
-            for lk in config.links
-        ],
+        "links": [lk.to_mapping() for lk in config.links],
     }

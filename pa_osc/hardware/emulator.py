@@ -161,7 +161,8 @@ class RigTwin:
         """What the twin really is, for the log's metadata (key ``twin``; JSON-ready).
 
         ``robot``: the true plant as a robot config mapping with the twin's friction
-        (None for a URDF plant); ``links``: each link's mass [kg], COM along the link [m]
+        (None for a URDF plant); ``links``: each link's mass [kg], COM (``com`` along the
+        link, ``com_y`` beside it) [m]
         and inertia about the COM [kg·m²], read from the Pinocchio model, and its length
         [m] (joint to joint, the last to the tip); ``friction``:
         the twin's viscous [N·m·s/rad], Coulomb [N·m] and smoothing [rad/s] per joint;
@@ -181,6 +182,7 @@ class RigTwin:
             {
                 "mass": float(inertia.mass),
                 "com": float(inertia.lever[0]),
+                "com_y": float(inertia.lever[1]),
                 "inertia": float(inertia.inertia[2, 2]),
                 "length": float(length),
             }

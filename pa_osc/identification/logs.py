@@ -207,8 +207,8 @@ def truth_parameters(meta: Mapping[str, Any], lengths: Sequence[float]) -> np.nd
     """The true full parameters θ (12 N) an emulated twin's log records, or None.
 
     Read from ``meta["twin"]`` (:meth:`pa_osc.hardware.emulator.RigTwin.truth_meta`):
-    ``links`` (each link's mass [kg], COM [m], inertia about the COM [kg·m²] and the
-    plant's own ``length`` [m]; logs without it take the given ``lengths``), and
+    ``links`` (each link's mass [kg], COM [m] (``com``, ``com_y``), inertia about the COM
+    [kg·m²] and the plant's own ``length`` [m]; logs without it take the given ``lengths``), and
     ``friction`` (``viscous``, ``coulomb`` per joint). θ itself (per link, about its own
     joint) does not depend on the lengths; its base combinations do (Izz_1 + l_1² (m_2 +
     m_3), ...), and they are formed with the model's, which the fit takes as known: when
@@ -227,6 +227,7 @@ def truth_parameters(meta: Mapping[str, Any], lengths: Sequence[float]) -> np.nd
             length=float(lk.get("length", length)),
             com=lk["com"],
             inertia=lk["inertia"],
+            com_y=lk.get("com_y", 0.0),
         )
         for lk, length in zip(links, lengths, strict=True)
     ]

@@ -1,24 +1,27 @@
 """From identified base parameters back to physically consistent link parameters.
 
-A robot config describes link i by its mass m_i, length L_i, COM c_i on the link's axis
-and its inertia I_i about the COM (:class:`pa_osc.config.robot.LinkParams`); the lengths
-are known (the kinematics the regressor was built on) and kept. The other 3 N unknowns
-θ = (m, c, I) are fitted so that their base parameters K π(θ) match the identified β̂::
+A robot config describes link i by its mass m_i, length L_i, COM (c_i, c_y,i) in the link
+frame (c along the link's axis, c_y beside it; any finite values) and its inertia I_i
+about the COM (:class:`pa_osc.config.robot.LinkParams`); the lengths are known (the
+kinematics the regressor was built on) and kept. The other 4 N unknowns
+θ = (m, c, c_y, I) are fitted so that their base parameters K π(θ) match the identified β̂::
 
-    min_θ  Σ_k ((K π(θ) − β̂)_k / s_k)²  +  λ² Σ_j ((θ_j − θ⁰_j) / θ⁰_j)²
+    min_θ  Σ_k ((K π(θ) − β̂)_k / s_k)²  +  λ² Σ_j ((θ_j − θ⁰_j) / s⁰_j)²
     s.t.   (1 − b) m⁰ ≤ m ≤ (1 + b) m⁰,   (1 − b) I⁰ ≤ I ≤ (1 + b) I⁰,
-           max(0, c⁰ − b L) ≤ c ≤ min(L, c⁰ + b L)
+           c⁰ − b L ≤ c ≤ c⁰ + b L,   c_y⁰ − b L ≤ c_y ≤ c_y⁰ + b L
 
 over the inertial base parameters, with s_k = max(|β̂_k|, |β⁰_k|) (relative errors;
-for a parameter the estimate holds at zero, m·c_y, the largest |β⁰| of its unit),
-θ⁰ the estimate the rig's robot config holds, b the stated bound (default 0.5: ±50 %)
-and λ = 1e-4 a weak pull towards θ⁰. The base parameters fix only 2 N − 1 combinations
-of the 3 N unknowns (I_zz about each joint with the distal masses lumped in, and m·c_x
-of links 2..N); the pull picks, among the parameter sets that match, the one nearest the
-estimate. The bounds make every result physical (m > 0, 0 ≤ c ≤ L, I > 0). What the
-fit cannot match (a bound that binds; m·c_y ≠ 0, which a COM on the axis cannot give) is
-reported as the mismatch. ``scipy.optimize.least_squares`` (trust-region reflective)
-solves it.
+for a parameter the estimate holds at zero, m·c_y of links on their axes, the largest
+|β⁰| of its unit), θ⁰ the estimate the rig's robot config holds, s⁰ its scale (m⁰, L,
+L, I⁰), b the stated bound (default 0.5: ±50 %) and λ = 1e-4 a weak pull towards θ⁰.
+The planar regressor sees, per link, the inertia about its joint and the first moments
+m·c and m·c_y; the base parameters fix 3 N − 2 combinations of the 4 N unknowns (I_zz
+about each joint with the distal masses lumped in, m·c + L·(distal masses) and m·c_y of
+links 2..N; link 1's first moments and every mass alone are invisible); the pull picks,
+among the parameter sets that match, the one nearest the estimate. An off-axis COM
+(m·c_y ≠ 0) is matched by c_y, a counterweight by c < 0. The bounds make every result
+physical (m > 0, I > 0); what the fit cannot match (a bound that binds) is reported as
+the mismatch. ``scipy.optimize.least_squares`` (trust-region reflective) solves it.
 """
 
 from __future__ import annotations
@@ -37,7 +40,8 @@ from pa_osc.identification.base import BaseParameters
 __all__ = ["DEFAULT_BOUND", "PhysicalFit", "fit_links", "link_parameters"]
 
 DEFAULT_BOUND = 0.5
-"""Default bound b: masses and inertias within ±50 % of the estimate, COMs within ±0.5 L."""
+"""Default bound b: masses and inertias within ±50 % of the estimate, each COM coordinate
+within ±0.5 L of it."""
 
 PRIOR_WEIGHT = 1e-4
 """λ, the weight of the pull towards the estimate (relative units)."""
@@ -68,26 +72,27 @@ class PhysicalFit:
 def link_parameters(links: Sequence[LinkParams]) -> np.ndarray:
     """The 10 N dynamic parameters of links as the URDF template builds them.
 
-    Body frame at the joint, the COM at (c, 0, 0); the template gives the COM inertia
+    Body frame at the joint, the COM at (c, c_y, 0); the template gives the COM inertia
     diag(10⁻³ I, I, I) (a thin link).
     """
     out = []
     for link in links:
         rotational = np.diag([1e-3 * link.inertia, link.inertia, link.inertia])
-        inertia = pin.Inertia(link.mass, np.array([link.com, 0.0, 0.0]), rotational)
+        inertia = pin.Inertia(link.mass, np.array([link.com, link.com_y, 0.0]), rotational)
         out.append(np.asarray(inertia.toDynamicParameters()))
     return np.concatenate(out)
 
 
 def _links(theta: np.ndarray, lengths: np.ndarray) -> tuple[LinkParams, ...]:
     n = lengths.size
-    m, c, inertia = theta[:n], theta[n : 2 * n], theta[2 * n :]
+    m, c, side, inertia = (theta[k * n : (k + 1) * n] for k in range(4))
     return tuple(
         LinkParams(
             mass=float(m[i]),
             length=float(lengths[i]),
-            com=float(min(max(c[i], 0.0), lengths[i])),
+            com=float(c[i]),
             inertia=float(inertia[i]),
+            com_y=float(side[i]),
         )
         for i in range(n)
     )
@@ -134,23 +139,28 @@ def fit_links(
     target = np.asarray(estimate, dtype=float)[rows]
     lengths = np.array([link.length for link in prior])
     theta0 = np.concatenate(
-        [[lk.mass for lk in prior], [lk.com for lk in prior], [lk.inertia for lk in prior]]
+        [
+            [lk.mass for lk in prior],
+            [lk.com for lk in prior],
+            [lk.com_y for lk in prior],
+            [lk.inertia for lk in prior],
+        ]
     )
     beta0 = K @ link_parameters(prior)
     scale = _scales(base.independent[rows] % 10, target, beta0)
-    theta_scale = np.concatenate([theta0[:n], lengths, theta0[2 * n :]])
+    theta_scale = np.concatenate([theta0[:n], lengths, lengths, theta0[3 * n :]])
     lower = np.concatenate(
         [
             (1 - bound) * theta0[:n],
-            np.maximum(0.0, theta0[n : 2 * n] - bound * lengths),
-            (1 - bound) * theta0[2 * n :],
+            theta0[n : 3 * n] - bound * np.tile(lengths, 2),
+            (1 - bound) * theta0[3 * n :],
         ]
     )
     upper = np.concatenate(
         [
             (1 + bound) * theta0[:n],
-            np.minimum(lengths, theta0[n : 2 * n] + bound * lengths),
-            (1 + bound) * theta0[2 * n :],
+            theta0[n : 3 * n] + bound * np.tile(lengths, 2),
+            (1 + bound) * theta0[3 * n :],
         ]
     )
 
@@ -172,7 +182,8 @@ def fit_links(
     theta = solution.x
     links = _links(theta, lengths)
     fitted = K @ link_parameters(links)
-    names = [f"{kind}_{i + 1}" for kind in ("mass", "com", "inertia") for i in range(n)]
+    kinds = ("mass", "com", "com_y", "inertia")
+    names = [f"{kind}_{i + 1}" for kind in kinds for i in range(n)]
     span = upper - lower
     binding = (theta - lower <= 1e-9 * span) | (upper - theta <= 1e-9 * span)
     return PhysicalFit(

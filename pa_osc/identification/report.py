@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 import yaml
 
-from pa_osc.config.robot import RobotConfig
+from pa_osc.config.robot import LinkParams, RobotConfig
 from pa_osc.identification.fit import Identification
 from pa_osc.identification.physical import PhysicalFit
 
@@ -61,13 +61,20 @@ def fit_lines(result: Identification, truth: np.ndarray | None = None) -> list[s
     return lines
 
 
+def _com(link: LinkParams, spec: str) -> str:
+    """The COM as a robot config writes it: a number on the axis, else [x, y]."""
+    if link.com_y == 0.0:
+        return format(link.com, spec)
+    return f"[{format(link.com, spec)}, {format(link.com_y, spec)}]"
+
+
 def physical_lines(fit: PhysicalFit) -> list[str]:
     """The fitted link parameters and how well they match the base parameters."""
     lines = ["link parameters (mass [kg], COM [m], inertia about the COM [kg·m²]):"]
     for i, link in enumerate(fit.links, start=1):
         lines.append(
             f"  link {i}: mass {link.mass:.5g}, length {link.length:g} (kept), com "
-            f"{link.com:.5g}, inertia {link.inertia:.5g}"
+            f"{_com(link, '.5g')}, inertia {link.inertia:.5g}"
         )
     lines.append(
         f"largest mismatch of their base parameters: {100 * fit.max_mismatch:.3g} %"
@@ -115,7 +122,7 @@ def config_text(
     ]
     for link in fit.links:
         lines.append(
-            f"  - {{mass: {link.mass:.8g}, length: {link.length:.8g}, com: {link.com:.8g}, "
+            f"  - {{mass: {link.mass:.8g}, length: {link.length:.8g}, com: {_com(link, '.8g')}, "
             f"inertia: {link.inertia:.8g}}}"
         )
     lines += [

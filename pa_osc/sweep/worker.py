@@ -221,6 +221,7 @@ def _build(prepared: _Prepared, values: Mapping[str, Any]) -> tuple[Scenario, Pl
                 length=link.length * (1 + errors["length_error"][i]),
                 com=link.com * (1 + errors["length_error"][i]),
                 inertia=link.inertia * (1 + errors["inertia_error"][i]),
+                com_y=link.com_y * (1 + errors["length_error"][i]),
             )
             for i, link in enumerate(config.links)
         )

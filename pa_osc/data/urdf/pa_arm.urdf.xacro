@@ -4,7 +4,8 @@
   (a PA^(N-1) arm). Every parameter comes from one YAML file given as `params:=FILE`;
   pa_osc.config.urdf writes that file from a robot config. Keys:
     convention: standard | y_cw | y_ccw   (see docs/mathematics.md, "Conventions")
-    links:      [{mass [kg], length [m], com [m], inertia [kg m^2] about the COM}, ...]
+    links:      [{mass [kg], length [m], com, com_y [m] (COM in the link frame),
+                  inertia [kg m^2] about the COM}, ...]
     efforts:    [0, u_max_2, ..., u_max_N]  joint torque limits [N m]; 0 marks the passive joint
     reductions: [n_2, ..., n_N]             mechanical reduction of each active joint
     position_limit [rad], velocity_limit [rad/s], width [m] (visual)
@@ -47,7 +48,7 @@
     </joint>
     <link name="link${i}">
       <inertial>
-        <origin xyz="${l['com']} 0 0" rpy="0 0 0"/>
+        <origin xyz="${l['com']} ${l['com_y']} 0" rpy="0 0 0"/>
         <mass value="${l['mass']}"/>
         <inertia ixx="${1e-3 * l['inertia']}" ixy="0" ixz="0"
                  iyy="${l['inertia']}" iyz="0" izz="${l['inertia']}"/>
