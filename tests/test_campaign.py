@@ -12,6 +12,8 @@ import pytest
 from pa_osc.cli import main
 from pa_osc.tools.campaign import (
     RANGES,
+    RUNAWAY_MARGIN,
+    RUNAWAY_SPEED,
     CaseOutcome,
     draw_case,
     format_summary,
@@ -42,6 +44,36 @@ def test_the_summary_counts_failures_and_takes_the_worst_of_the_finished_runs() 
     text = format_summary(outcomes)
     assert "cases: 3" in text and "(33.3 %)" in text and "exceptions: 1" in text
     assert "3e-10 kg·m²/s (case 1)" in text and "QPError at t = 0.5 s" in text
+
+
+def test_a_runaway_is_counted_by_the_stated_guarantee_and_every_miss_is_diagnosed() -> None:
+    outcomes = [
+        outcome(0, start_error=0.4, max_error=0.4),
+        # ‖e‖ 4 cm above its start: within the margin; still converging
+        outcome(1, converged=False, final_error=0.01, start_error=0.4, max_error=0.44),
+        outcome(2, converged=False, final_error=4.45, start_error=2.1, max_error=5.6),
+        outcome(3, converged=False, final_error=1e-3, start_error=0.4, max_error=0.4,
+                max_dq=3.4e3),
+        outcome(4, converged=False, final_error=0.05, start_error=0.2, max_error=0.2,
+                stall="the run ended 0.05 m from the target at a constrained singularity"),
+        outcome(5, converged=False, final_error=2e-6, start_error=0.3, max_error=0.3,
+                saturated=0.25),
+    ]  # fmt: skip
+    assert [o.runaway for o in outcomes] == [False, False, True, True, False, False]
+    assert outcomes[0].start_error + RUNAWAY_MARGIN < outcomes[2].max_error
+    assert outcomes[3].max_dq > RUNAWAY_SPEED
+    data = summary(outcomes)
+    assert data["runaways"] == 2
+    assert [o["diagnosis"] for o in data["outcomes"]] == [
+        "",
+        "still converging at the end",
+        "ran away",
+        "ran away",
+        "stalled at a constrained singularity",
+        "slowed by saturation (25.0 % of the steps)",
+    ]
+    text = format_summary(outcomes)
+    assert "runaways: 2" in text and "case 4 (N = 4)" in text and "(start 0.2, max 0.2)" in text
 
 
 def test_a_drawn_arm_has_its_links_in_the_ranges() -> None:

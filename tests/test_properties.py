@@ -10,6 +10,8 @@ rank-deficient). Properties:
 * u lies within its limits;
 * ‖τ_osc‖ of the ID law is within its stated bound
   (:meth:`~pa_osc.core.laws.InverseDynamicsLaw.tau_bound`: ‖J‖ (2/μ₀)(‖f‖ + …) + ‖τ0‖);
+* along the constrained closed loop of the ID law (P τ_osc realized, Λ exact), the
+  self-motion's kinetic energy decays at 2 k_n (no runaway of redundant arms);
 * in exact mode with loose limits, a random well-conditioned set-point (the campaign's
   draw: σ_min(J) ≥ 0.05 × reach at the start and the target posture, every joint ≤ 0.4
   rad away) is reached to < 1e-6 m within :data:`SETTLE_TIME`, and the plant's
@@ -38,10 +40,12 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
+from test_null_space_damping import energy_rate
 
-from pa_osc import Robot, Scenario
+from pa_osc import Robot, Scenario, project
+from pa_osc.core.laws import InverseDynamicsLaw
 from pa_osc.core.qp import QPSettings
-from pa_osc.core.tasks import SetPoint
+from pa_osc.core.tasks import Reference, SetPoint
 from pa_osc.simulation import simulate
 from pa_osc.tools.campaign import (
     CONVERGED,
@@ -173,6 +177,28 @@ def test_a_well_conditioned_setpoint_is_reached_with_p1_kept(scenario: Scenario)
     assert rollout.final_error() < CONVERGED
     assert float(np.max(np.abs(rollout.p1 - rollout.p1[0]))) < P1_BOUND
     assert rollout.meta["p1_drift_max"] < P1_BOUND
+
+
+@given(arms(), st.data())
+def test_the_self_motion_energy_decays_at_twice_k_n(robot: Robot, data: st.DataObject) -> None:
+    """The no-runaway guarantee of the ID law's null-space damping: along the constrained
+    closed loop (P τ_osc realized, Λ exact) the self-motion's kinetic energy
+    E_n = ½ q̇ᵀ (M̄ − JᵀΛJ) q̇ obeys Ė_n = −2 k_n E_n, whatever the task, the reference
+    and the speed (docs/mathematics.md, "Null-space damping")."""
+    n = robot.n
+    assume(n >= 4)
+    q, dq = data.draw(states(n))
+    state = project(robot.terms(q, np.zeros(n)))
+    assume(state.sigma_min() >= 0.05)  # Λ exact, far from the truncation
+    dq = state.P @ dq  # admissible: p1 = 0
+    x = robot.ee_position(q)
+    vector = st.lists(st.floats(-5.0, 5.0), min_size=2, max_size=2).map(np.array)
+    ref = Reference(x + data.draw(vector), data.draw(vector), 10 * data.draw(vector))
+    k_n = data.draw(st.floats(1.0, 50.0))
+    law = InverseDynamicsLaw(100.0 * np.eye(2), 20.0 * np.eye(2), null_space_damping=k_n)
+    energy, rate = energy_rate(robot, law, q, dq, ref)
+    kinetic = 0.5 * float(dq @ robot.terms(q, dq).M @ dq)
+    assert rate == pytest.approx(-2 * k_n * energy, abs=1e-5 * k_n * max(kinetic, 1e-6))
 
 
 @pytest.mark.parametrize("name", ["ci", "long"])

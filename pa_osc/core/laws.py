@@ -16,6 +16,7 @@ from typing import ClassVar
 import numpy as np
 
 from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_mode
+from pa_osc.core.null_space_damping import dissipative_damping
 from pa_osc.core.projection import ProjectedState
 from pa_osc.core.reference_laws import inverse_dynamics_bound
 from pa_osc.core.step_work import StepArrays
@@ -234,7 +235,7 @@ class InverseDynamicsLaw(Law):
         tau, (JM, h), Lambda, truncated = self._task_force(arrays, ref)
         if self._skips_null_space(state.terms.q.shape[0], truncated):
             return tau
-        return self._null_space(tau, arrays, JM, h, Lambda)
+        return self._null_space(tau, arrays, JM, h, Lambda, truncated)
 
     def tau_osc_arrays(self, arrays: StepArrays, ref: Reference) -> np.ndarray:
         """Eq. 20 (+ eq. 22) on the step's arrays, with the M⁻¹ of the step's pass."""
@@ -243,7 +244,7 @@ class InverseDynamicsLaw(Law):
             self._damping == 0.0 or (not truncated and arrays.q.shape[0] == 3)
         ):
             return tau  # _skips_null_space, inline
-        return self._null_space(tau, arrays, JM, h, Lambda)
+        return self._null_space(tau, arrays, JM, h, Lambda, truncated)
 
     def _skips_null_space(self, n: int, truncated: bool) -> bool:
         """τ0 = 0 (no secondary objective, no damping), or damping alone at N = 3 where
@@ -357,10 +358,14 @@ class InverseDynamicsLaw(Law):
         JM: np.ndarray,
         h: np.ndarray,
         Lambda: tuple[float, float, float, float],
+        truncated: bool = False,
     ) -> np.ndarray:
         """τ + (I − Jᵀ J^T#) τ0 with τ0 = M̄ q̈0 + c̄ and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c.
 
-        q̈0 = d/dt q̇0 + k_n (q̇0 − q̇): the secondary objective's q̇0 (eq. 22), or 0.
+        q̈0 = d/dt q̇0 + k_n (q̇0 − q̇): the secondary objective's q̇0 (eq. 22); without
+        one, the dissipative damping q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ N q̇) of
+        :func:`~pa_osc.core.null_space_damping.dissipative_damping` (N ≥ 4, Λ exact; the
+        plain −k_n q̇ where Λ is truncated or at N = 3).
         M̄, c̄ and P are never used as matrices. With a = Aᵀ (M's first row, = M e₁),
         s = Ȧ q̇ = h₁ + (Cᵀ q̇)₁ (the measured velocity, every momentum mode; Ṁ = C + Cᵀ)
         and σ = (a·q̈0 + s)/‖a‖²: M̄ q̈0 + c̄ = P (M (P q̈0 − A⁺s) + h) + (I − P) q̈0 + A⁺s
@@ -374,8 +379,10 @@ class InverseDynamicsLaw(Law):
             dq0, ddq0 = self.secondary.desired_motion(arrays.q, dq)
             if k_n > 0:
                 ddq0 = ddq0 + k_n * (dq0 - dq)
-        else:
+        elif truncated or dq.shape[0] == 3:
             ddq0 = dq * -k_n  # q̇0 = 0: damp the self-motion
+        else:  # q̇0 = 0: the self-motion's energy decays at 2 k_n, whatever the task does
+            ddq0 = dissipative_damping(arrays, Lambda, k_n)
         a = M[0]
         a_sq = a.dot(a).item()
         s = h.item(0) + arrays.C[:, 0].dot(dq).item()  # Ȧ q̇ = (C q̇)₁ + (Cᵀ q̇)₁

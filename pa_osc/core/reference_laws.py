@@ -82,6 +82,15 @@ def truncated_lambda(state: ProjectedState, sigma0: float) -> tuple[np.ndarray, 
     return V @ np.diag(f) @ V.T, mu0
 
 
+def _is_truncated(state: ProjectedState, sigma0: float) -> bool:
+    """μ₂(J M̄⁻¹ Jᵀ) < μ₀ = σ₀²/tr(PMP): the robust inverse truncates Λ (never at σ₀ = 0)."""
+    if sigma0 <= 0.0:
+        return False
+    G = state.J @ np.linalg.inv(state.Mbar) @ state.J.T
+    mu0 = sigma0**2 / float(np.trace(state.P @ state.terms.M @ state.P))
+    return bool(np.linalg.eigvalsh(0.5 * (G + G.T))[0] < mu0)
+
+
 def _pieces(
     state: ProjectedState,
     ref: Reference,
@@ -90,11 +99,15 @@ def _pieces(
     secondary: NullSpaceObjective | None,
     null_space_damping: float,
     momentum: str | float,
+    Lambda: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """f = ẍ_d + Kd ė + Kp e + Jx M̄⁻¹ c̄_v − J̇x v and τ0 (None when τ0 = 0).
 
     v is the velocity the law assumes (:func:`assumed_velocity_reference`) and
-    c̄_v = P h + (I − P M) A⁺ Ȧ v; τ0 uses the measured c̄ in every mode.
+    c̄_v = P h + (I − P M) A⁺ Ȧ v; τ0 uses the measured c̄ in every mode. The damping
+    alone (no secondary objective, N ≥ 4) is the dissipative one when ``Lambda`` (the
+    exact Λ) is given: q̈0 = −k_n q̇ − :func:`dissipative_term_reference`; the plain
+    −k_n q̇ without it (Λ truncated).
     """
     Mbar, cbar = state.Mbar, state.cbar
     Jx, dJx = state.terms.Jx, state.terms.dJx
@@ -111,7 +124,24 @@ def _pieces(
     else:
         dq0, ddq0 = secondary.desired_motion(q, dq)
     ddq0 = ddq0 + null_space_damping * (dq0 - dq)
+    if secondary is None and n > 3 and Lambda is not None:
+        ddq0 = ddq0 - dissipative_term_reference(state, Lambda)
     return f, Mbar @ ddq0 + cbar
+
+
+def dissipative_term_reference(state: ProjectedState, Lambda: np.ndarray) -> np.ndarray:
+    """M̄⁻¹ Ḃ (q̇ − ½ v), v = (I − J̄ J) q̇, J̄ = M̄⁻¹ Jᵀ Λ, B = M̄ − Jᵀ Λ J: the coupling
+    term of the dissipative damping (:mod:`pa_osc.core.null_space_damping`), through
+    M̄⁻¹ and the projection's Ṗ and J̇, with Λ̇ = −Λ Ġ Λ."""
+    P, Pdot, J, Jdot = state.P, state.Pdot, state.J, state.Jdot
+    M, Mdot, dq = state.terms.M, state.terms.Mdot, state.terms.dq
+    Mbar_inv = np.linalg.inv(state.Mbar)
+    dMbar = Pdot @ M @ P + P @ Mdot @ P + P @ M @ Pdot - Pdot
+    dG = Jdot @ Mbar_inv @ J.T + J @ Mbar_inv @ Jdot.T - J @ Mbar_inv @ dMbar @ Mbar_inv @ J.T
+    dLambda = -Lambda @ dG @ Lambda
+    Bdot = dMbar - Jdot.T @ Lambda @ J - J.T @ dLambda @ J - J.T @ Lambda @ Jdot
+    v = dq - Mbar_inv @ J.T @ Lambda @ J @ dq
+    return Mbar_inv @ Bdot @ (dq - 0.5 * v)
 
 
 def inverse_dynamics_reference(
@@ -130,8 +160,9 @@ def inverse_dynamics_reference(
     Λ(Jx M̄⁻¹ c̄_v − J̇x v), ė = ẋ_d − Jx v (v the velocity the law assumes; at p1 = 0
     and ``"zero"``: J M̄⁻¹ c̄ − J̇ q̇ and ẋ_d − J q̇ as printed), J^T# = Λ J M̄⁻¹ P,
     τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0, τ0 = M̄ q̈0 + c̄ with q̈0 = d/dt q̇0 + kv (q̇0 − q̇),
-    q̇0 = −k0 ∇H(q) (0 without a secondary objective); τ0 = 0 when there is neither a
-    secondary objective nor damping.
+    q̇0 = −k0 ∇H(q) (0 without a secondary objective; then, at N ≥ 4 with Λ exact,
+    q̈0 = −kv q̇ − M̄⁻¹ Ḃ (q̇ − ½ v), the dissipative damping); τ0 = 0 when there is neither
+    a secondary objective nor damping.
 
     Args:
         state: the projected state.
@@ -146,7 +177,8 @@ def inverse_dynamics_reference(
     """
     J, P, Mbar = state.J, state.P, state.Mbar
     Lambda, _ = truncated_lambda(state, sigma0)
-    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum)
+    exact = None if _is_truncated(state, sigma0) else Lambda
+    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum, exact)
     tau = J.T @ Lambda @ f
     if tau0 is None:
         return tau
@@ -172,8 +204,9 @@ def inverse_dynamics_bound(
     """
     if sigma0 <= 0.0:
         return float("inf")
-    _, mu0 = truncated_lambda(state, sigma0)
-    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum)
+    Lambda, mu0 = truncated_lambda(state, sigma0)
+    exact = None if _is_truncated(state, sigma0) else Lambda
+    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum, exact)
     norm_J = float(np.linalg.norm(state.J, 2))
     null = 0.0
     free = 0.0

@@ -27,11 +27,13 @@ from pa_osc.config.scenario import Scenario
 from pa_osc.core.projection import project
 from pa_osc.core.qp import QPSettings
 from pa_osc.core.tasks import SetPoint
-from pa_osc.simulation import simulate
+from pa_osc.simulation import simulate, singular_stall
 
 __all__ = [
     "CONVERGED",
     "RANGES",
+    "RUNAWAY_MARGIN",
+    "RUNAWAY_SPEED",
     "CampaignCase",
     "CaseOutcome",
     "LinkDraw",
@@ -59,6 +61,15 @@ CONVERGED = 1e-6
 """A case converged when its final ‖e‖ is below this [m]."""
 LOOSE_LIMIT = 1e4
 """Torque limit [N·m] of every motor: loose, so the law is realized exactly."""
+RUNAWAY_MARGIN = 0.05
+"""A case ran away when its ‖e‖ ever exceeded its start value by more than this [m] ..."""
+RUNAWAY_SPEED = 1e3
+"""... or a joint spun faster than this [rad/s] (or the state became non-finite).
+
+The guarantee behind it (docs/mathematics.md, "Null-space damping"): with P τ_osc
+realized and Λ exact, the task error follows ë + Kd ė + Kp e = 0 (from rest with
+Kd² ≥ 4 Kp, the campaign's Kp = 100, Kd = 20: ‖e(t)‖ ≤ ‖e(0)‖) and the self-motion's
+kinetic energy decays at 2 k_n, so the arm's kinetic energy is the task's."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +101,10 @@ class CaseOutcome:
         error: the failure (type, time, message; from ``meta["error"]``), "" when none.
         wall: wall time [s].
         substeps_max: most RK4 substeps the plant used in one period.
+        start_error: ‖e‖ at t = 0 [m].
+        max_error: max ‖e‖ over the run [m].
+        saturated: share of the steps with a motor at its torque limit.
+        stall: the stall warning (:func:`~pa_osc.simulation.simulate.singular_stall`), or "".
     """
 
     seed: int
@@ -103,6 +118,32 @@ class CaseOutcome:
     error: str
     wall: float
     substeps_max: int = 0
+    start_error: float = math.nan
+    max_error: float = math.nan
+    saturated: float = 0.0
+    stall: str = ""
+
+    @property
+    def runaway(self) -> bool:
+        """‖e‖ grew past its start by more than :data:`RUNAWAY_MARGIN`, a joint passed
+        :data:`RUNAWAY_SPEED`, or the run failed."""
+        if self.error or not (math.isfinite(self.max_error) and math.isfinite(self.max_dq)):
+            return True
+        return self.max_error > self.start_error + RUNAWAY_MARGIN or self.max_dq > RUNAWAY_SPEED
+
+    def diagnosis(self) -> str:
+        """Why the case did not converge, in a few words ('' when it did)."""
+        if self.converged:
+            return ""
+        if self.error:
+            return f"failed: {self.error}"
+        if self.stall:
+            return "stalled at a constrained singularity"
+        if self.runaway:
+            return "ran away"
+        if self.saturated > 0:
+            return f"slowed by saturation ({100 * self.saturated:.1f} % of the steps)"
+        return "still converging at the end"
 
 
 LinkDraw = tuple[float, float, float, float]
@@ -226,6 +267,10 @@ def run_case(case: CampaignCase) -> CaseOutcome:
         error=error,
         wall=time.perf_counter() - start,
         substeps_max=int(rollout.meta.get("substeps_max", 0)),
+        start_error=float(rollout.err[0]),
+        max_error=float(np.max(rollout.err)),
+        saturated=float(np.mean(np.any(rollout.saturated, axis=1))) if len(rollout) else 0.0,
+        stall=singular_stall(rollout),
     )
 
 
@@ -261,9 +306,13 @@ def summary(outcomes: Sequence[CaseOutcome]) -> dict[str, Any]:
         "converged_share": sum(o.converged for o in outcomes) / max(len(outcomes), 1),
         "tolerance": CONVERGED,
         "exceptions": len(outcomes) - len(finite),
+        "runaways": sum(o.runaway for o in outcomes),
         "worst_p1_drift": max((o.max_p1_drift for o in finite), default=math.nan),
         "worst_tau_osc": max((o.max_tau_osc for o in finite), default=math.nan),
-        "outcomes": [dataclasses.asdict(o) for o in outcomes],
+        "outcomes": [
+            {**dataclasses.asdict(o), "runaway": o.runaway, "diagnosis": o.diagnosis()}
+            for o in outcomes
+        ],
     }
 
 
@@ -273,9 +322,12 @@ def format_summary(outcomes: Sequence[CaseOutcome]) -> str:
     converged = sum(o.converged for o in outcomes)
     failed = [o for o in outcomes if o.error]
     finite = [o for o in outcomes if not o.error]
+    runaways = sum(o.runaway for o in outcomes)
     lines = [
         f"cases: {count}, converged to {CONVERGED:g} m: {converged} "
-        f"({100.0 * converged / max(count, 1):.1f} %), exceptions: {len(failed)}",
+        f"({100.0 * converged / max(count, 1):.1f} %), exceptions: {len(failed)}, "
+        f"runaways: {runaways} (‖e‖ > start + {RUNAWAY_MARGIN:g} m or |q̇| > "
+        f"{RUNAWAY_SPEED:g} rad/s)",
     ]
     if finite:
         worst_p1 = max(finite, key=lambda o: o.max_p1_drift)
@@ -287,8 +339,8 @@ def format_summary(outcomes: Sequence[CaseOutcome]) -> str:
     for o in outcomes:
         if not o.converged:
             lines.append(
-                f"  case {o.seed} (N = {o.n}): final ‖e‖ {o.final_error:.3g} m, "
-                f"max |q̇| {o.max_dq:.3g} rad/s, min σ {o.min_sigma:.3g}"
-                + (f", {o.error}" if o.error else "")
+                f"  case {o.seed} (N = {o.n}): final ‖e‖ {o.final_error:.3g} m "
+                f"(start {o.start_error:.3g}, max {o.max_error:.3g}), "
+                f"max |q̇| {o.max_dq:.3g} rad/s, min σ {o.min_sigma:.3g}: {o.diagnosis()}"
             )
     return "\n".join(lines)
