@@ -14,8 +14,9 @@ rank-deficient). Properties:
   self-motion's kinetic energy decays at 2 k_n (no runaway of redundant arms);
 * in exact mode with loose limits, a random well-conditioned set-point (the campaign's
   draw: σ_min(J) ≥ 0.05 × reach at the start and the target posture, every joint ≤ 0.4
-  rad away) is reached to < 1e-6 m within :data:`SETTLE_TIME`, and the plant's
-  momentum p1 stays below 1e-8 kg·m²/s.
+  rad away) is reached to < 1e-6 m within :data:`SETTLE_TIME` without running away
+  (‖e‖ never above its start by more than the campaign's RUNAWAY_MARGIN, |q̇| below its
+  RUNAWAY_SPEED), and the plant's momentum p1 stays below 1e-8 kg·m²/s.
 
 Profiles (registered in ``tests/conftest.py``):
 
@@ -53,6 +54,8 @@ from pa_osc.tools.campaign import (
     MAX_OFFSET,
     MIN_SIGMA,
     RANGES,
+    RUNAWAY_MARGIN,
+    RUNAWAY_SPEED,
     LinkDraw,
     make_robot,
     sigma_at,
@@ -174,6 +177,9 @@ def setpoint_runs(draw: st.DrawFn) -> Scenario:
 def test_a_well_conditioned_setpoint_is_reached_with_p1_kept(scenario: Scenario) -> None:
     rollout = simulate(scenario)
     assert "error" not in rollout.meta
+    # no runaway: never farther than the start (+ the campaign's margin), never spinning
+    assert float(np.max(rollout.err)) <= float(rollout.err[0]) + RUNAWAY_MARGIN
+    assert float(np.max(np.abs(rollout.dq))) <= RUNAWAY_SPEED
     assert rollout.final_error() < CONVERGED
     assert float(np.max(np.abs(rollout.p1 - rollout.p1[0]))) < P1_BOUND
     assert rollout.meta["p1_drift_max"] < P1_BOUND
