@@ -26,9 +26,10 @@ E_n(t) = E_n(0) e^{−2 k_n t}: from rest the arm never moves in its self-motion
 kinetic energy is the task's, ½ ẋᵀ Λ ẋ. It needs the exact Λ (J J̄ = I): where the robust
 inverse truncates Λ the law falls back to the plain damping.
 
-Ḃ w is formed from the step's arrays (M, C with Ṁ = C + Cᵀ, P, Jx, J̇x, M⁻¹) without
-forming M̄⁻¹: on the range of P, M̄⁻¹ = N_c = M⁻¹ − e₁e₁ᵀ/M₁₁, and M̄ is the identity
-on the span of Aᵀ (docs/mathematics.md, "Null-space damping").
+Ḃ w is formed from the step's arrays (M, C with Ṁ = C + Cᵀ, Jx, J̇x, M⁻¹) by
+matrix-vector products, without forming M̄⁻¹, Ṗ or J̇: on the range of P,
+M̄⁻¹ = N_c = M⁻¹ − e₁e₁ᵀ/M₁₁, M̄ is the identity on the span of Aᵀ, and Ṗ has rank 2
+(docs/mathematics.md, "Null-space damping").
 """
 
 from __future__ import annotations
@@ -40,14 +41,43 @@ from pa_osc.core.step_work import StepArrays
 __all__ = ["dissipative_damping", "self_motion_energy"]
 
 
-def _mbar_inv(arrays: StepArrays, Minv: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """M̄⁻¹ y = N_c P y + (I − P) y with N_c = M⁻¹ − e₁e₁ᵀ/M₁₁ (y a vector or N×k)."""
-    Py = arrays.P.dot(y)
-    out = Minv.dot(Py)
-    out[0] -= Py[0] / arrays.M[0, 0]
-    out += y
-    out -= Py
-    return out
+class _Operators:
+    """P, Ṗ, Ṁ, M̄⁻¹ and d/dt M̄ applied to a vector or an N×k block, each O(N²) or less.
+
+    With a = Aᵀ (M's first row), u = a/‖a‖² and b = P ȧ (ȧ = Ṁ's first row):
+    P y = y − u (a·y), Ṗ y = −(u (b·y) + b (u·y)) (the rank-2 Ṗ = −A⁺ȦP − PȦᵀA⁺ᵀ),
+    Ṁ y = C y + Cᵀ y, M̄⁻¹ y = N_c P y + (I − P) y with N_c = M⁻¹ − e₁e₁ᵀ/M₁₁.
+    """
+
+    def __init__(self, arrays: StepArrays, Minv: np.ndarray) -> None:
+        self.M, self.C, self.Minv = arrays.M, arrays.C, Minv
+        a = arrays.M[0]
+        self.a = a
+        self.u = a / float(a.dot(a))
+        adot = arrays.C[0] + arrays.C[:, 0]  # Ṁ's first row (Ṁ = C + Cᵀ)
+        self.b = self.P(adot)
+
+    def P(self, y: np.ndarray) -> np.ndarray:
+        return y - np.multiply.outer(self.u, self.a.dot(y))
+
+    def Pdot(self, y: np.ndarray) -> np.ndarray:
+        return -(
+            np.multiply.outer(self.u, self.b.dot(y)) + np.multiply.outer(self.b, self.u.dot(y))
+        )
+
+    def Mdot(self, y: np.ndarray) -> np.ndarray:
+        return self.C.dot(y) + self.C.T.dot(y)
+
+    def Mbar_inv(self, y: np.ndarray) -> np.ndarray:
+        Py = self.P(y)
+        out = self.Minv.dot(Py)
+        out[0] -= Py[0] / self.M[0, 0]
+        return out + (y - Py)
+
+    def Mbar_dot(self, y: np.ndarray) -> np.ndarray:
+        """(d/dt M̄) y = Ṗ M P y + P Ṁ P y + P M Ṗ y − Ṗ y."""
+        Py, Pdy = self.P(y), self.Pdot(y)
+        return self.Pdot(self.M.dot(Py)) + self.P(self.Mdot(Py) + self.M.dot(Pdy)) - Pdy
 
 
 def dissipative_damping(
@@ -57,6 +87,10 @@ def dissipative_damping(
 ) -> np.ndarray:
     """q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ v), v = N q̇: the self-motion's energy decays at 2 k_n.
 
+    Matrix-vector products only (O(N²)): J y = Jx P y, J̇ y = J̇x P y + Jx Ṗ y, and
+    Ḃ w = (d/dt M̄) w − J̇ᵀ Λ J w − Jᵀ Λ̇ J w − Jᵀ Λ J̇ w with Λ̇ = −Λ Ġ Λ,
+    Ġ = J̇ W + (J̇ W)ᵀ − Wᵀ (d/dt M̄) W, W = M̄⁻¹ Jᵀ.
+
     Args:
         arrays: the step's arrays (M⁻¹ included or computed here).
         Lambda: the law's exact Λ = (J M̄⁻¹ Jᵀ)⁻¹, as (l00, l01, l10, l11).
@@ -65,41 +99,42 @@ def dissipative_damping(
     Returns:
         q̈0 [rad/s²], (N,), for τ0 = M̄ q̈0 + c̄.
     """
-    M, C, P, Jx, dJx, dq = arrays.M, arrays.C, arrays.P, arrays.Jx, arrays.dJx, arrays.dq
     Minv = arrays.Minv if arrays.Minv is not None else arrays.terms().Minv
-    J = arrays.J
+    op = _Operators(arrays, Minv)
+    Jx, dJx, dq = arrays.Jx, arrays.dJx, arrays.dq
     L = np.array(Lambda, dtype=float).reshape(2, 2)
-    Mdot = C + C.T
-    a, adot = M[0], Mdot[0]
-    a_sq = float(a.dot(a))
-    # Ṗ = −A⁺ Ȧ P − P Ȧᵀ A⁺ᵀ (A⁺ = a/‖a‖²)
-    X = np.outer(a / a_sq, adot.dot(P))
-    Pdot = -(X + X.T)
-    dJ = dJx.dot(P) + Jx.dot(Pdot)
-    MP = M.dot(P)
-    # d/dt M̄ = Ṗ M P + P Ṁ P + P M Ṗ − Ṗ
-    dMbar = Pdot.dot(MP) + P.dot(Mdot).dot(P) + MP.T.dot(Pdot) - Pdot
-    W = _mbar_inv(arrays, Minv, J.T)  # M̄⁻¹ Jᵀ, (N, 2)
-    # Ġ = J̇ M̄⁻¹ Jᵀ + J M̄⁻¹ J̇ᵀ − (M̄⁻¹ Jᵀ)ᵀ (d/dt M̄) (M̄⁻¹ Jᵀ);  Λ̇ = −Λ Ġ Λ
-    dG = dJ.dot(W)
-    dG = dG + dG.T - W.T.dot(dMbar).dot(W)
+
+    def J(y: np.ndarray) -> np.ndarray:
+        return Jx.dot(op.P(y))
+
+    def J_dot(y: np.ndarray) -> np.ndarray:
+        return dJx.dot(op.P(y)) + Jx.dot(op.Pdot(y))
+
+    def J_T(z: np.ndarray) -> np.ndarray:
+        return op.P(Jx.T.dot(z))
+
+    def J_dot_T(z: np.ndarray) -> np.ndarray:
+        return op.P(dJx.T.dot(z)) + op.Pdot(Jx.T.dot(z))
+
+    W = op.Mbar_inv(arrays.J.T.copy())  # M̄⁻¹ Jᵀ, (N, 2)
+    dJW = J_dot(W)
+    dG = dJW + dJW.T - W.T.dot(op.Mbar_dot(W))
     dL = -L.dot(dG).dot(L)
-    v = dq - W.dot(L.dot(J.dot(dq)))  # N q̇ = q̇ − J̄ J q̇
+    v = dq - W.dot(L.dot(J(dq)))  # N q̇ = q̇ − J̄ J q̇
     w = dq - 0.5 * v
-    # Ḃ w = (d/dt M̄) w − J̇ᵀ Λ J w − Jᵀ Λ̇ J w − Jᵀ Λ J̇ w
-    Jw, dJw = J.dot(w), dJ.dot(w)
-    Bdot_w = dMbar.dot(w) - dJ.T.dot(L.dot(Jw)) - J.T.dot(dL.dot(Jw) + L.dot(dJw))
-    return -damping * dq - _mbar_inv(arrays, Minv, Bdot_w)
+    Jw = J(w)
+    Bdot_w = op.Mbar_dot(w) - J_dot_T(L.dot(Jw)) - J_T(dL.dot(Jw) + L.dot(J_dot(w)))
+    return -damping * dq - op.Mbar_inv(Bdot_w)
 
 
 def self_motion_energy(arrays: StepArrays, Lambda: np.ndarray | None = None) -> float:
-    """E_n = ½ q̇ᵀ (M̄ − Jᵀ Λ J) q̇ [J]: the kinetic energy of the self-motion (exact Λ)."""
+    """E_n = ½ q̇ᵀ (M̄ − Jᵀ Λ J) q̇ [J]: the kinetic energy of the self-motion (exact Λ;
+    None: Λ = (J M̄⁻¹ Jᵀ)⁻¹ formed here)."""
     Minv = arrays.Minv if arrays.Minv is not None else arrays.terms().Minv
+    op = _Operators(arrays, Minv)
     J, dq = arrays.J, arrays.dq
-    W = _mbar_inv(arrays, Minv, J.T)
-    L = np.linalg.inv(J.dot(W)) if Lambda is None else Lambda
-    P, M = arrays.P, arrays.M
-    Pq = P.dot(dq)
-    mbar_dq = P.dot(M.dot(Pq)) + dq - Pq
+    L = np.linalg.inv(J.dot(op.Mbar_inv(J.T.copy()))) if Lambda is None else Lambda
+    Pq = op.P(dq)
+    mbar_dq = op.P(arrays.M.dot(Pq)) + dq - Pq
     Jdq = J.dot(dq)
     return float(0.5 * (dq.dot(mbar_dq) - Jdq.dot(L.dot(Jdq))))
