@@ -12,7 +12,14 @@ import pytest
 from pa_osc import Robot, RobotConfig
 from pa_osc.cli import main, rig_identify
 from pa_osc.config.rig import load_rig
-from pa_osc.identification import base_parameters, dynamic_parameters, filtering, fit, physical
+from pa_osc.identification import (
+    base_parameters,
+    dynamic_parameters,
+    filtering,
+    fit,
+    physical,
+    report,
+)
 from pa_osc.simulation import Friction
 
 from identification_data import excite, write_rig_log
@@ -102,6 +109,7 @@ def test_the_cli_defaults_are_the_librarys() -> None:
     assert rig_identify.DEFAULT_CUTOFF == filtering.DEFAULT_CUTOFF
     assert rig_identify.MAX_CONDITION == fit.MAX_CONDITION
     assert rig_identify.DEFAULT_BOUND == physical.DEFAULT_BOUND
+    assert rig_identify.MAX_RESIDUAL == report.MAX_RESIDUAL
 
 
 def _foreign_log(path: Path) -> Path:
@@ -120,7 +128,7 @@ def _foreign_log(path: Path) -> Path:
 def _still_log(path: Path) -> Path:
     """The rig's arm barely moving: joint 3 alone, one small sinusoid."""
     robot = load_rig(RIG).robot
-    t = np.arange(3000) * 0.002
+    t = np.arange(6000) * 0.002
     q = np.zeros((t.size, 3))
     q[:, 2] = 0.01 * np.sin(2 * np.pi * t)
     u = np.zeros((t.size, 2))
@@ -142,7 +150,6 @@ BAD = [
     ("text", lambda d, e: _write(d / "log.npz", "hello"), "cannot read it as an .npz"),
     ("no meta", lambda d, e: _npz(d / "plain.npz"), "no 'meta' entry"),
     ("foreign arm", lambda d, e: _foreign_log(d / "pa3.npz"), "was recorded on another arm"),
-    ("still", lambda d, e: _still_log(d / "still.npz"), "too little excitation"),
     ("dry run", lambda d, e: _dry_log(d / "dry.npz", e), "a dry run"),
 ]
 
@@ -168,8 +175,6 @@ def test_a_bad_log_exits_2_with_one_line(
     assert phrase in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
     assert not out.exists()
-    if case == "still":
-        assert "condition number is" in err and "pa-osc rig excite" in err
 
 
 @pytest.mark.parametrize(
@@ -241,3 +246,111 @@ def test_the_truth_takes_the_plants_own_lengths_and_identify_notes_a_difference(
     )
     assert code == 0, err
     assert "taken as known" not in printed  # no lengths recorded: the model's
+
+
+def _edited(path: Path, excite_log: Path, *, rows: slice = slice(None), meta=None, amps=None):
+    """A copy of ``excite_log`` cut to ``rows``, with extra metadata and other currents."""
+    with np.load(excite_log) as data:
+        arrays = {k: data[k] for k in data.files}
+    logged = json.loads(str(arrays["meta"][()]))
+    arrays["meta"] = np.array(json.dumps({**logged, **(meta or {})}))
+    steps = arrays["t"].shape[0]
+    for key, value in arrays.items():
+        if key != "meta" and value.ndim and value.shape[0] == steps:
+            arrays[key] = value[rows]
+    if amps is not None:
+        arrays["extra/current_cmd"] = amps(arrays["extra/current_cmd"])
+    np.savez(path, **arrays)
+    return path
+
+
+def _shuffled(amps: np.ndarray) -> np.ndarray:
+    """The currents in a random order: torques that belong to no angles of the log."""
+    return amps[np.random.default_rng(3).permutation(amps.shape[0])]
+
+
+STOPPED = {"fault": {"kind": "signal", "t": 4.5, "message": "SIGTERM", "device": ""}}
+UNTRUSTED = [
+    ("stopped", lambda d, e: _edited(d / "stopped.npz", e, meta=STOPPED),
+     ["stopped by a signal at t = 4.5 s", "record it again to the end with `pa-osc rig excite`"]),
+    ("recovered", lambda d, e: _edited(d / "rec.npz", e, meta={"complete": False}),
+     ["recovered from a crashed run's journal", "`pa-osc rig excite`"]),
+    ("short", lambda d, e: _edited(d / "short.npz", e, rows=slice(0, 3000)),
+     ["too short to identify (at least 10 s)", "--duration 30"]),
+    ("still", lambda d, e: _still_log(d / "still.npz"),
+     ["too little excitation", "condition number is", "pa-osc rig excite"]),
+    ("shuffled torque", lambda d, e: _edited(d / "shuffled.npz", e, amps=_shuffled),
+     ["the fit explains too little of the torque", "residual RMS / measured RMS joint 2",
+      "--cutoff", "`pa-osc rig excite`"]),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("case", "make", "phrases"), UNTRUSTED, ids=[u[0] for u in UNTRUSTED])
+def test_a_log_that_cannot_identify_is_refused_with_exit_1_unless_forced(
+    case, make, phrases: list[str], excite_log: Path, tmp_path: Path, capsys
+) -> None:
+    log = make(tmp_path, excite_log)
+    out = tmp_path / "out.yaml"
+    code, _, err = _run([str(log), "--rig", str(RIG), "-o", str(out)], capsys)
+    assert code == 1, err
+    assert err.startswith("pa-osc rig identify: refused, nothing written: ")
+    for phrase in phrases:
+        assert phrase in err
+    assert "give --force to write it anyway" in err and "Traceback" not in err
+    assert not out.exists()
+    code, printed, err = _run([str(log), "--rig", str(RIG), "-o", str(out), "--force"], capsys)
+    if case == "still":  # rank deficient: nothing to write even when forced
+        assert code == 1 and "infinite (rank deficient)" in err and not out.exists()
+        return
+    assert code == 0, err
+    assert "WARNING (--force): " in printed and phrases[0] in printed
+    text = out.read_text()
+    header = [line for line in text.splitlines() if line.startswith("# WARNING (written with")]
+    assert header and phrases[0] in " ".join(header)
+    RobotConfig.from_yaml(out)  # still a robot config
+
+
+@pytest.fixture(scope="module")
+def good_fit(excite_log: Path):
+    """The fit of the synthetic excitation and its physical links (both to be trusted)."""
+    from pa_osc.identification import logs as rig_logs
+
+    config = load_rig(RIG)
+    log = rig_logs.read_rig_log(excite_log)
+    data = rig_logs.samples(log, config.motors, cutoff=10.0, smoothing=0.02)
+    result = fit.identify(
+        config.robot.model, data.q, data.dq, data.ddq, data.tau, smoothing=0.02, sign=data.sign
+    )
+    links = physical.fit_links(result.base, result.estimate, config.robot.config.links)
+    return result, links
+
+
+def test_a_trusted_fit_has_no_problems_and_each_check_names_its_cause(good_fit) -> None:
+    import dataclasses
+
+    result, links = good_fit
+    limits = {"max_condition": 1000.0, "bound": 0.5}
+    assert report.problems(result, links, **limits) == []
+    rows = result.base.friction_rows
+    # a viscous coefficient far below zero
+    estimate = result.estimate.copy()
+    estimate[rows[1]] = -10 * result.std[rows[1]] - 1e-4
+    negative = dataclasses.replace(result, estimate=estimate)
+    (message,) = report.problems(negative, links, **limits)
+    assert message.startswith(f"negative friction: {result.names[rows[1]]} = -")
+    assert "--duration 30" in message
+    # a negative value within its noise is not refused
+    estimate[rows[1]] = -0.5 * result.std[rows[1]]
+    assert report.problems(dataclasses.replace(result, estimate=estimate), links, **limits) == []
+    # on a bound
+    bounded = dataclasses.replace(links, at_bound=("mass_1", "com_3"))
+    (message,) = report.problems(result, bounded, **limits)
+    assert "link parameters on their bounds (±0.5 of the estimate): mass_1, com_3" in message
+    assert "--bound" in message
+    # the condition number above the limit (under --force the fit goes on)
+    (message,) = report.problems(result, links, max_condition=1.0, bound=0.5)
+    assert message.startswith("too little excitation: the base regressor's condition number")
+    # the residual: the share of torque the fit leaves
+    worse = dataclasses.replace(result, residual_rms=result.torque_rms * 0.5)
+    (message,) = report.problems(worse, links, **limits)
+    assert "residual RMS / measured RMS joint 2 0.5, joint 3 0.5 (at most 0.2)" in message

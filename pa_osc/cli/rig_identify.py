@@ -3,14 +3,19 @@
 Estimates the arm's base dynamic parameters and its joint friction from rig logs (the
 excitation of ``pa-osc rig excite``, or any run that moved every joint), prints the fit
 and writes a robot config with physically consistent link parameters and the friction.
-Exit 0 when written, 2 on every refused input (a missing or foreign file, a log of
-another arm, too little excitation, an unwritable output). See docs/identification.md.
+Exit 0 when written; 2 on every refused input (a missing or foreign file, a log of
+another arm, an unwritable output); 1 when the logs or the fit cannot be trusted (a run a
+fault or a signal stopped, too short, too little excitation, a fit that explains too
+little of the torque, negative friction, link parameters on their bounds), unless
+``--force`` writes it anyway with the warnings in its header. See
+docs/identification.md.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +28,8 @@ __all__ = ["identify_command", "register_identify"]
 DEFAULT_CUTOFF = 10.0  # filtering.DEFAULT_CUTOFF [Hz]
 MAX_CONDITION = 1000.0  # fit.MAX_CONDITION
 DEFAULT_BOUND = 0.5  # physical.DEFAULT_BOUND
+MAX_RESIDUAL = 0.2  # report.MAX_RESIDUAL
+EXIT_REFUSED = 1
 
 
 def _positive(text: str) -> float:
@@ -99,6 +106,19 @@ def register_identify(rig_sub: Any) -> None:
         help="fitted masses and inertias within ±BOUND of the rig's estimate, COMs within "
         f"±BOUND·length (default {DEFAULT_BOUND:g})",
     )
+    parser.add_argument(
+        "--max-residual",
+        type=_positive,
+        default=MAX_RESIDUAL,
+        help="refuse a fit whose residual torque RMS exceeds this share of a driven joint's "
+        f"measured RMS (default {MAX_RESIDUAL:g})",
+    )
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="write the robot config even when the logs or the fit cannot be trusted "
+        "(the warnings go into its header)",
+    )
     parser.set_defaults(func=identify_command)
 
 
@@ -118,9 +138,9 @@ def identify_command(args: argparse.Namespace) -> int:
     from pa_osc.config.outputs import check_output, write_with_fallback
     from pa_osc.config.rig import load_rig
     from pa_osc.identification import logs as rig_logs
-    from pa_osc.identification.fit import identify
+    from pa_osc.identification.fit import ExcitationError, identify
     from pa_osc.identification.physical import fit_links
-    from pa_osc.identification.report import config_text, fit_lines, physical_lines
+    from pa_osc.identification.report import config_text, fit_lines, physical_lines, problems
 
     out = check_output(args.out, what="-o", suffixes=(".yaml", ".yml"))
     config = load_rig(args.rig)
@@ -140,12 +160,16 @@ def identify_command(args: argparse.Namespace) -> int:
     model = config.robot.model
     lengths = [link.length for link in estimate.links]
     logs = [rig_logs.read_rig_log(path, args.current) for path in args.logs]
+    for log in logs:
+        rig_logs.check_robot(log, model, str(args.rig))
+    warnings = rig_logs.log_problems(logs)
+    if warnings and not args.force:
+        return _refuse(warnings)
     delay = args.delay
     if delay is None:
         delay = _default_delay(config.emulator, all(log.meta.get("emulated") for log in logs))
     parts, truths = [], []
     for log in logs:
-        rig_logs.check_robot(log, model, str(args.rig))
         parts.append(
             rig_logs.samples(
                 log, config.motors, cutoff=args.cutoff, smoothing=smoothing, delay=delay
@@ -157,16 +181,19 @@ def identify_command(args: argparse.Namespace) -> int:
         f"zero-phase Butterworth (order 4) at {args.cutoff:g} Hz; torque {1e3 * delay:g} ms "
         f"after its angle; {args.current} currents; Coulomb c·tanh(q̇ / {smoothing:g} rad/s)"
     )
-    result = identify(
-        model,
-        data.q,
-        data.dq,
-        data.ddq,
-        data.tau,
-        smoothing=smoothing,
-        max_condition=args.max_condition,
-        sign=data.sign,
-    )
+    try:  # with --force only a rank-deficient regressor stops the fit
+        result = identify(
+            model,
+            data.q,
+            data.dq,
+            data.ddq,
+            data.tau,
+            smoothing=smoothing,
+            max_condition=_LARGEST if args.force else args.max_condition,
+            sign=data.sign,
+        )
+    except ExcitationError as exc:
+        return _refuse([*warnings, str(exc)])
     truth = (
         truths[0]
         if truths[0] is not None and all(t is not None and (t == truths[0]).all() for t in truths)
@@ -182,13 +209,40 @@ def identify_command(args: argparse.Namespace) -> int:
     fit = fit_links(result.base, result.estimate, estimate.links, bound=args.bound)
     for line in physical_lines(fit):
         print(line)
-    text = config_text(estimate, fit, result, [str(p) for p in args.logs])
+    warnings += problems(
+        result,
+        fit,
+        max_condition=args.max_condition,
+        max_residual=args.max_residual,
+        bound=args.bound,
+    )
+    if warnings and not args.force:
+        return _refuse(warnings)
+    for warning in warnings:
+        print(f"WARNING (--force): {warning}")
+    text = config_text(estimate, fit, result, [str(p) for p in args.logs], warnings)
     written = write_with_fallback(out, text.encode())
     if written.fell_back:
         print(f"could not write {out} ({written.error}); wrote {written.path} instead")
     else:
         print(f"wrote {written.path}")
     return 0
+
+
+_LARGEST = sys.float_info.max
+"""The condition limit under --force: only an infinite one (rank deficient) refuses."""
+
+
+def _refuse(warnings: list[str]) -> int:
+    """Print why nothing was written (each cause with its fix) and return exit code 1."""
+    print(
+        "pa-osc rig identify: refused, nothing written: "
+        + ("; ".join(warnings) if len(warnings) == 1 else "")
+        + "".join(f"\n  - {w}" for w in warnings if len(warnings) > 1)
+        + "\n(give --force to write it anyway, with these warnings in its header)",
+        file=sys.stderr,
+    )
+    return EXIT_REFUSED
 
 
 def _length_note(true: list[float] | None, lengths: list[float]) -> str | None:

@@ -35,10 +35,12 @@ from pa_osc.identification.regressor import coulomb_sign
 
 __all__ = [
     "CURRENTS",
+    "MIN_DURATION",
     "RigLog",
     "Samples",
     "check_robot",
     "joint_torques",
+    "log_problems",
     "read_rig_log",
     "samples",
     "stack",
@@ -49,6 +51,11 @@ __all__ = [
 CURRENTS = ("cmd", "meas")
 """``cmd``: the commanded currents (``extra/current_cmd``, clipped, 1 mA resolution);
 ``meas``: the VESCs' reported ones (``extra/current_meas``, 0.1 A resolution)."""
+
+
+MIN_DURATION = 10.0
+"""Shortest log (all logs together) ``rig identify`` fits without ``--force``, in [s]:
+three periods of ``rig excite``'s default 3 s excitation, plus the filter's edges."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +137,41 @@ def read_rig_log(path: str | Path, current: str = "cmd") -> RigLog:
     bad = ~(np.isfinite(q).all(axis=1) & np.isfinite(amps).all(axis=1) & np.isfinite(t))
     rows = int(np.argmax(bad)) if bad.any() else t.size
     return RigLog(path, t[:rows], q[:rows], amps[:rows], meta)
+
+
+def log_problems(logs: Sequence[RigLog], min_duration: float = MIN_DURATION) -> list[str]:
+    """Why these logs cannot be trusted for identification (empty when they can).
+
+    Each entry names the cause and the fix: a run that a fault or a signal stopped, a
+    journal recovered after a crash (the motion and the torque may have been cut anywhere),
+    a log (all logs together) shorter than ``min_duration`` seconds.
+    """
+    problems = []
+    for log in logs:
+        fault = log.meta.get("fault")
+        if isinstance(fault, Mapping):
+            kind = fault.get("kind", "fault")
+            at = fault.get("t")
+            when = f" at t = {float(at):.3g} s" if isinstance(at, (int, float)) else ""
+            what = "a signal" if kind == "signal" else f"a {kind} fault"
+            problems.append(
+                f"{log.path}: the run was stopped by {what}{when} ({fault.get('message', '')!s}"
+                "), so its end is not the excitation that was planned; record it again to the "
+                "end with `pa-osc rig excite`"
+            )
+        if log.meta.get("complete") is False:
+            problems.append(
+                f"{log.path}: a log recovered from a crashed run's journal (incomplete); "
+                "record it again with `pa-osc rig excite`"
+            )
+    duration = sum(float(log.t[-1] - log.t[0]) if log.t.size > 1 else 0.0 for log in logs)
+    if duration < min_duration:
+        problems.append(
+            f"the logs last {duration:.3g} s, too short to identify (at least "
+            f"{min_duration:g} s); record a longer excitation: `pa-osc rig excite RIG.yaml "
+            "--duration 30`"
+        )
+    return problems
 
 
 def check_robot(log: RigLog, model: pin.Model, rig: str) -> None:

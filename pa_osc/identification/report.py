@@ -12,7 +12,14 @@ from pa_osc.config.robot import RobotConfig
 from pa_osc.identification.fit import Identification
 from pa_osc.identification.physical import PhysicalFit
 
-__all__ = ["config_text", "fit_lines", "physical_lines"]
+__all__ = ["MAX_RESIDUAL", "config_text", "fit_lines", "physical_lines", "problems"]
+
+MAX_RESIDUAL = 0.2
+"""Largest accepted residual torque RMS over the measured torque RMS of a driven joint
+(0.2: the fit explains at least 96 % of that joint's torque variance)."""
+
+_NEGATIVE_SIGMAS = 3.0
+"""A friction coefficient below −3 standard deviations is negative beyond its noise."""
 
 _UNITS = {"Izz": "kg·m²", "mx": "kg·m", "my": "kg·m", "fv": "N·m·s/rad", "fc": "N·m"}
 
@@ -61,6 +68,65 @@ def fit_lines(result: Identification, truth: np.ndarray | None = None) -> list[s
     return lines
 
 
+def problems(
+    result: Identification,
+    fit: PhysicalFit,
+    *,
+    max_condition: float,
+    max_residual: float = MAX_RESIDUAL,
+    bound: float,
+) -> list[str]:
+    """Why the fit cannot be trusted (empty when it can), each naming the cause and the fix.
+
+    The checks: the condition number of the scaled, weighted base regressor (above
+    ``max_condition``: too little excitation); the residual torque RMS over the measured
+    RMS of every joint that was driven (above ``max_residual``: the model does not explain
+    the torques, so angles and torques do not belong together, or the filter distorts the
+    motion); a friction coefficient negative beyond three standard deviations; link
+    parameters that end on the bounds of the physical fit (the identified dynamics are
+    those of no arm near the estimate).
+    """
+    out = []
+    if result.condition > max_condition:
+        out.append(
+            f"too little excitation: the base regressor's condition number is "
+            f"{result.condition:.3g}, above {max_condition:g}; record a longer, richer "
+            "excitation (`pa-osc rig excite` with a longer --duration), or merge more logs"
+        )
+    driven = result.torque_rms > 0
+    ratio = np.where(driven, result.residual_rms / np.where(driven, result.torque_rms, 1.0), 0.0)
+    bad = [j for j in range(ratio.size) if driven[j] and ratio[j] > max_residual]
+    if bad:
+        shown = ", ".join(f"joint {j + 1} {ratio[j]:.2g}" for j in bad)
+        out.append(
+            f"the fit explains too little of the torque: residual RMS / measured RMS {shown} "
+            f"(at most {max_residual:g}); the logged angles and torques do not fit one model "
+            "(a real-time log recorded on an overloaded machine, a wrong --delay, or a "
+            "--cutoff that smooths the motion away): try another --cutoff, or record the "
+            "excitation again with `pa-osc rig excite`"
+        )
+    rows = result.base.friction_rows
+    negative = [
+        f"{result.names[k]} = {result.estimate[k]:.3g} ± {result.std[k]:.2g}"
+        for k in rows
+        if result.estimate[k] < -_NEGATIVE_SIGMAS * result.std[k]
+    ]
+    if negative:
+        out.append(
+            f"negative friction: {', '.join(negative)}; friction cannot push the joints, so "
+            "inertia and friction were not told apart: record a longer excitation "
+            "(`pa-osc rig excite --duration 30`), check --delay and --cutoff"
+        )
+    if fit.at_bound:
+        out.append(
+            f"link parameters on their bounds (±{bound:g} of the estimate): "
+            f"{', '.join(fit.at_bound)}; no arm near the estimate has the identified "
+            "dynamics: check the fit above (a bad log: record it again with `pa-osc rig "
+            "excite`), or widen --bound if the estimate is that far off"
+        )
+    return out
+
+
 def physical_lines(fit: PhysicalFit) -> list[str]:
     """The fitted link parameters and how well they match the base parameters."""
     lines = ["link parameters (mass [kg], COM [m], inertia about the COM [kg·m²]):"]
@@ -85,11 +151,13 @@ def config_text(
     fit: PhysicalFit,
     result: Identification,
     sources: Sequence[str],
+    warnings: Sequence[str] = (),
 ) -> str:
     """The identified robot config: the estimate's keys, the fitted links, the friction.
 
-    Negative friction estimates (noise around zero) are written as 0. The text is read
-    back through :meth:`RobotConfig.from_mapping` before it is returned.
+    Negative friction estimates (noise around zero) are written as 0. ``warnings`` (the
+    :func:`problems` of a fit written with ``--force``) go into the header's comments.
+    The text is read back through :meth:`RobotConfig.from_mapping` before it is returned.
     """
     viscous = np.maximum(result.viscous, 0.0)
     coulomb = np.maximum(result.coulomb, 0.0)
@@ -103,6 +171,7 @@ def config_text(
         f"# {estimate.source or estimate.name} (lengths kept). Largest mismatch between these",
         f"# links' base parameters and the identified ones: {100 * fit.max_mismatch:.3g} %.",
         f"# Coulomb friction model: c · tanh(q̇ / {result.smoothing:g} rad/s).",
+        *(f"# WARNING (written with --force): {w}" for w in warnings),
         f"name: {estimate.name}_identified",
         f"convention: {estimate.convention}",
         f"torque_limit: {_list(estimate.torque_limits)}      # [N·m]",
