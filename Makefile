@@ -2,12 +2,14 @@
 # Both create .venv and install the package with its dev extras on first use.
 # `make test` is what CI runs (.ci/run): lint, types, the import contract, the docs site
 # and every test, slow ones included. `make test-fast` skips the tests marked slow.
+# `make test-load` is `make test` on a busy machine: the tests run beside HOGS (2) CPU
+# hogs, killed at the end, pass or fail (the real-time tests must hold under load).
 VENV ?= .venv
 PY := $(VENV)/bin/python
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: setup system-deps demo test test-fast lint typecheck docs bench clean
+.PHONY: setup system-deps demo test test-fast test-load lint typecheck docs bench clean
 
 $(VENV)/.installed: pyproject.toml
 	python3 -m venv $(VENV)
@@ -46,6 +48,15 @@ docs: setup
 
 test: setup system-deps lint typecheck docs
 	$(BIN)/pytest -q
+
+HOGS ?= 2
+PYTEST_ARGS ?= -q
+test-load: setup system-deps lint typecheck docs
+	@pids=""; \
+	trap 'kill $$pids 2>/dev/null' EXIT INT TERM HUP; \
+	for i in $$(seq $(HOGS)); do python3 -c 'while True: pass' & pids="$$pids $$!"; done; \
+	echo "test-load: $(HOGS) CPU hogs (pids$$pids); $$(uptime)"; \
+	$(BIN)/pytest $(PYTEST_ARGS)
 
 test-fast: setup lint typecheck
 	$(BIN)/pytest -q -m "not slow"

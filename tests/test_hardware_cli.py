@@ -295,48 +295,47 @@ def test_rig_emulate_serves_the_bus(capsys) -> None:
 
 
 def test_remote_emulator_check_and_run_over_the_bus(tmp_path: Path, capsys) -> None:
-    # `pa-osc rig emulate` in one place, `pa-osc rig check/run --remote-emulator` in another,
-    # talking only through the bus (virtual here, udp_multicast across processes); the
-    # emulator runs in a thread because the virtual bus is per-process
-    import threading
+    # `pa-osc rig emulate` in another process, `pa-osc rig check/run --remote-emulator` here,
+    # talking only through a udp_multicast bus: the twin is a device with its own
+    # interpreter, as on a rig. It runs until this test ends it (no fixed duration that a
+    # busy machine could outlast), and its first frame is awaited with a bounded read.
+    import os
+    import random
+    import subprocess
+    import sys
 
     path = _rig_yaml(tmp_path, lambda d: d.update(staleness_timeout=0.25))
-    channel = f"test-remote-{uuid.uuid4().hex}"
-    listener = can.Bus(interface="virtual", channel=channel)
-    worker = threading.Thread(
-        target=main,
-        args=(
-            [
-                "rig",
-                "emulate",
-                str(path),
-                "--bus",
-                "virtual",
-                "--channel",
-                channel,
-                "--duration",
-                "6.0",  # room for check, the model run and the loop on a busy machine
-                f"--q0={Q0}",
-            ],
-        ),
-    )
-    worker.start()
+    group = f"239.{random.randint(1, 254)}.{random.randint(1, 254)}.{random.randint(1, 254)}"
+    common = ["--bus", "udp_multicast", "--channel", group]
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
+    }
+    listener = can.Bus(interface="udp_multicast", channel=group)
+    emulator = subprocess.Popen(
+        [sys.executable, "-m", "pa_osc", "rig", "emulate", str(path), *common,
+         "--duration", "600", f"--q0={Q0}"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )  # fmt: skip
     try:
-        first = listener.recv(timeout=5.0)  # bounded wait until the emulator speaks
+        first = listener.recv(timeout=60.0)  # bounded wait until the emulator speaks
         assert first is not None, "the emulator never spoke"
-        common = ["--bus", "virtual", "--channel", channel, "--remote-emulator"]
-        assert main(["rig", "check", str(path), *common]) == 0
+        remote = [*common, "--remote-emulator"]
+        assert main(["rig", "check", str(path), *remote]) == 0
         log = tmp_path / "remote.npz"
         code = main(
             [
                 "rig", "run", str(path), TARGET, "--duration", "0.3", "--log", str(log),
                 "--no-preflight",  # the bus path is under test; preflight has its own tests
-                "--no-realtime",  # the emulator is a plain thread of this process: no FIFO above it
-                *common,
+                *remote,
             ]
         )  # fmt: skip
     finally:
-        worker.join(timeout=10.0)
+        emulator.terminate()
+        emulator.wait(timeout=30)
         listener.shutdown()
     out = capsys.readouterr().out
     assert "rig check: OK" in out

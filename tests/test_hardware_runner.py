@@ -118,6 +118,17 @@ def test_clean_run_logs_the_rollout_format(session, tmp_path: Path) -> None:
     assert np.all(np.abs(log.u) <= np.array([0.3, 0.1]) + 1e-9)
     # what the encoders said is within a count or so of the truth (latency 0.5 ms)
     assert np.max(np.abs(log.q - log.extra["q_true"])) < 0.02
+    # the real times: each joint's sample was taken encoder_latency before the step woke,
+    # and the commands went out at the step's time (lock-step: no time passes in a step)
+    latency = rig.config.emulator.encoder_latency
+    assert log.extra["sample_t"].shape == (len(log), 3)
+    expected = np.repeat(log.t[:, None] - latency, 3, axis=1)
+    np.testing.assert_allclose(log.extra["sample_t"][1:], expected[1:], atol=1e-9)
+    assert np.all(log.extra["sample_t"][0] == 0.0)  # at t = 0 there is no older sample
+    np.testing.assert_array_equal(log.extra["send_t"], log.t)
+    # and the twin received each one then (on its own time axis, the loop's + t0)
+    arrived = np.array([c.t for c in rig.twin.received if c.can_id == 23])[:400]
+    np.testing.assert_allclose(arrived, log.extra["send_t"][:400] + arrived[0], atol=1e-9)
 
 
 @pytest.mark.parametrize(
@@ -254,6 +265,7 @@ def test_dry_run_commands_nothing(session, tmp_path: Path) -> None:
     log = Rollout.load(tmp_path / "dry.npz")
     assert log.meta["dry_run"] is True
     assert np.any(log.u != 0)  # it did compute torques
+    assert np.all(np.isnan(log.extra["send_t"]))  # and sent none
 
 
 def test_check_reads_encoders_and_pings_motors(session, config: RigConfig) -> None:

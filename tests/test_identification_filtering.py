@@ -125,3 +125,63 @@ def test_14_bit_angles_and_the_twins_latencies_stay_within_5_and_10_percent(rig,
     inertial = np.setdiff1d(np.arange(result.base.rank), friction_rows)
     assert np.nanmax(errors[inertial]) < 0.05
     assert np.max(errors[friction_rows]) < 0.10
+
+
+def _jittered_log(rng: np.random.Generator) -> tuple[object, np.ndarray]:
+    """A timed log (sample_t, send_t) of a loop whose steps wake 0-4 ms late, with angles
+    q(t) = the sinusoid of :func:`_sinusoid` and commands of random values."""
+    from pa_osc.identification.logs import RigLog
+
+    due = T + rng.uniform(0.0, 0.004, T.size) * (rng.random(T.size) < 0.3)
+    busy = rng.uniform(1e-4, 6e-4, T.size)  # from the wake-up to the send
+    wake, send = np.empty(T.size), np.empty(T.size)
+    for k in range(T.size):  # a step wakes when due, or when the one before has sent
+        wake[k] = max(due[k], send[k - 1] + 1e-5) if k else due[k]
+        send[k] = wake[k] + busy[k]
+    sample = np.column_stack([wake - 0.0005, wake - 0.0005])
+    sample[1::7] = sample[:-1:7]  # a sample read twice (the encoder had no newer one)
+    q = np.column_stack(
+        [0.8 * np.sin(W1 * sample[:, 0]) + 0.3 * np.sin(W2 * sample[:, 0] + 1),
+         0.5 * np.cos(W2 * sample[:, 1])]
+    )  # fmt: skip
+    held = np.column_stack([np.zeros(T.size), rng.normal(size=T.size)])
+    log = RigLog(Path("x.npz"), wake, q, held[:, 1:], {}, sample, send)
+    return log, held
+
+
+def test_a_jittered_log_is_put_on_a_uniform_grid_with_the_angles_at_their_sample_times() -> None:
+    from pa_osc.identification.logs import uniform
+
+    log, held = _jittered_log(np.random.default_rng(0))
+    grid, q, _ = uniform(log, held, delay=2e-4)
+    steps = np.diff(grid)
+    np.testing.assert_allclose(steps, np.median(np.diff(log.t)), rtol=1e-9)
+    exact = np.column_stack([0.8 * np.sin(W1 * grid) + 0.3 * np.sin(W2 * grid + 1),
+                             0.5 * np.cos(W2 * grid)])  # fmt: skip
+    # linear interpolation between fresh samples h apart: error ≤ h²/8 max|q̈|
+    _, _, ddq = _sinusoid()
+    h = np.max(np.diff(np.unique(log.sample_t[:, 0])))
+    assert np.max(np.abs(q - exact)) <= h**2 / 8 * np.max(np.abs(ddq)) * 1.01
+    # taking the angles at the wake times instead (what the old alignment did) is 10× off
+    naive = np.column_stack([np.interp(grid, log.t, log.q[:, j]) for j in range(2)])
+    assert np.max(np.abs(naive - exact)) > 10 * np.max(np.abs(q - exact))
+
+
+def test_the_grid_torque_is_what_the_second_difference_of_a_double_integrator_sees() -> None:
+    """q̈ = u under the zero-order hold of each command from its send time + delay,
+    integrated independently on a 1 µs grid: its three-point second difference on the
+    uniform grid equals the torque uniform() gives."""
+    from pa_osc.identification.filtering import second_difference
+    from pa_osc.identification.logs import uniform
+
+    log, held = _jittered_log(np.random.default_rng(1))
+    delay = 2e-4
+    grid, _, tau = uniform(log, held, delay)
+    fine = np.arange(log.send_t[0] + delay, grid[-1] + 0.003, 1e-6)
+    k = np.searchsorted(log.send_t + delay, fine, side="right") - 1
+    u = held[k, 1]
+    dq = np.concatenate([[0.0], np.cumsum((u[1:] + u[:-1]) / 2) * 1e-6])
+    q = np.concatenate([[0.0], np.cumsum((dq[1:] + dq[:-1]) / 2) * 1e-6])
+    at = np.interp(grid, fine, q)
+    np.testing.assert_allclose(second_difference(grid, at)[1:-1], tau[1:-1, 1], atol=2e-3)
+    assert np.std(tau[:, 1]) > 0.3  # not trivially small

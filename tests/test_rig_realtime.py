@@ -7,6 +7,7 @@ import os
 import sys
 import threading
 
+import numpy as np
 import pytest
 
 from pa_osc.hardware.realtime import SWITCH_INTERVAL, realtime
@@ -51,3 +52,36 @@ def test_realtime_off_changes_nothing() -> None:
         assert gc.isenabled()
     assert status.policy == "normal" and not status.memory_locked
     assert "not asked" in status.describe()
+
+
+def test_the_timing_report_gives_the_lateness_percentiles_of_the_step_starts() -> None:
+    """A clock that wakes each step late by a known amount: p50, p99 and max are those of
+    the given latenesses, and the summary line prints them."""
+    from pa_osc.hardware.clock import Clock
+    from pa_osc.hardware.timing import RateKeeper
+
+    late = np.r_[np.full(98, 1e-4), 5e-4, 3e-3] * 1.0  # 100 steps
+    order = np.random.default_rng(0).permutation(late.size)
+
+    class LateClock(Clock):
+        def __init__(self) -> None:
+            self.t, self.k = 0.0, 0
+
+        def now(self) -> float:
+            return self.t
+
+        def wait_until(self, t: float) -> None:
+            self.t = max(self.t, t + late[order[self.k]])
+            self.k += 1
+
+    keeper = RateKeeper(LateClock(), 0.01, late.size)
+    keeper.start()
+    for k in range(late.size):
+        keeper.wait(k)
+        keeper.done(k)
+    report = keeper.report(late.size)
+    assert report.lateness_p50 == pytest.approx(1e-4)
+    assert report.lateness_p99 == pytest.approx(np.percentile(late, 99))
+    assert report.jitter_max == pytest.approx(3e-3)
+    assert report.overruns == 0
+    assert "lateness p50 100 p99 525 max 3000 µs" in report.summary()

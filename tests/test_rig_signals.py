@@ -1,11 +1,14 @@
 """SIGTERM and SIGHUP on ``pa-osc rig run`` take the Ctrl-C path, seen from outside.
 
-Three processes: ``pa-osc rig run --emulate`` (the loop and its twin) on a python-can
-``udp_multicast`` bus, an independent listener process on the same multicast group that
-records every SET_CURRENT frame, and this test, which sends a real signal to the rig
-process once the listener has seen it drive the motors. The listener must then see a
-zero-current frame as the last command to every motor, the process must exit with
-128 + the signal number, and the saved log must name the signal.
+Three processes: ``pa-osc rig run --emulate --stepped`` (the loop and its twin) on a
+python-can ``udp_multicast`` bus, an independent listener process on the same multicast
+group that records every SET_CURRENT frame, and this test, which sends a real signal to
+the rig process once the listener has seen it drive the motors. The run is on the
+lock-step clock: the signal path is the same as in real time, and no load on the machine
+can make a sensor look stale before the motors are driven (30 s of simulated time; the
+signal comes once the listener has seen 25 commands to each motor, long before the end).
+The listener must then see a zero-current frame as the last command to every motor, the
+process must exit with 128 + the signal number, and the saved log must name the signal.
 
 Every wait is bounded by a pipe read or a process timeout; nothing sleeps.
 """
@@ -100,8 +103,9 @@ def test_a_signal_stops_the_motors_saves_the_log_and_exits_128_plus_n(
         _read_until(listener, "ready")
         rig = subprocess.Popen(
             [sys.executable, "-m", "pa_osc", "rig", "run", str(RIG), "--target=-0.2548,-0.188",
-             "--q0=-2.071,-0.472,-1.855", "--emulate", "--bus", "udp_multicast",
-             "--channel", group, "--duration", "30", "--log", str(log)],
+             "--q0=-2.071,-0.472,-1.855", "--emulate", "--stepped", "--bus", "udp_multicast",
+             "--channel", group, "--duration", "30", "--log", str(log),
+             "--no-preflight"],  # a stepped twin is silent while the model runs
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             text=True,

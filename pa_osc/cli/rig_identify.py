@@ -83,9 +83,11 @@ def register_identify(rig_sub: Any) -> None:
     parser.add_argument(
         "--delay",
         type=_non_negative,
-        help="latency [s] from an angle sample to its torque (default: the rig config's "
-        "emulator.encoder_latency + emulator.command_latency, for emulated logs each "
-        "rounded up to emulator.physics_dt)",
+        help="latency [s] from an angle sample to its torque, or for a log with the real "
+        "times from a command's send time to its torque (default: the rig config's "
+        "emulator.encoder_latency + emulator.command_latency, or the command latency "
+        "alone for a log with the real times; for emulated logs each rounded up to "
+        "emulator.physics_dt)",
     )
     parser.add_argument(
         "--coulomb-smoothing",
@@ -122,11 +124,15 @@ def register_identify(rig_sub: Any) -> None:
     parser.set_defaults(func=identify_command)
 
 
-def _default_delay(emulator: Any, emulated: bool) -> float:
+def _default_delay(emulator: Any, emulated: bool, timed: bool = False) -> float:
     """The rig config's encoder + command latency [s]; for the emulated twin each rounded
     up to its physics step (a command takes effect at the start of a step, an encoder
-    sample is stamped at one), 1.0 ms instead of 0.7 ms on the PA² twin."""
-    latencies = (emulator.encoder_latency, emulator.command_latency)
+    sample is stamped at one), 1.0 ms instead of 0.7 ms on the PA² twin. A ``timed`` log
+    carries each angle's sample time, so only the command latency is left (from the send
+    time to the torque): 0.2 ms, 0.5 ms on the twin."""
+    latencies = [emulator.command_latency]
+    if not timed:
+        latencies.insert(0, emulator.encoder_latency)
     if not emulated:
         return float(sum(latencies))
     step = emulator.physics_dt
@@ -167,7 +173,13 @@ def identify_command(args: argparse.Namespace) -> int:
         return _refuse(warnings)
     delay = args.delay
     if delay is None:
-        delay = _default_delay(config.emulator, all(log.meta.get("emulated") for log in logs))
+        emulated = all(log.meta.get("emulated") for log in logs)
+        if len({log.timed for log in logs}) > 1:
+            raise ConfigError(
+                "some logs carry the real sample and send times and some do not, so no "
+                "one --delay suits them; identify them apart, or give --delay"
+            )
+        delay = _default_delay(config.emulator, emulated, logs[0].timed)
     parts, truths = [], []
     for log in logs:
         parts.append(

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 from collections import deque
 from dataclasses import dataclass
 from typing import Any
@@ -55,6 +56,10 @@ _EPS = 1e-9
 
 STATUS4_EVERY = 10
 """STATUS_4 (temperatures, input current, PID position) goes out every 10th STATUS."""
+
+REST_ROUNDS = 500
+"""An arm at rest jumps over a stretch of time sending at most this many STATUS rounds
+(the newest; 1 s at the PA² twin's 2 ms status period)."""
 
 
 @dataclass(frozen=True)
@@ -133,6 +138,7 @@ class RigTwin:
         self._lock = threading.RLock()
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
+        self._clock: Clock | None = None
 
     # ------------------------------------------------------------------ faults
     def silence(self, target: str | int = "all", at: float | None = None) -> None:
@@ -223,8 +229,24 @@ class RigTwin:
     def _send(self, frame: vesc.Frame) -> None:
         self.bus.send(vesc.to_message(frame))
 
+    def _arrival(self, message: Any) -> float:
+        """When ``message`` reached the twin, on the twin's time axis [s].
+
+        Lock-step: the twin's own time (the loop sent it during the period that ends
+        now). Free-running (:meth:`start`): the bus's receive stamp (``time.time()``
+        seconds) mapped to the clock, so a command the loop sent while the twin was
+        still integrating an earlier stretch acts at the time it was sent, not at the
+        twin's older time (which would apply it before it was sent) nor at the end of
+        that stretch.
+        """
+        clock = self._clock
+        stamp = getattr(message, "timestamp", None)
+        if clock is None or not stamp:
+            return self.t
+        return max(self.t, clock.now() - (time.time() - float(stamp)))
+
     def service_bus(self) -> None:
-        """Handle every frame waiting on the bus at the twin's current time."""
+        """Handle every frame waiting on the bus, each at the time it arrived."""
         with self._lock:
             while True:
                 message = self.bus.recv(timeout=0.0)
@@ -241,15 +263,16 @@ class RigTwin:
                 if node is None:
                     continue
                 if isinstance(value, vesc.SetCurrent):
+                    arrived = self._arrival(message)
                     self.received.append(
-                        ReceivedCommand(self.t, frame.controller_id, value.current)
+                        ReceivedCommand(arrived, frame.controller_id, value.current)
                     )
-                    if self.t >= node.silent_from:
+                    if arrived >= node.silent_from:
                         continue
                     limit = node.motor.current_limit
                     current = min(max(value.current, -limit), limit)
-                    node.pending.append((self.t + self.spec.command_latency, current))
-                    node.t_command = self.t
+                    node.pending.append((arrived + self.spec.command_latency, current))
+                    node.t_command = arrived
                 elif isinstance(value, vesc.Ping) and self.t < node.silent_from:
                     self._send(vesc.encode_pong(value.sender_id, frame.controller_id, hw_type=0))
 
@@ -284,10 +307,48 @@ class RigTwin:
             u[node.joint - 1] = torque_from_current(node.motor, node.current)
         return u
 
+    def _at_rest(self) -> bool:
+        """Nothing can move: zero velocity, zero current, no command pending, no silence
+        scheduled (so a stretch of time changes nothing but the clock)."""
+        return (
+            not np.any(self.dq)
+            and math.isinf(self._encoders_silent_from)
+            and all(
+                node.current == 0.0 and not node.pending and math.isinf(node.silent_from)
+                for node in self.nodes.values()
+            )
+        )
+
+    def _rest_until(self, t_end: float) -> None:
+        """Jump an arm at rest to ``t_end``: exact (with no velocity and no torque the
+        plant stays where it is; friction is zero at zero velocity), and free, so a twin
+        thread starved while the host computed (a preflight's model runs) is at once on
+        time instead of integrating the lost stretch slower than real time. The newest
+        samples and the STATUS rounds are the device's, each at its time (of a long
+        stretch only the last :data:`REST_ROUNDS`, as a bus would drop a backlog)."""
+        period = self.spec.status_period
+        rounds = max(0, math.floor((t_end - self._next_status) / period + _EPS) + 1)
+        if rounds > REST_ROUNDS:
+            self._next_status += period * (rounds - REST_ROUNDS)
+        while self._next_status <= t_end + _EPS:
+            self._rest_at(self._next_status)
+            self._broadcast_status()
+            self._next_status += period
+        self._rest_at(t_end)
+
+    def _rest_at(self, t: float) -> None:
+        self.t = float(t)
+        self._history.clear()
+        self._history.append((self.t, self.q.copy()))
+        self._sample_q = (self.q.copy(), self.t - self.spec.encoder_latency)
+
     def advance_to(self, t_end: float) -> None:
         """Integrate the plant and play the bus up to time ``t_end`` [s]."""
         with self._lock:
             self.service_bus()
+            if self._at_rest() and t_end - self.t > self.spec.physics_dt:
+                self._rest_until(t_end)
+                return
             dt = self.spec.physics_dt
             latency = self.spec.encoder_latency
             while self.t < t_end - _EPS:
@@ -312,6 +373,7 @@ class RigTwin:
         if self._thread is not None:
             return
         self._stop.clear()
+        self._clock = clock
 
         def loop() -> None:
             while not self._stop.is_set():
@@ -335,3 +397,4 @@ class RigTwin:
         self._stop.set()
         self._thread.join(timeout=5.0)
         self._thread = None
+        self._clock = None

@@ -4,7 +4,8 @@ Each period (:class:`~pa_osc.hardware.timing.RateKeeper` keeps the deadlines): d
 CAN receive queue → read every encoder → check staleness → counts → angles (multi-turn) →
 filtered velocities → check the envelope (the checks are
 :class:`~pa_osc.hardware.safety.SafetyMonitor`'s) → PD law (eq. 15) and torque QP with the
-envelope's torque box → currents (clipped at each motor's limit) → SET_CURRENT → log.
+envelope's torque box → currents (clipped at each motor's limit) → SET_CURRENT → log
+(with each encoder sample's time and the send time, :mod:`~pa_osc.hardware.rig_log`).
 
 Any exception, signal (SIGINT, SIGTERM, SIGHUP: :mod:`pa_osc.hardware.signals`), stale
 sensor, envelope violation or QP failure sends zero current to every motor first, then
@@ -297,13 +298,17 @@ class RigRunner:
                 step = controller.step(t, q, dq)
                 monitor.check_control(step, t)
                 currents, _ = self.currents.currents(step.u)
+                sent = np.nan
                 if not dry_run:
                     stage = "sending SET_CURRENT"
                     self.bus.send_currents(currents)
+                    sent = self.clock.now() - t0
                 stage = "logging"
                 states = [self.bus.state[m.can_id] for m in config.motors]
                 row = log_row(t, q, dq, step, reading.counts, ages, currents, states, dry_run)
                 row["step_time"] = keeper.elapsed()
+                row["sample_t"] = reading.stamps - t0
+                row["send_t"] = sent
                 if self.truth is not None:
                     row["q_true"] = self.truth()
                 buffer.append(**row)

@@ -2,7 +2,13 @@
 
 Channels as a simulation's, plus ``extra/counts`` (raw encoder counts),
 ``extra/current_cmd`` and ``extra/current_meas`` [A], ``extra/erpm``,
-``extra/encoder_age`` [s], and with an emulated rig ``extra/q_true`` [rad]. The metadata
+``extra/encoder_age`` [s], the real times of what happened: ``extra/sample_t`` [s] (the
+run time at which each joint's encoder sample was taken, (N,)) and ``extra/send_t`` [s]
+(the run time right after the step's SET_CURRENT frames went out; NaN in a dry run), and
+with an emulated rig ``extra/q_true`` [rad]. ``t`` is the time the step woke, so with
+jitter ``q`` belongs to ``sample_t``, not to ``t``. Logs written before these two
+channels existed are read without them (:mod:`pa_osc.identification.logs` then falls
+back to ``t``). The metadata
 (:func:`log_meta`) holds what a replay needs (``source: "rig"``, the URDF text,
 ``ee_frame``) and what the run was: target, gains, the fault that stopped it with its
 evidence, the motors the final zero current could not reach, and the loop's timing.
@@ -56,6 +62,8 @@ def extra_shapes(n: int, *, truth: bool) -> dict[str, tuple[int, ...]]:
         "current_meas": (n - 1,),
         "erpm": (n - 1,),
         "encoder_age": (),
+        "sample_t": (n,),
+        "send_t": (),
     }
     if truth:
         shapes["q_true"] = (n,)
@@ -73,7 +81,8 @@ def log_row(
     states: Sequence[Any],
     dry_run: bool,
 ) -> dict[str, Any]:
-    """One log row (``step_time`` and ``q_true`` are the caller's to add).
+    """One log row (``step_time``, ``sample_t``, ``send_t`` and ``q_true`` are the
+    caller's to add).
 
     Args:
         t: run time [s]; ``q`` [rad], ``dq`` [rad/s] the joint state the loop used.

@@ -66,6 +66,8 @@ class TimingReport:
         achieved_rate: steps per second of loop time in [Hz].
         jitter_rms: RMS lateness of step starts against their deadlines in [s].
         jitter_max: largest lateness in [s].
+        lateness_p50: median lateness of the step starts in [s].
+        lateness_p99: 99th percentile of the lateness in [s].
         overruns: steps whose work ended after the next deadline; the loop then skips to the
             next period boundary instead of running late steps back to back.
         compute_max: longest step computation (wall time) in [s].
@@ -87,12 +89,15 @@ class TimingReport:
     worst: MissedDeadline | None = None
     missed: tuple[MissedDeadline, ...] = ()
     scheduling: str = ""
+    lateness_p50: float = 0.0
+    lateness_p99: float = 0.0
 
     def summary(self) -> str:
         """One line for the end of a run (two when a deadline was missed badly)."""
         line = (
             f"loop ({self.mode}): {self.steps} steps, rate {self.achieved_rate:.1f} Hz "
-            f"(nominal {1 / self.period:.0f} Hz), jitter rms {self.jitter_rms * 1e6:.0f} µs "
+            f"(nominal {1 / self.period:.0f} Hz), jitter rms {self.jitter_rms * 1e6:.0f} µs, "
+            f"lateness p50 {self.lateness_p50 * 1e6:.0f} p99 {self.lateness_p99 * 1e6:.0f} "
             f"max {self.jitter_max * 1e6:.0f} µs, overruns {self.overruns}, "
             f"longest step {self.compute_max * 1e3:.2f} ms, wall {self.wall_time:.2f} s"
         )
@@ -192,4 +197,6 @@ class RateKeeper:
             worst=worst,
             missed=tuple(self.missed),
             scheduling=scheduling,
+            lateness_p50=float(np.percentile(late, 50)) if steps else 0.0,
+            lateness_p99=float(np.percentile(late, 99)) if steps else 0.0,
         )

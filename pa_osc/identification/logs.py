@@ -6,11 +6,16 @@ A rig log is read as the plain ``.npz`` file it is (the format of
 the arm's URDF. Motor current I becomes joint torque ``direction · reduction · k_t · I``
 (the rig config's motors, the inverse of what the runner commands).
 
-Timing: the command of row k is held from ``t_k + delay`` to ``t_{k+1} + delay`` (zero
-order hold; ``delay`` the latency from the angle sample to the torque, 0 by default). The
-torque at the sample times is the held signal's linear interpolation between the middles
-of its steps, then it passes the angles' zero-phase filter (:mod:`.filtering`), as does
-the Coulomb column.
+Timing. A log that carries the real times (``extra/sample_t``, ``extra/send_t``: every
+log of the current rig) is first put on a uniform grid (:func:`uniform`): the angles
+interpolated from the times they were sampled, the torque the zero-order hold of each
+command from its send time + ``delay`` (the command latency) averaged as the second
+difference sees it; jitter in the loop then moves nothing in time. An older log without
+them: the command of row k is held from ``t_k + delay`` to ``t_{k+1} + delay`` (``delay``
+the latency from the angle sample to the torque, 0 by default) and the torque at the
+sample times is the held signal's linear interpolation between the middles of its steps.
+Either way the torque then passes the angles' zero-phase filter (:mod:`.filtering`), as
+does the Coulomb column.
 """
 
 from __future__ import annotations
@@ -46,6 +51,7 @@ __all__ = [
     "stack",
     "truth_lengths",
     "truth_parameters",
+    "uniform",
 ]
 
 CURRENTS = ("cmd", "meas")
@@ -67,6 +73,9 @@ class RigLog:
         t: times [s], (T,); ``q`` joint angles [rad], (T, N).
         current: motor currents [A] of joints 2..N, (T, N−1).
         meta: the log's metadata.
+        sample_t: the time each joint's angle was sampled [s], (T, N), or None (a log
+            written before the rig logged it: the angles are then taken at ``t``).
+        send_t: the time each row's currents were sent [s], (T,), or None.
     """
 
     path: Path
@@ -74,6 +83,13 @@ class RigLog:
     q: np.ndarray
     current: np.ndarray
     meta: Mapping[str, Any]
+    sample_t: np.ndarray | None = None
+    send_t: np.ndarray | None = None
+
+    @property
+    def timed(self) -> bool:
+        """Whether the log carries the real sample and send times."""
+        return self.sample_t is not None and self.send_t is not None
 
 
 @dataclass(frozen=True)
@@ -124,6 +140,10 @@ def read_rig_log(path: str | Path, current: str = "cmd") -> RigLog:
             if missing:
                 raise _not_a_log(path, f"no {', '.join(missing)} channel, not a rig log")
             t, q, amps = (np.asarray(data[k], dtype=float) for k in ("t", "q", key))
+            sample_t = send_t = None
+            if {"extra/sample_t", "extra/send_t"} <= files:
+                sample_t = np.asarray(data["extra/sample_t"], dtype=float)
+                send_t = np.asarray(data["extra/send_t"], dtype=float)
     except RolloutError:
         raise
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
@@ -135,8 +155,22 @@ def read_rig_log(path: str | Path, current: str = "cmd") -> RigLog:
     if q.ndim != 2 or t.shape != (q.shape[0],) or amps.shape != (q.shape[0], q.shape[1] - 1):
         raise _not_a_log(path, f"channels of inconsistent shapes t {t.shape}, q {q.shape}")
     bad = ~(np.isfinite(q).all(axis=1) & np.isfinite(amps).all(axis=1) & np.isfinite(t))
+    if sample_t is not None and send_t is not None:
+        if sample_t.shape != q.shape or send_t.shape != t.shape:
+            raise _not_a_log(path, f"sample_t {sample_t.shape} or send_t {send_t.shape} "
+                             f"not of the shapes of q {q.shape} and t {t.shape}")  # fmt: skip
+        bad |= ~(np.isfinite(sample_t).all(axis=1) & np.isfinite(send_t))
     rows = int(np.argmax(bad)) if bad.any() else t.size
-    return RigLog(path, t[:rows], q[:rows], amps[:rows], meta)
+    cut = slice(0, rows)
+    return RigLog(
+        path,
+        t[cut],
+        q[cut],
+        amps[cut],
+        meta,
+        None if sample_t is None else sample_t[cut],
+        None if send_t is None else send_t[cut],
+    )
 
 
 def log_problems(logs: Sequence[RigLog], min_duration: float = MIN_DURATION) -> list[str]:
@@ -226,17 +260,78 @@ def samples(
         delay: latency in [s] from an angle sample to its torque.
     """
     held = joint_torques(log.current, motors)
-    steps = np.diff(log.t)
-    middles = log.t + delay + np.append(steps, steps[-1] if steps.size else 0.0) / 2
-    at_samples = np.column_stack(
-        [np.interp(log.t, middles, held[:, j]) for j in range(held.shape[1])]
-    )
-    motion = differentiate(log.t, log.q, cutoff)
-    tau = lowpass(log.t, at_samples, cutoff)[motion.keep]
+    if log.timed:
+        t, q, at_samples = uniform(log, held, delay)
+    else:
+        t, q = log.t, log.q
+        steps = np.diff(log.t)
+        middles = log.t + delay + np.append(steps, steps[-1] if steps.size else 0.0) / 2
+        at_samples = np.column_stack(
+            [np.interp(log.t, middles, held[:, j]) for j in range(held.shape[1])]
+        )
+    motion = differentiate(t, q, cutoff)
+    tau = lowpass(t, at_samples, cutoff)[motion.keep]
     tau[:, 0] = 0.0
-    sign = coulomb_sign(wide_velocity(log.t, log.q, cutoff), smoothing)
-    sign = lowpass(log.t, sign, cutoff)[motion.keep]
+    sign = coulomb_sign(wide_velocity(t, q, cutoff), smoothing)
+    sign = lowpass(t, sign, cutoff)[motion.keep]
     return Samples(motion.q, motion.dq, motion.ddq, tau, sign)
+
+
+def uniform(
+    log: RigLog, held: np.ndarray, delay: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A timed log on a uniform grid: ``(t, q, τ)`` with t spaced by the median step.
+
+    The angles are linearly interpolated from the times they were sampled
+    (``sample_t``, per joint; a sample read twice counts once), so a late or skipped
+    period moves no angle in time. The torque is the zero-order hold of each row's
+    command from ``send_t + delay`` to the next row's, averaged over the triangle of
+    half-width Δt around each grid time: exactly what the three-point second difference
+    of a double integrator under that torque sees (see :mod:`.filtering`).
+
+    Args:
+        log: a log with :attr:`RigLog.timed`.
+        held: the joint torques [N·m] of each row's command, (T, N).
+        delay: the latency [s] from a command's send time to its torque.
+    """
+    if log.sample_t is None or log.send_t is None:
+        raise ConfigError(f"{log.path}: no sample_t and send_t channels to put on a grid")
+    dt = float(np.median(np.diff(log.t)))
+    first = max(float(np.max(log.sample_t[0])), float(log.send_t[0] + delay) + dt)
+    last = float(np.min(log.sample_t[-1])) - dt
+    if not (np.isfinite(dt) and dt > 0 and last > first):
+        raise ConfigError(
+            f"{log.path}: its sample times span no time (from {first:g} to {last:g} s); "
+            "record the log again"
+        )
+    grid = first + dt * np.arange(int((last - first) / dt) + 1)
+    q = np.empty((grid.size, log.q.shape[1]))
+    for j in range(log.q.shape[1]):
+        stamps = log.sample_t[:, j]
+        fresh = np.concatenate([[True], stamps[1:] > np.maximum.accumulate(stamps)[:-1]])
+        q[:, j] = np.interp(grid, stamps[fresh], log.q[fresh, j])
+    starts = log.send_t + delay
+    order = np.concatenate([[True], starts[1:] > np.maximum.accumulate(starts)[:-1]])
+    starts, held = starts[order], held[order]
+    tau = (_hold_integral2(starts, held, grid + dt) - 2 * _hold_integral2(starts, held, grid)
+           + _hold_integral2(starts, held, grid - dt)) / dt**2  # fmt: skip
+    return grid, q, tau
+
+
+def _hold_integral2(starts: np.ndarray, held: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """G(at) = ∫∫ u of the zero-order hold u = held[k] on [starts[k], starts[k+1]) (and
+    held[-1] after the last start), from starts[0]; (len(at), N)."""
+    spans = np.diff(starts)[:, None]
+    first = np.concatenate([np.zeros((1, held.shape[1])), np.cumsum(held[:-1] * spans, axis=0)])
+    second = np.concatenate(
+        [
+            np.zeros((1, held.shape[1])),
+            np.cumsum(first[:-1] * spans + held[:-1] * spans**2 / 2, axis=0),
+        ]
+    )
+    k = np.clip(np.searchsorted(starts, at, side="right") - 1, 0, starts.size - 1)
+    s = (at - starts[k])[:, None]
+    return np.asarray(second[k] + first[k] * s + held[k] * s**2 / 2)
 
 
 def stack(parts: Sequence[Samples]) -> Samples:
