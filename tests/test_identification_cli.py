@@ -202,9 +202,14 @@ def test_bad_options_exit_2(
 
 
 def test_the_default_delay_is_the_rigs_latency_rounded_to_the_twins_physics_step() -> None:
+    from pa_osc.identification.logs import default_delay
+
     emulator = load_rig(RIG).emulator  # 0.5 ms encoder, 0.2 ms command, 0.5 ms physics step
-    assert rig_identify._default_delay(emulator, emulated=False) == pytest.approx(7e-4)
-    assert rig_identify._default_delay(emulator, emulated=True) == pytest.approx(1e-3)
+    assert default_delay(emulator, emulated=False, timed=False) == pytest.approx(7e-4)
+    assert default_delay(emulator, emulated=True, timed=False) == pytest.approx(1e-3)
+    # a log with the real times: the angle's sample time is known, only the command waits
+    assert default_delay(emulator, emulated=False, timed=True) == pytest.approx(2e-4)
+    assert default_delay(emulator, emulated=True, timed=True) == pytest.approx(5e-4)
 
 
 def test_the_truth_takes_the_plants_own_lengths_and_identify_notes_a_difference(

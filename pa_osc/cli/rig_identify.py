@@ -124,21 +124,6 @@ def register_identify(rig_sub: Any) -> None:
     parser.set_defaults(func=identify_command)
 
 
-def _default_delay(emulator: Any, emulated: bool, timed: bool = False) -> float:
-    """The rig config's encoder + command latency [s]; for the emulated twin each rounded
-    up to its physics step (a command takes effect at the start of a step, an encoder
-    sample is stamped at one), 1.0 ms instead of 0.7 ms on the PA² twin. A ``timed`` log
-    carries each angle's sample time, so only the command latency is left (from the send
-    time to the torque): 0.2 ms, 0.5 ms on the twin."""
-    latencies = [emulator.command_latency]
-    if not timed:
-        latencies.insert(0, emulator.encoder_latency)
-    if not emulated:
-        return float(sum(latencies))
-    step = emulator.physics_dt
-    return float(sum(math.ceil(v / step - 1e-9) * step for v in latencies))
-
-
 def identify_command(args: argparse.Namespace) -> int:
     """``pa-osc rig identify``: fit, print, write the robot config."""
     from pa_osc.config.outputs import check_output, write_with_fallback
@@ -179,7 +164,7 @@ def identify_command(args: argparse.Namespace) -> int:
                 "some logs carry the real sample and send times and some do not, so no "
                 "one --delay suits them; identify them apart, or give --delay"
             )
-        delay = _default_delay(config.emulator, emulated, logs[0].timed)
+        delay = rig_logs.default_delay(config.emulator, emulated, logs[0].timed)
     parts, truths = [], []
     for log in logs:
         parts.append(

@@ -21,6 +21,7 @@ does the Coulomb column.
 from __future__ import annotations
 
 import json
+import math
 import zipfile
 import zlib
 from collections.abc import Mapping, Sequence
@@ -44,6 +45,7 @@ __all__ = [
     "RigLog",
     "Samples",
     "check_robot",
+    "default_delay",
     "joint_torques",
     "log_problems",
     "read_rig_log",
@@ -233,6 +235,24 @@ def _geometry(model: pin.Model) -> np.ndarray:
         placement = model.jointPlacements[j]
         rows.append(np.concatenate([placement.translation, placement.rotation.reshape(-1)]))
     return np.array(rows)
+
+
+def default_delay(emulator: Any, emulated: bool, timed: bool) -> float:
+    """The default ``delay`` of :func:`samples` from a rig config's ``emulator`` [s].
+
+    Without the real times (``timed`` False) the encoder + command latency, from an
+    angle's row time to its torque: 0.7 ms on the PA² rig; with them only the command
+    latency, from the send time to the torque (0.2 ms). For the emulated twin each is
+    rounded up to its physics step (a command takes effect at the start of a step, an
+    encoder sample is stamped at one): 1.0 ms and 0.5 ms.
+    """
+    latencies = [emulator.command_latency]
+    if not timed:
+        latencies.insert(0, emulator.encoder_latency)
+    if not emulated:
+        return float(sum(latencies))
+    step = emulator.physics_dt
+    return float(sum(math.ceil(v / step - 1e-9) * step for v in latencies))
 
 
 def joint_torques(current: np.ndarray, motors: Sequence[MotorSpec]) -> np.ndarray:

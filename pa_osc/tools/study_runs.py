@@ -167,12 +167,9 @@ def identify_log(rig: Path, log: Path, out: Path) -> Identified:
     estimate = config.robot.config
     if estimate is None:
         raise PaOscError(f"{rig}: the study needs a rig whose robot is a robot config")
-    emulator = config.emulator
-    step = emulator.physics_dt
-    delay = sum(float(np.ceil(v / step - 1e-9)) * step
-                for v in (emulator.encoder_latency, emulator.command_latency))  # fmt: skip
-    smoothing = emulator.friction_smoothing
+    smoothing = config.emulator.friction_smoothing
     data = rig_logs.read_rig_log(log, "cmd")
+    delay = rig_logs.default_delay(config.emulator, emulated=True, timed=data.timed)
     rig_logs.check_robot(data, config.robot.model, str(rig))
     samples = rig_logs.samples(
         data, config.motors, cutoff=DEFAULT_CUTOFF, smoothing=smoothing, delay=delay
