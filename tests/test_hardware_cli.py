@@ -263,6 +263,7 @@ def test_rig_emulate_serves_the_bus(capsys) -> None:
                     channel,
                     "--duration",
                     "1.0",
+                    "--no-realtime",  # a thread of the test process: leave its scheduling
                 ]
             )
         )

@@ -109,6 +109,12 @@ def register(subparsers: Any) -> None:
     emulate.add_argument("--duration", type=seconds, help="stop after this many seconds")
     emulate.add_argument("--q0", type=floats, help="initial joint angles [rad], a,b,c")
     emulate.add_argument("--no-friction", action="store_true", help="friction-free twin")
+    emulate.add_argument(
+        "--no-realtime",
+        action="store_true",
+        help="do not ask for SCHED_FIFO and locked memory (by default the twin's thread asks, "
+        "so that a loaded host cannot starve the device, as it cannot starve a real VESC)",
+    )
     emulate.set_defaults(func=emulate_command)
 
     plan = rig_sub.add_parser(

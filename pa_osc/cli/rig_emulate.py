@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from pa_osc.errors import ConfigError
 
@@ -16,6 +17,7 @@ def emulate_command(args: argparse.Namespace) -> int:
     from pa_osc.config.rig import load_rig
     from pa_osc.hardware.clock import WallClock
     from pa_osc.hardware.emulator import RigTwin
+    from pa_osc.hardware.realtime import realtime
     from pa_osc.hardware.runner import default_channel
     from pa_osc.hardware.safety import StopSignal
     from pa_osc.hardware.signals import stop_on_signals
@@ -47,17 +49,26 @@ def emulate_command(args: argparse.Namespace) -> int:
     with stop_on_signals():
         twin.start(clock)
         try:
-            end = None if args.duration is None else clock.now() + args.duration
-            while end is None or clock.now() < end:
-                clock.wait_until(
-                    min(clock.now() + 1.0, end) if end is not None else clock.now() + 1.0
-                )
-                q = ", ".join(f"{v:+.3f}" for v in twin.q)
-                currents = ", ".join(f"{c:+.2f}" for c in twin.motor_currents())
-                print(f"t={clock.now():7.2f} s q=[{q}] rad currents=[{currents}] A", flush=True)
+            # a device is not starved by its host's load: the twin's thread asks for
+            # SCHED_FIFO (one above this thread, which only prints) where permitted
+            with realtime(twin.thread_ids(), enabled=not args.no_realtime) as status:
+                if not args.no_realtime:
+                    print(f"scheduling: {status.describe()}", flush=True)
+                _serve(twin, clock, args.duration)
         except StopSignal as stop:
             print(f"emulated rig stopped ({stop})")
         finally:
             twin.stop()
             bus.shutdown()
     return 0
+
+
+def _serve(twin: Any, clock: Any, duration: float | None) -> None:
+    """Print the twin's state once a second until ``duration`` [s] (None: a signal)."""
+    end = None if duration is None else clock.now() + duration
+    while end is None or clock.now() < end:
+        now = clock.now()
+        clock.wait_until(min(now + 1.0, end) if end is not None else now + 1.0)
+        q = ", ".join(f"{v:+.3f}" for v in twin.q)
+        currents = ", ".join(f"{c:+.2f}" for c in twin.motor_currents())
+        print(f"t={clock.now():7.2f} s q=[{q}] rad currents=[{currents}] A", flush=True)
