@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import sys
 import uuid
 from pathlib import Path
 from typing import Any
@@ -374,3 +375,28 @@ def test_unreachable_target_is_refused_before_the_bus_is_touched(tmp_path: Path,
     assert "outside the reachable annulus" in capsys.readouterr().err
     assert heard is None
     assert not (tmp_path / "never.npz").exists()
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="IP_MULTICAST_ALL is Linux's")
+def test_a_udp_multicast_bus_hears_only_its_own_group() -> None:
+    """Two rigs on two groups at once on one machine: each bus open_bus gives hears only
+    its group (python-can's own socket, bound to the port on every address, hears both)."""
+    import random
+
+    from pa_osc.hardware.transport import open_bus
+
+    def group() -> str:
+        return f"239.{random.randint(1, 254)}.{random.randint(1, 254)}.{random.randint(1, 254)}"
+
+    a, b = group(), group()
+    sender = open_bus("udp_multicast", a)
+    mine, other = open_bus("udp_multicast", a), open_bus("udp_multicast", b)
+    raw = can.Bus(interface="udp_multicast", channel=b)
+    try:
+        sender.send(vesc.to_message(vesc.encode_ping(23)))
+        assert mine.recv(timeout=5.0) is not None  # bounded
+        assert raw.recv(timeout=1.0) is not None  # the cause: the host delivers every group
+        assert other.recv(timeout=0.5) is None
+    finally:
+        for bus in (sender, mine, other, raw):
+            bus.shutdown()

@@ -8,6 +8,8 @@ runner drains the receive queue once per control period.
 
 from __future__ import annotations
 
+import contextlib
+import socket
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -50,7 +52,7 @@ def open_bus(interface: str, channel: str, bitrate: int | None = None) -> Any:
     if interface == "virtual":
         kwargs["receive_own_messages"] = False
     try:
-        return can.Bus(interface=interface, channel=channel, **kwargs)
+        bus = can.Bus(interface=interface, channel=channel, **kwargs)
     except (OSError, can.CanError, ValueError) as exc:
         hint = (
             f"; bring the interface up with `sudo ip link set {channel} up type can bitrate "
@@ -59,6 +61,29 @@ def open_bus(interface: str, channel: str, bitrate: int | None = None) -> Any:
             else ""
         )
         raise RigError(f"cannot open CAN bus {interface}:{channel} ({exc}){hint}") from exc
+    if interface == "udp_multicast":
+        _own_group_only(bus)
+    return bus
+
+
+_IP_MULTICAST_ALL = 49
+"""Linux's IP_MULTICAST_ALL socket option (``socket`` does not name it)."""
+
+
+def _own_group_only(bus: Any) -> None:
+    """Receive only the bus's own multicast group.
+
+    python-can binds its udp_multicast socket to the port on every address, and Linux
+    then delivers to it the datagrams of *every* group any socket of the host joined on
+    that port (IP_MULTICAST_ALL defaults to 1): two emulated rigs on different groups, at
+    the same time on one machine, would read each other's frames. Cleared where the
+    socket is reachable (python-can's ``_multicast._socket``) and the option exists.
+    """
+    sock = getattr(getattr(bus, "_multicast", None), "_socket", None)
+    if sock is None or getattr(bus._multicast, "ip_version", 4) != 4:
+        return
+    with contextlib.suppress(OSError):
+        sock.setsockopt(socket.IPPROTO_IP, _IP_MULTICAST_ALL, 0)
 
 
 @dataclass
