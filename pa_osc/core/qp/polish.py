@@ -149,7 +149,7 @@ def _on_entries(
             row, r = rows[i], gradient[i]
             for j in range(n):
                 r += row[j] * values[j]
-            if (side < 0 and r < -tol) or (side > 0 and r > tol):
+            if side * r > tol:  # r < −tol on a lower bound, r > tol on an upper one
                 return None  # a bound that pulls the wrong way: not the optimum
     return np.array(values)
 
@@ -170,8 +170,8 @@ def _on_two(
     x0, x1 = u.tolist()
     (low0, low1), (high0, high1) = _floats(limits[0]), _floats(limits[1])
     (band_low0, band_low1), (band_high0, band_high1) = _floats(band[0]), _floats(band[1])
-    side0 = -1 if x0 < band_low0 else (1 if x0 > band_high0 else 0)
-    side1 = -1 if x1 < band_low1 else (1 if x1 > band_high1 else 0)
+    side0 = (x0 > band_high0) - (x0 < band_low0)  # −1 on the lower bound, +1 upper, 0 free
+    side1 = (x1 > band_high1) - (x1 < band_low1)
     v0 = low0 if side0 < 0 else high0
     v1 = low1 if side1 < 0 else high1
     if not side0 and not side1:  # both free: the unconstrained minimizer
@@ -190,10 +190,9 @@ def _on_two(
     tol = 1e-12 * (max(g0, -g0, g1, -g1) + unit)
     r0 = h00 * v0 + h01 * v1 + g0
     r1 = h10 * v0 + h11 * v1 + g1
-    if (side0 < 0 and r0 < -tol) or (side0 > 0 and r0 > tol):
+    # r < −tol on a lower bound or r > tol on an upper one: side · r > tol
+    if side0 * r0 > tol or side1 * r1 > tol:
         return None  # a bound that pulls the wrong way: not the optimum
-    if (side1 < 0 and r1 < -tol) or (side1 > 0 and r1 > tol):
-        return None
     return np.array((v0, v1))
 
 
@@ -239,14 +238,10 @@ def _on_rank_one(
     r_array = H.dot(v)
     r_array += g
     residual = r_array.tolist()
-    for i in range(n):
-        side, r = sides[i], residual[i]
-        if side < 0:
-            if r < -tol:
+    for side, r in zip(sides, residual, strict=True):
+        if side:
+            if side * r > tol:  # r < −tol on a lower bound, r > tol on an upper one
                 return None  # a bound that pulls the wrong way: not the optimum
-        elif side > 0:
-            if r > tol:
-                return None
         elif r > tol or r < -tol:
             return None  # a free entry off its stationary point: the structure is wrong
     return v
