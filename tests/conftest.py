@@ -42,6 +42,27 @@ def pytest_configure(config: pytest.Config) -> None:
         settings.load_profile("ci")
 
 
+# the import names of the optional extras' packages: (the package, the extra that brings it)
+EXTRAS = {
+    "meshcat": ("meshcat", "viz"),
+    "trimesh": ("trimesh", "viz"),
+    "can": ("python-can", "rig"),
+    "dask": ("dask", "sweep"),
+    "distributed": ("distributed", "sweep"),
+    "pandas": ("pandas", "sweep"),
+    "pyarrow": ("pyarrow", "sweep"),
+    "yourdfpy": ("yourdfpy", "urdf"),
+}
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """Skip a test marked ``@pytest.mark.needs("pandas", ...)`` unless those import."""
+    for mark in item.iter_markers("needs"):
+        for module in mark.args:
+            package, extra = EXTRAS[module]
+            pytest.importorskip(module, reason=f"needs {package}: pip install 'pa_osc[{extra}]'")
+
+
 @pytest.fixture(scope="session", autouse=True)
 def _isolated_cache(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     """Point ``PA_OSC_CACHE`` at a per-session temporary directory.

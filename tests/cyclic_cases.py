@@ -11,6 +11,8 @@ import pinocchio as pin
 from pa_osc.config.cyclic_robot import load_cyclic_robot
 from pa_osc.core.cyclic_model import CyclicRobotModel
 
+from erd_robots import require_robots
+
 ROOT = Path(__file__).resolve().parent.parent
 PLANAR_URDF = ROOT / "configs/robots/space_planar3.urdf"
 
@@ -23,7 +25,8 @@ def planar_space_robot() -> CyclicRobotModel:
 
 @functools.cache
 def ur5_space_robot() -> CyclicRobotModel:
-    """The UR5 on a 200 kg free-flying satellite (k = 6)."""
+    """The UR5 on a 200 kg free-flying satellite (k = 6); skips without example-robot-data."""
+    require_robots()
     return load_cyclic_robot(ROOT / "configs/robots/space_ur5.yaml")
 
 

@@ -11,6 +11,26 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+
+def _installed() -> bool:
+    try:
+        importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        return False
+    return True
+
+
+SKIP_REASON = "example-robot-data is not installed (pip install 'pa_osc[robots]')"
+needs_robots = pytest.mark.skipif(not _installed(), reason=SKIP_REASON)
+"""Marks a test (or a parameter) that loads an example-robot-data arm."""
+
+
+def require_robots() -> None:
+    """Skip the calling test unless the example-robot-data wheel is installed."""
+    if not _installed():
+        pytest.skip(SKIP_REASON)
+
+
 ROBOTS = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
     "panda": ("panda_description/urdf/panda.urdf", "panda_hand"),
@@ -28,7 +48,7 @@ def erd_file(relative: str) -> Path:
     try:
         files = importlib.metadata.files("example-robot-data") or []
     except importlib.metadata.PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install -e '.[dev]')")
+        pytest.skip(SKIP_REASON)
     for file in files:
         if str(file).endswith(relative):
             return Path(str(file.locate()))

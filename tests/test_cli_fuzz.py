@@ -19,6 +19,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -45,7 +46,12 @@ def files(tmp_path_factory: pytest.TempPathFactory, repo_root: Path) -> dict[str
     other = tmp / "other.yaml"
     other.write_text(spec.read_text().replace("name: fuzz", "name: other"))
     results = tmp / "results.parquet"
-    run_sweep(other, results, workers=1, progress=False)
+    try:  # a results table needs the sweep extra; the rows that read one skip without it
+        import pyarrow  # noqa: F401
+    except ImportError:
+        pass
+    else:
+        run_sweep(other, results, workers=1, progress=False)
     (tmp / "binary.yaml").write_bytes(b"\x00\x01\x02binary")
     (tmp / "junk.parquet").write_text("not parquet")
     (tmp / "afile").write_text("a file")
@@ -159,7 +165,15 @@ def check(code: int, err: str, row: Bad) -> None:
     assert row.fix in err, err
 
 
-@pytest.mark.parametrize("item", ROWS, ids=[_row_id(item) for item in ROWS])
+def _param(item: tuple[str, Bad]) -> Any:
+    """A row; those of `pa-osc sweep` need its extra (without it the command says so)."""
+    group, row = item
+    sweep = group.startswith("sweep") or any("{results}" in arg for arg in row.argv)
+    marks = [pytest.mark.needs("pandas", "pyarrow")] if sweep else []
+    return pytest.param(item, marks=marks, id=_row_id(item))
+
+
+@pytest.mark.parametrize("item", [_param(item) for item in ROWS])
 def test_bad_command_line_exits_2_with_cause_and_fix(
     item: tuple[str, Bad],
     files: dict[str, str],

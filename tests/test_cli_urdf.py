@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-import yourdfpy
 
 from pa_osc import Robot
 from pa_osc.cli import main
@@ -47,6 +46,7 @@ def test_config_to_file(
 
 
 def test_n_to_file_loads_in_yourdfpy(tmp_path: Path, cache: Path) -> None:
+    yourdfpy = pytest.importorskip("yourdfpy")  # the optional extra `urdf`
     out = tmp_path / "pa6.urdf"
     assert main(["urdf", "--n", "7", "--convention", "y_ccw", "-o", str(out), "--quiet"]) == 0
     assert Robot.from_urdf(out).n == 7

@@ -18,6 +18,7 @@ from pa_osc.core.qp import QPSettings
 from pa_osc.simulation.rollout import Rollout
 
 from cyclic_cases import planar_space_robot, ur5_space_robot
+from erd_robots import needs_robots
 
 ROOT = Path(__file__).resolve().parent.parent
 KP, KD = 25.0, 6.0  # [1/s²], [1/s]: roots −3 ± 4i
@@ -84,7 +85,9 @@ def test_tracking_error_obeys_the_linear_ode_to_first_order_in_dt(name: str) -> 
     assert max(m for _, _, m in results) < 1e-8
 
 
-@pytest.mark.parametrize("name", ["space_planar_track", "space_arm_point"])
+@pytest.mark.parametrize(
+    "name", ["space_planar_track", pytest.param("space_arm_point", marks=needs_robots)]
+)
 def test_the_shipped_scenarios_track_with_zero_momentum(name: str, tmp_path: Path) -> None:
     scenario = load_scenario(ROOT / f"configs/scenarios/{name}.yaml")
     assert isinstance(scenario, CyclicScenario)

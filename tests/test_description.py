@@ -12,7 +12,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import yaml
-import yourdfpy
 
 from pa_osc import Robot, RobotConfig
 from pa_osc.config.io import atomic_write_bytes, atomic_write_text
@@ -83,6 +82,7 @@ def pa2_urdf(pa2_config: RobotConfig) -> str:
 
 
 def test_generated_urdf_loads_in_yourdfpy(pa2_urdf: str, tmp_path: Path) -> None:
+    yourdfpy = pytest.importorskip("yourdfpy")  # the optional extra `urdf`
     path = tmp_path / "pa2.urdf"
     path.write_text(pa2_urdf)
     from_file = yourdfpy.URDF.load(str(path), load_meshes=False)

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from erd_robots import needs_robots
+
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 pytest.importorskip("ipykernel")
@@ -14,6 +16,22 @@ pytest.importorskip("ipykernel")
 NOTEBOOK_DIR = Path(__file__).resolve().parent.parent / "notebooks"
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
 CELL_TIMEOUT = 240  # [s]
+# the optional extras' packages a notebook runs on (a replay needs meshcat, the rig twin
+# python-can); 06 loads the UR5 of example-robot-data
+NEEDS = {
+    "01_quickstart": ("meshcat",),
+    "03_any_n": ("meshcat",),
+    "04_rig": ("meshcat", "can"),
+    "05_momentum": ("meshcat",),
+    "07_identification": ("can",),
+}
+
+
+def _runnable(path: Path) -> object:
+    marks = [pytest.mark.needs(*NEEDS.get(path.stem, ()))]
+    if path.stem == "06_space_robot":
+        marks.append(needs_robots)
+    return pytest.param(path, marks=marks, id=path.stem)
 
 
 def test_the_story_notebooks_exist() -> None:
@@ -32,7 +50,7 @@ def test_notebook_is_stored_without_outputs(path: Path) -> None:
             assert cell.execution_count is None, f"{path.name}: strip the execution counts"
 
 
-@pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
+@pytest.mark.parametrize("path", [_runnable(path) for path in NOTEBOOKS])
 def test_notebook_runs_top_to_bottom(
     path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

@@ -6,11 +6,11 @@ import json
 import math
 import os
 import signal
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pandas as pd
 import pytest
 
 from pa_osc.cli import main
@@ -177,10 +177,13 @@ def test_failing_rollout_is_recorded_not_dropped(tmp_path: Path, repo_root: Path
 
 
 # ------------------------------------------------------------- local pool
+@pytest.mark.needs("pandas", "pyarrow")
 def test_local_pool_sweep_writes_a_pandas_table(tiny_spec: SweepSpec, tmp_path: Path) -> None:
     out = tmp_path / "results.parquet"
     summary = run_sweep(tiny_spec, out, workers=2, progress=False)
     assert summary.complete and summary.computed == 6 and summary.failed == 0
+    import pandas as pd
+
     frame = pd.read_parquet(out)  # pandas alone reads the dataset directory
     assert sorted(frame["row"]) == list(range(6))
     assert frame["ok"].all()
@@ -198,6 +201,7 @@ def test_local_pool_sweep_writes_a_pandas_table(tiny_spec: SweepSpec, tmp_path: 
     assert again.computed == 0 and again.skipped == 6 and again.complete
 
 
+@pytest.mark.needs("pandas", "pyarrow")
 def test_interrupted_sweep_resumes_without_recomputing(
     tiny_spec: SweepSpec, tmp_path: Path
 ) -> None:
@@ -230,6 +234,7 @@ def test_interrupted_sweep_resumes_without_recomputing(
     assert final["run_id"].nunique() == 3
 
 
+@pytest.mark.needs("pandas", "pyarrow")
 def test_results_of_another_spec_are_refused(
     tiny_spec: SweepSpec, tmp_path: Path, repo_root: Path
 ) -> None:
@@ -257,6 +262,7 @@ def test_results_of_another_spec_are_refused(
 
 
 # ------------------------------------------------------------------- CLI
+@pytest.mark.needs("pandas", "pyarrow")
 def test_cli_runs_a_spec_and_draws_the_report(
     tmp_path: Path, repo_root: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -275,6 +281,29 @@ def test_cli_runs_a_spec_and_draws_the_report(
     assert "usage: pa-osc sweep report RESULTS" in capsys.readouterr().err
     assert main(["sweep", "report", str(tmp_path / "none"), "--out", str(png)]) == 2
     assert "not a sweep result" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "missing", ["pyarrow", pytest.param("pandas", marks=pytest.mark.needs("pyarrow"))]
+)
+def test_cli_without_the_sweep_extra_names_the_install(
+    missing: str,
+    tmp_path: Path,
+    repo_root: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    spec = write_spec(tmp_path, repo_root, TINY)
+    out = tmp_path / "results.parquet"
+    monkeypatch.setitem(sys.modules, missing, None)  # `import missing` raises ImportError
+    run = ["sweep", str(spec), "--out", str(out)]
+    report = ["sweep", "report", str(out), "--out", str(tmp_path / "report.png")]
+    for argv in (run, report):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert f"needs {missing}" in err and "pip install 'pa_osc[sweep]'" in err, err
+        assert "Traceback" not in err
+    assert not out.exists()
 
 
 @pytest.mark.parametrize("name", ["pa2_workspace.yaml", "pa2_rig_trials.yaml"])
@@ -296,6 +325,7 @@ def test_reference_sweeps_load(repo_root: Path, name: str) -> None:
         assert radius.max() <= spec.reach[1] - 0.02
 
 
+@pytest.mark.needs("pandas", "pyarrow")
 def test_killed_pool_worker_is_replaced_and_no_row_is_lost(
     tiny_spec: SweepSpec, tmp_path: Path
 ) -> None:

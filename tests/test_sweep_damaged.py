@@ -11,6 +11,8 @@ from pa_osc.errors import ConfigError, PaOscError
 from pa_osc.sweep import SweepSpec, load_results, run_sweep, write_report
 from pa_osc.sweep.results import DamagedChunkWarning
 
+pytestmark = pytest.mark.needs("pandas", "pyarrow")
+
 SPEC = """\
 base: {base}
 name: damaged

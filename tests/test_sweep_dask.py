@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import pandas as pd
 import pytest
 
 from pa_osc.sweep import SweepSpec, load_results, run_sweep
 
+pd = pytest.importorskip("pandas")
 distributed = pytest.importorskip("distributed")
+pytest.importorskip("pyarrow")
 
 VOLATILE = ["wall_time", "cpu_time", "worker", "run_id"]
 DASK = Path(sys.executable).with_name("dask")

@@ -21,7 +21,10 @@ import pytest
 
 from pa_osc.sweep import SweepSpec, load_results, run_sweep
 
-pytestmark = pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs /proc")
+pytestmark = [
+    pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="needs /proc"),
+    pytest.mark.needs("pandas", "pyarrow"),
+]
 
 SPEC = """\
 base: {base}

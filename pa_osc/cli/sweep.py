@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib
 import signal
 import sys
 import threading
@@ -139,10 +140,25 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Dispatch to running a spec or drawing a report."""
+    _require_the_sweep_extra()
     with _warnings_on_stderr("sweep"):
         if args.spec == "report":
             return _report(args)
         return _run(args)
+
+
+def _require_the_sweep_extra() -> None:
+    """Refuse, naming the install, when the results table's packages are missing."""
+    from pa_osc.errors import ConfigError
+
+    for module in ("pyarrow", "pandas"):
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            raise ConfigError(
+                f"pa-osc sweep needs {module} (the optional extra `sweep`): "
+                "pip install 'pa_osc[sweep]'"
+            ) from None
 
 
 def _report(args: argparse.Namespace) -> int:
