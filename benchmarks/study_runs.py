@@ -3,7 +3,7 @@
 Each step is what a rig builder runs by hand: ``pa-osc rig excite`` (as a subprocess,
 through the CLI's safety path and preflight), the fit of ``pa-osc rig identify`` (the
 library calls the command makes), ``rig run --task`` tracking and the PD set-point trials
-of the convergence table (tests/test_hardware_convergence.py), all on the lock-stepped
+of the convergence table (tests/hardware/test_hardware_convergence.py), all on the lock-stepped
 twin, with the error measured on the twin's true angles.
 """
 

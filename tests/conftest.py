@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
-# hypothesis profiles (tests/test_properties.py): "ci" by default, "long" on demand with
+# hypothesis profiles (tests/core/test_properties.py): "ci" by default, "long" on demand with
 # `pytest --hypothesis-profile=long`; both derandomized, so every run draws the same cases
 _HYPOTHESIS = {
     "derandomize": True,

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from erd_robots import needs_robots
+from tests.support.erd_robots import needs_robots
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")

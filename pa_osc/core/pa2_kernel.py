@@ -14,7 +14,7 @@ secondary objective (at N = 3 their null-space term vanishes where Λ is not tru
 :func:`pa2_kernel` returns None for anything else, and the kernel returns None at a
 state it does not cover (Λ truncated, data too large or not finite): the controller
 then takes its numpy path, which is the reference the tests hold this one to
-(``tests/test_core_pa2_kernel.py``, 1e-12 at random states).
+(``tests/core/test_core_pa2_kernel.py``, 1e-12 at random states).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ kernels rearranged for speed (no M̄⁻¹, no Ṗ, 2-vectors on Python floats). 
 here compute the same τ_osc the way docs/mathematics.md ("Laws", "Null-space damping",
 "Singular passages") writes it, with explicit inverses and an eigen-decomposition for
 the truncated Λ, from the fields of a :class:`~pa_osc.core.projection.ProjectedState`;
-``tests/test_core_reference_laws.py`` compares the two at random states.
+``tests/core/test_core_reference_laws.py`` compares the two at random states.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ The ratio is median(step) / median(floor), both measured in the same run, sample
 sample, so that load on the machine affects both alike. Finally the wall time of a whole
 reference rollout (the 20 s PA² stabilization at 1 kHz, RK4: 20 001 control steps and
 80 000 ABA calls) is measured. Nothing here is used by the test suite's assertions on
-results; ``tests/test_bench.py`` runs it with a tiny iteration count and checks only the
+results; ``tests/tools/test_bench.py`` runs it with a tiny iteration count and checks only the
 shape of the report.
 """
 

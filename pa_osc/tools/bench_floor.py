@@ -26,7 +26,7 @@ class Floor:
     ``update_preconditioner=False``, the ``solve`` and the reads of the status and the
     solution that :meth:`TorqueQP.solve_u <pa_osc.core.qp.TorqueQP.solve_u>` makes, on a
     solver of its own made by :func:`~pa_osc.core.qp.proxqp_solver` (the library's), fed
-    the controller's H and g in the controller's order. ``tests/test_bench.py`` checks
+    the controller's H and g in the controller's order. ``tests/tools/test_bench.py`` checks
     the Pinocchio outputs equal the control step's.
 
     Args:

@@ -1,0 +1,1 @@
+"""Helpers shared by the tests: closed forms, robots, tables, a headless browser."""
