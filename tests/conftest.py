@@ -23,7 +23,7 @@ if TYPE_CHECKING:
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
-# hypothesis profiles (tests/test_properties.py): "ci" by default, "long" on demand with
+# hypothesis profiles (tests/core/test_properties.py): "ci" by default, "long" on demand with
 # `pytest --hypothesis-profile=long`; both derandomized, so every run draws the same cases
 _HYPOTHESIS = {
     "derandomize": True,
@@ -40,6 +40,27 @@ def pytest_configure(config: pytest.Config) -> None:
     """Load the "ci" hypothesis profile unless ``--hypothesis-profile`` names another."""
     if not config.getoption("hypothesis_profile", default=None):
         settings.load_profile("ci")
+
+
+# the import names of the optional extras' packages: (the package, the extra that brings it)
+EXTRAS = {
+    "meshcat": ("meshcat", "viz"),
+    "trimesh": ("trimesh", "viz"),
+    "can": ("python-can", "rig"),
+    "dask": ("dask", "sweep"),
+    "distributed": ("distributed", "sweep"),
+    "pandas": ("pandas", "sweep"),
+    "pyarrow": ("pyarrow", "sweep"),
+    "yourdfpy": ("yourdfpy", "urdf"),
+}
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """Skip a test marked ``@pytest.mark.needs("pandas", ...)`` unless those import."""
+    for mark in item.iter_markers("needs"):
+        for module in mark.args:
+            package, extra = EXTRAS[module]
+            pytest.importorskip(module, reason=f"needs {package}: pip install 'pa_osc[{extra}]'")
 
 
 @pytest.fixture(scope="session", autouse=True)
