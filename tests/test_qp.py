@@ -424,3 +424,17 @@ def test_bad_actuated_indices_are_refused_with_the_fix(actuated: list[int]) -> N
     with pytest.raises(ConfigError, match="distinct velocity indices") as info:
         TorqueQP(actuated, *box(max(len(actuated), 1), 1.0))
     assert "range(1, n)" in str(info.value)
+
+
+@pytest.mark.parametrize("mode", ["paper", "exact"])
+def test_a_checked_problem_solves_as_an_unchecked_one(mode: str) -> None:
+    """checked=True (the PA² float step's: finite, gᵀg below the threshold) skips only
+    the screen: the same u, bit for bit, and the same report."""
+    settings = QPSettings(mode=mode, r=1.5)
+    plain, checked = arm_qp(3, *box(3, 1.0), settings), arm_qp(3, *box(3, 1.0), settings)
+    for P, tau, _ in random_cases("pa3", seed=34, count=6):
+        problem = plain.build(P, 3.0 * tau)
+        assert problem.g.dot(problem.g) <= plain.scale_threshold
+        np.testing.assert_array_equal(plain.solve(problem), checked.solve(problem, checked=True))
+        assert plain.report.refinement == checked.report.refinement
+        assert plain.report.status == checked.report.status

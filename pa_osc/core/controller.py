@@ -284,7 +284,7 @@ class OperationalSpaceController:
             if done is not None:
                 problem, p1 = done
                 self._problem = problem
-                tau, u = problem.tau_osc, self._qp.solve(problem)
+                tau, u = problem.tau_osc, self._qp.solve(problem, checked=True)
                 floats = PA2StepArrays(q, dq, M, C, xx, xy, Jx, dJx, Minv, p1, values)
                 return floats, None, tau, u
             # declined: the matrix path, on the same reference (the task runs once a step)

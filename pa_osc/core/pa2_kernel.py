@@ -33,7 +33,8 @@ __all__ = ["PA2Kernel", "PA2Result", "pa2_kernel"]
 PA2Result = tuple[TorqueQPProblem, float]
 """What the float step computed besides the Pinocchio pass: (the torque QP's problem,
 with τ_osc [N·m] (3,), H (2, 2) — the kernel's work array, valid until its next call —
-and g (2,) but no P, and p1 [kg·m²/s])."""
+and g (2,) but no P, and p1 [kg·m²/s]). Its data is finite with gᵀg below the QP's
+``scale_threshold``: solve it with ``checked=True``."""
 
 
 def pa2_kernel(law: Law, qp: TorqueQP, n: int) -> PA2Kernel | None:

@@ -131,7 +131,7 @@ class CaseRun:
                 done = kernel(M, C, Jx, dJx, Minv, dq, xx, xy, values)
                 t3 = perf()
                 if done is not None:
-                    self.stage_qp.solve(done[0])
+                    self.stage_qp.solve(done[0], checked=True)
                     t4 = perf()
                     return t1 - t0, 0.0, t3 - t2, t4 - t3, t2 - t1
             P = projector(M)[0]

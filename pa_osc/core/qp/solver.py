@@ -127,24 +127,33 @@ class TorqueQP:
             np.negative(g, out=g)
         return _make_problem((H, g, self.lower, self.upper, tau_osc, P, self._mode, self.actuated))
 
-    def solve(self, problem: TorqueQPProblem) -> np.ndarray:
+    def solve(self, problem: TorqueQPProblem, checked: bool = False) -> np.ndarray:
         """u (m,) in [N·m] for ``problem``, warm-started from the previous solve.
 
         How u was obtained is :attr:`report`; :meth:`result` gives the full
         :class:`~pa_osc.core.qp.report.QPResult`, until the next solve.
 
+        Args:
+            problem: the problem, from :meth:`build` (or made as it makes one).
+            checked: the caller checked that the data is finite with gᵀg ≤
+                :attr:`scale_threshold` and that the problem has this QP's limits (the
+                PA² float step does, on floats): the screen is skipped.
+
         Raises:
             QPError: ``problem`` has non-finite data; carries the problem.
         """
         H, g, lower, upper = problem[:4]
-        own_limits = lower is self.lower and upper is self.upper
-        # a NaN or inf anywhere reaches gᵀg: for a built problem H and g come from the
-        # same P (g = ±c BᵀPτ), and a non-finite entry of H = c BᵀPB (+ I) or of τ makes
-        # g non-finite; another problem's data is checked in full
-        gg = g.dot(g)
         scale = 1.0
-        if not (gg <= self.scale_threshold and own_limits):  # large, inf, NaN or not own
-            H, g, scale = self._screen(problem, gg, own_limits)
+        if checked:
+            own_limits = True
+        else:
+            own_limits = lower is self.lower and upper is self.upper
+            # a NaN or inf anywhere reaches gᵀg: for a built problem H and g come from
+            # the same P (g = ±c BᵀPτ), and a non-finite entry of H = c BᵀPB (+ I) or of
+            # τ makes g non-finite; another problem's data is checked in full
+            gg = g.dot(g)
+            if not (gg <= self.scale_threshold and own_limits):  # large, inf, NaN, not own
+                H, g, scale = self._screen(problem, gg, own_limits)
         solver = self._solver
         if self._initialized and lower is self._solver_lower and upper is self._solver_upper:
             solver.update(H=H, g=g, update_preconditioner=False)
