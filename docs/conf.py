@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import importlib
 import inspect
+import os
 import pkgutil
 import re
 import sys
@@ -31,21 +32,39 @@ author = "the pa_osc authors"
 copyright = "the pa_osc authors"
 
 extensions = [
-    "myst_parser",
+    "myst_nb",  # MyST Markdown (it loads myst_parser) and the notebooks, executed
     "sphinx.ext.autodoc",
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
 ]
 
-source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
+source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb", ".rst": "restructuredtext"}
 root_doc = "index"
-exclude_patterns = ["_build", "Thumbs.db", ".DS_Store"]
+exclude_patterns = ["_build", "Thumbs.db", ".DS_Store", "**.ipynb_checkpoints"]
 
 # MyST: GitHub-style anchors for headings (so `mathematics.md#singularities` works both
 # on the forge and here), $…$ math, and tables/definition lists as on GitHub.
 myst_heading_anchors = 3
 myst_enable_extensions = ["dollarmath", "amsmath", "deflist", "colon_fence"]
+
+# myst-nb: the notebooks of notebooks/ (copied to docs/notebooks/ by
+# :func:`copy_notebooks`) and the gallery page run at build time, through jupyter-cache:
+# a page whose code did not change is not run again (the cache lives in docs/_build/, so
+# `make clean` or a fresh checkout runs everything). Any cell that raises fails the build,
+# with its traceback in the log.
+nb_execution_mode = "cache"
+nb_execution_cache_path = str(DOCS / "_build" / ".jupyter_cache")
+nb_execution_timeout = 600  # [s] per cell
+nb_execution_raise_on_error = True
+nb_execution_show_tb = True
+nb_execution_allow_errors = False
+nb_merge_streams = True
+# The notebooks' short runs (PA_OSC_NOTEBOOK_FAST, as in the test suite) unless
+# PA_OSC_DOCS_FULL=1 asks for the full durations; the kernels inherit this environment.
+if os.environ.get("PA_OSC_DOCS_FULL") != "1":
+    os.environ.setdefault("PA_OSC_NOTEBOOK_FAST", "1")
+os.environ.setdefault("MPLBACKEND", "module://matplotlib_inline.backend_inline")
 
 # autodoc + napoleon: Google style; documented in the order of the source.
 autodoc_member_order = "bysource"
@@ -155,6 +174,36 @@ def setup(app: Any) -> None:
     app.connect("autodoc-process-docstring", _process_docstring)
 
 
+NOTEBOOKS = ROOT / "notebooks"
+
+
+def copy_notebooks() -> None:
+    """Copy ``notebooks/*.ipynb`` to ``docs/notebooks/`` (generated, not committed).
+
+    Sphinx reads pages only from ``docs/``; the notebooks stay where users open them.
+    A notebook finds ``configs/`` by walking up from its working directory, which is
+    ``docs/notebooks/`` when myst-nb runs it. Files are rewritten only when they
+    changed, so jupyter-cache and Sphinx see an unchanged notebook as unchanged.
+    """
+    out = DOCS / "notebooks"
+    out.mkdir(exist_ok=True)
+    wanted = {path.name for path in NOTEBOOKS.glob("*.ipynb")}
+    for stale in out.glob("*.ipynb"):
+        if stale.name not in wanted:
+            stale.unlink()
+    for name in sorted(wanted):
+        _write_if_changed(out / name, (NOTEBOOKS / name).read_text())
+    toc = "\n".join(f"{Path(name).stem}" for name in sorted(wanted))
+    index = (
+        "# Notebooks\n\n"
+        "The notebooks of `notebooks/`, run when this site was built (their code and "
+        "outputs as a reader of the notebook sees them). Open them with `jupyter lab "
+        "notebooks/` from the repository root to run them yourself.\n\n"
+        f"```{{toctree}}\n:maxdepth: 1\n\n{toc}\n```\n"
+    )
+    _write_if_changed(out / "index.md", index)
+
+
 def write_api_pages() -> None:
     """Write ``docs/api/<module>.md`` for every public module, and the API index."""
     out = DOCS / "api"
@@ -183,3 +232,4 @@ def _write_if_changed(path: Path, text: str) -> None:
 
 
 write_api_pages()
+copy_notebooks()

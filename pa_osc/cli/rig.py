@@ -59,7 +59,7 @@ def register(subparsers: Any) -> None:
         help="stabilize the end effector at a target",
         description="Fixed-rate loop: sensors → PD law + QP (limits from the rig's envelope) → "
         "currents. Any fault, Ctrl-C, SIGTERM or SIGHUP sends zero current first; the log is "
-        "always saved (and flushed to LOG.partial during the run). Negative targets: "
+        "always saved (and flushed to LOG.npz.partial during the run). Negative targets: "
         "--target=-0.1,0.2",
     )
     add_bus(run)

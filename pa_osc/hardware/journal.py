@@ -4,7 +4,7 @@ While a run records, its rows also go, every ``flush_every`` seconds of run time
 append-only journal next to the log (``<log>.partial``), written by a background thread
 so that the loop never waits for the disk. A clean or faulted end saves the log itself
 and removes the journal; after a crash (``kill -9``, power loss) the journal holds every
-chunk that was flushed, and :func:`read_journal` (or ``pa-osc view LOG.partial``) turns
+chunk that was flushed, and :func:`read_journal` (or ``pa-osc view LOG.npz.partial``) turns
 it into a :class:`~pa_osc.simulation.Rollout` with ``meta["complete"] = False``.
 
 Format: the line ``pa_osc.rig-journal 1``, then records, each an 8-byte little-endian
