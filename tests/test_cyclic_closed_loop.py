@@ -134,13 +134,15 @@ def test_the_cli_simulates_a_space_scenario(tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr
     assert "base planar (k = 3)" in done.stdout and "centroidal momentum" in done.stdout
     assert Rollout.load(out).meta["base"] == "planar"
-    refused = subprocess.run(
+    plotted = subprocess.run(
         [
             sys.executable,
             "-c",
             "import sys; from pa_osc.cli import main; sys.exit(main())",
             "simulate",
             "space_planar_track",
+            "--duration",
+            "0.5",
             "--plot",
             str(tmp_path / "f.png"),
         ],
@@ -149,8 +151,8 @@ def test_the_cli_simulates_a_space_scenario(tmp_path: Path) -> None:
         cwd=ROOT,
         check=False,
     )
-    assert refused.returncode == 2 and "--out" in refused.stderr
-    assert "Traceback" not in refused.stderr
+    assert plotted.returncode == 0, plotted.stderr  # the four panels, for a floating base too
+    assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
 
 
 def test_simulate_html_replays_the_floating_base_with_the_model_scene(tmp_path: Path) -> None:

@@ -71,10 +71,10 @@ def test_small_n_names_every_joint_and_large_n_uses_a_colour_bar() -> None:
     small = plot_rollout(synthetic_rollout(3))
     texts = [t.get_text() for ax in small.axes if ax.get_legend() for t in ax.get_legend().texts]
     assert {"q1 (passive)", "q2", "q3", "u2", "u3"} <= set(texts)
-    assert len(small.axes) == 4  # no colour bar
+    assert not [ax for ax in small.axes if ax.get_ylabel().startswith("joint index")]
     big = plot_rollout(synthetic_rollout(60))
     texts = [t.get_text() for ax in big.axes if ax.get_legend() for t in ax.get_legend().texts]
-    assert "q1 (passive)" in texts and "torque limits" in texts
+    assert "q1 (passive)" in texts and "torque limits ±1 N·m" in texts
     assert len(texts) <= LEGEND_MAX
     uneven = plot_rollout(synthetic_rollout(60, equal_limits=False))
     assert any(
@@ -89,3 +89,53 @@ def test_figure_is_written(tmp_path: Path) -> None:
     out = tmp_path / "fig.png"
     plot_rollout(synthetic_rollout(60), out)
     assert out.read_bytes()[:4] == b"\x89PNG"
+
+
+def settling_rollout(n: int = 3, steps: int = 400) -> Rollout:
+    """A stabilization-like run: torques that decay within the first tenth of 10 s."""
+    run = synthetic_rollout(n, steps)
+    t = np.linspace(0.0, 10.0, steps)
+    decay = np.exp(-t / 0.2)[:, None]
+    return Rollout(**{**run.__dict__, "t": t, "u": 0.8 * decay * np.ones((steps, n - 1))})
+
+
+def test_the_limits_are_one_labelled_pair_and_the_torques_differ_in_style() -> None:
+    fig = plot_rollout(synthetic_rollout(3))
+    torque_axes = [ax for ax in fig.axes if ax.get_ylabel() == "torque [N·m]"]
+    (ax,) = torque_axes
+    texts = [t.get_text() for t in ax.get_legend().texts]
+    assert "torque limits ±1 N·m" in texts and {"u2", "u3"} <= set(texts)
+    curves = [line for line in ax.get_lines() if line.get_label() in ("u2", "u3")]
+    assert len({line.get_linestyle() for line in curves}) == 2  # u2 cannot hide under u3
+    limit_lines = [line for line in ax.get_lines() if list(line.get_ydata()) in ([1, 1], [-1, -1])]
+    colours = {line.get_color() for line in limit_lines} | {c.get_color() for c in curves}
+    assert len(limit_lines) == 2 and len(colours) == 3  # the limits have their own colour
+    assert all(a.xaxis.get_gridlines()[0].get_visible() for a in fig.axes if a.get_xlabel())
+
+
+def test_a_run_that_settles_early_gets_a_broken_time_axis() -> None:
+    fig = plot_rollout(settling_rollout())
+    torque = [ax for ax in fig.axes if ax.get_title() == "transient"]
+    assert len(torque) == 2  # joint angles and torques, each zoomed on the transient
+    for ax in torque:
+        assert ax.get_xlim()[1] < 2.0  # the transient's zoom, not the 10 s run
+    whole = [ax for ax in fig.axes if "whole run" in ax.get_title()]
+    assert [ax.get_xlim()[1] for ax in whole] == [10.0, 10.0]
+    steady = plot_rollout(synthetic_rollout(3))  # torques that never settle: one axis
+    assert not [ax for ax in steady.axes if ax.get_title() == "transient"]
+
+
+def test_the_title_names_the_scenario_and_its_description() -> None:
+    fig = plot_rollout(synthetic_rollout(3), description="what   the run\nshows")
+    assert fig.get_suptitle() == "synthetic N = 3\nwhat the run shows"
+
+
+@pytest.mark.parametrize("suffix", ["svg", "pdf"])
+def test_vector_figures_are_vector(tmp_path: Path, suffix: str) -> None:
+    out = tmp_path / f"fig.{suffix}"
+    plot_rollout(settling_rollout(), out)
+    data = out.read_bytes()
+    if suffix == "svg":
+        assert b"<svg" in data[:400] and b"<image" not in data  # no raster inside
+    else:
+        assert data[:5] == b"%PDF-" and b"/Subtype /Image" not in data

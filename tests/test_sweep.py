@@ -270,6 +270,14 @@ def test_cli_runs_a_spec_and_draws_the_report(
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = page.read_text()
     assert "variant=pd" in text and "variant=id" in text and "data:image/png;base64," in text
+    from pa_osc.sweep.report import _draw
+
+    fig = _draw(load_results(out), None)
+    fig.canvas.draw()
+    boxes = [ax.get_window_extent() for ax in fig.axes if ax.get_label() != "<colorbar>"]
+    overlapping = [(a, b) for i, a in enumerate(boxes) for b in boxes[i + 1 :] if a.overlaps(b)]
+    assert not overlapping  # no histogram drawn over another panel's bars
+    assert sum(ax.get_xlabel() == "settling time [s]" for ax in fig.axes) == 2
     # misuse is a one-line error with exit status 2
     assert main(["sweep", "report", "--out", str(png)]) == 2
     assert "usage: pa-osc sweep report RESULTS" in capsys.readouterr().err

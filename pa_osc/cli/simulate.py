@@ -105,7 +105,8 @@ def summary_lines(rollout: Any) -> list[str]:
         f"u{j + 2} {u:.3f}/{lim:g}" for j, (u, lim) in enumerate(zip(u_max, limits[1], strict=True))
     )
     saturated = 100.0 * float(np.mean(np.any(rollout.saturated, axis=1)))
-    steady = rollout.max_error_over_last(min(5.0, float(rollout.t[-1]) / 4))
+    window = min(5.0, float(rollout.t[-1] - rollout.t[0]) / 4)
+    steady = rollout.max_error_over_last(window)
     at = reported_error(rollout, 10.0)
     when = f"at the end ({at.time:.3g} s)" if at.at_end else f"at {at.time:g} s"
     return [
@@ -114,7 +115,7 @@ def summary_lines(rollout: Any) -> list[str]:
         f"QP {rollout.meta.get('qp_mode')} "
         f"(r = {rollout.meta.get('r')})",
         f"  error: start {rollout.err[0]:.3e} m, {when} {at.error:.3e} m, "
-        f"final {rollout.final_error():.3e} m, steady (max over last quarter ≤ 5 s) {steady:.3e} m",
+        f"final {rollout.final_error():.3e} m, max over the last {window:.3g} s {steady:.3e} m",
         f"  max |u| / limit [N·m]: {torques}; saturated {saturated:.1f}% of steps",
         f"  max |p1| drift: {rollout.max_abs_p1():.2e} kg·m²/s;  "
         f"min σ(J): {rollout.sigma_min.min():.3e}",
@@ -215,7 +216,7 @@ def run_simulate(args: argparse.Namespace) -> int:
         print(f"pa-osc simulate: error: {failed}", file=sys.stderr)
         return 1
     if args.plot is not None:
-        _plot(rollout, args.plot)
+        _plot(rollout, args.plot, scenario.description)
     if hasattr(args, "viz"):
         from pa_osc.cli.viz_args import run_viz_from_args
 
@@ -244,16 +245,9 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
     """``simulate`` for a floating-base (cyclic) scenario: summary, --out, --plot, replays."""
     import sys
 
-    from pa_osc.errors import ConfigError
     from pa_osc.simulation.diagnosis import failure
     from pa_osc.simulation.simulate import simulate
 
-    if args.plot is not None:
-        raise ConfigError(
-            "--plot: the figure is drawn for PA^(N-1) arms only; for a floating-base "
-            "scenario use --html (the replay with meshes and the end-effector trace) or "
-            "save the rollout with --out"
-        )
     scenario = _prepared(scenario, args, scenario.robot.nq)
     rollout = simulate(scenario)
     for line in cyclic_summary_lines(rollout):
@@ -264,6 +258,8 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
     if failed:
         print(f"pa-osc simulate: error: {failed}", file=sys.stderr)
         return 1
+    if args.plot is not None:
+        _plot(rollout, args.plot, scenario.description)
     if hasattr(args, "viz"):
         from pa_osc.cli.viz_args import run_viz_from_args
 
@@ -281,13 +277,14 @@ def cyclic_summary_lines(rollout: Any) -> list[str]:
     momentum = float(np.abs(rollout.extra["centroidal_momentum"]).max())
     pose = rollout.extra["base_pose"]
     drift = float(np.linalg.norm(pose[-1, :3] - pose[0, :3]))
-    steady = rollout.max_error_over_last(min(2.0, float(rollout.t[-1]) / 4))
+    window = min(2.0, float(rollout.t[-1] - rollout.t[0]) / 4)
+    steady = rollout.max_error_over_last(window)
     return [
         f"scenario {meta.get('scenario')}: {len(rollout) - 1} steps of {meta.get('dt')} s, "
         f"base {meta.get('base')} (k = {meta.get('k')}), law {meta.get('law')}, "
         f"QP {meta.get('qp_mode')}",
         f"  error: start {rollout.err[0]:.3e} m, final {rollout.final_error():.3e} m, "
-        f"max over the last quarter (≤ 2 s) {steady:.3e} m",
+        f"max over the last {window:.3g} s {steady:.3e} m",
         f"  max |u|/limit {ratio:.3f}; saturated "
         f"{100.0 * float(np.mean(np.any(rollout.saturated, axis=1))):.1f}% of steps",
         f"  max |S M v| {rollout.max_abs_p1():.2e}; max |centroidal momentum| "
@@ -305,11 +302,12 @@ def _save(rollout: Any, path: Path) -> None:
         print(f"wrote {written.path}")
 
 
-def _plot(rollout: Any, path: Path) -> None:
+def _plot(rollout: Any, path: Path, description: str = "") -> None:
     from pa_osc.config.outputs import write_with_fallback
     from pa_osc.viz.plots import figure_bytes, plot_rollout
 
-    written = write_with_fallback(path, figure_bytes(plot_rollout(rollout), path.suffix))
+    figure = plot_rollout(rollout, description=description)
+    written = write_with_fallback(path, figure_bytes(figure, path.suffix))
     if written.fell_back:
         print(f"could not write {path} ({written.error}); the figure is in {written.path}")
     else:

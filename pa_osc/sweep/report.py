@@ -199,6 +199,7 @@ def _draw(frame: Any, tolerance: float | None) -> Any:
                 if radius > 0:
                     ax.plot(radius * np.cos(angle), radius * np.sin(angle), "k--", lw=0.6)
             ax.set_aspect("equal")
+            ax.grid(True, alpha=0.3)
             ax.set_xlabel("target x [m]")
             ax.set_ylabel("target y [m]")
             ax.set_title(f"{label}\n{title}", fontsize=9)
@@ -207,29 +208,35 @@ def _draw(frame: Any, tolerance: float | None) -> Any:
             if col == columns - 1:
                 fig.colorbar(artist, ax=axes[row, :].tolist(), shrink=0.8, label=title)
         tol = tolerance if tolerance is not None else float(part["tolerance"].max())
-        ax = axes[3, col]
+        # the last row: two histograms side by side (an inset would cover the bars)
+        cell = axes[3, col].get_subplotspec()
+        axes[3, col].remove()
+        ax, ax_time = (fig.add_subplot(spec) for spec in cell.subgridspec(1, 2, wspace=0.08))
         errs = good["final_error"].to_numpy(float)
         errs = np.clip(errs[np.isfinite(errs)], lo, None)
         bins = np.logspace(math.log10(lo), math.log10(hi), 40)
-        ax.hist(errs, bins=bins, color="C0", alpha=0.8, label="final error")
+        ax.hist(errs, bins=bins.tolist(), color="C0", alpha=0.8, label="final error")
         ax.axvline(tol, color="k", ls="--", lw=0.8, label=f"tolerance {tol:g} m")
         ax.set_xscale("log")
         ax.set_xlabel("final error [m]")
         ax.set_ylabel("rollouts")
+        ax.grid(True, alpha=0.3)
         converged = int((good["final_error"] <= tol).sum())
         ax.set_title(
             f"{label}\n{converged}/{len(part)} within {tol:g} m, {len(stalls)} stalls, "
             f"{len(bad)} failed",
             fontsize=9,
+            loc="left",
         )
-        inset = ax.inset_axes((0.55, 0.55, 0.42, 0.4))
+        ax.legend(fontsize=7, loc="upper left")
         times = good["settle_time"].to_numpy(float)
+        never = int((~np.isfinite(times)).sum())
         times = times[np.isfinite(times)]
         if times.size:
-            inset.hist(times, bins=20, color="C1")
-        inset.set_title("settling time [s]", fontsize=7)
-        inset.tick_params(labelsize=6)
-        ax.legend(fontsize=7, loc="upper left")
+            ax_time.hist(times, bins=20, color="C1", alpha=0.8)
+        ax_time.set_xlabel("settling time [s]")
+        ax_time.set_title(f"never settled: {never}", fontsize=9, loc="right")
+        ax_time.grid(True, alpha=0.3)
     name = frame.attrs.get("sweep", {}).get("name", "sweep")
     fig.suptitle(f"{name}: {len(frame)} rollouts", fontsize=12)
     return fig
