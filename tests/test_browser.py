@@ -200,3 +200,73 @@ def test_the_target_is_drawn_on_top_of_the_trace_and_the_arm(
     assert int((green & near).sum()) > 60, "the target is hidden around its position"
     assert int((green & ~near).sum()) < int((green & near).sum()), "green is elsewhere"
     assert chromium.errors == []
+
+
+READOUT = "document.getElementById('pa-osc-readout').textContent"
+
+
+def tip_yellow_mask(image: np.ndarray) -> np.ndarray:
+    """Pixels of the tip marker (0xF2C40F, unlit): red and green high, blue low."""
+    r, g, b = image[..., 0], image[..., 1], image[..., 2]
+    return (r > 200) & (g > 160) & (b < 90)
+
+
+def projected(browser: Browser, name: str) -> tuple[float, float]:
+    x, y = browser.evaluate(PROJECT_TARGET.replace("'target'", f"'{name}'"))
+    return float(x), float(y)
+
+
+def test_the_readout_names_the_played_time_and_the_passive_joint(
+    chromium: Browser, rollout: Rollout, tmp_path: Path
+) -> None:
+    page = write_replay_html(rollout, tmp_path / "replay.html", speed=2.0)
+    chromium.errors.clear()
+    chromium.navigate(page.resolve().as_uri())
+    assert chromium.poll(lambda: chromium.evaluate("viewer.animator.actions.length") > 0)
+    chromium.evaluate("viewer.animator.pause(); viewer.animator.seek(0.5); 0")  # playback s
+    assert chromium.poll(lambda: chromium.evaluate(READOUT).startswith("t = 1.00 s"))
+    text = chromium.evaluate(READOUT)  # at speed 2, 0.5 s of playback is 1 s simulated
+    q1 = float(np.interp(1.0, rollout.t, rollout.q[:, 0]))
+    assert f"passive q1 = {q1:+.3f} rad" in text and "p1 = " in text and "scale bar" in text
+    assert chromium.errors == []
+
+
+def test_the_tip_shows_above_the_target_it_converged_onto(
+    chromium: Browser, repo_root: Path, tmp_path: Path
+) -> None:
+    scenario = Scenario.from_yaml(repo_root / "configs/scenarios/pa2_stabilization.yaml")
+    converged = simulate(scenario.with_overrides(duration=8.0))
+    page = write_replay_html(converged, tmp_path / "replay.html")
+    chromium.navigate(page.resolve().as_uri())
+    assert chromium.poll(lambda: chromium.evaluate("viewer.animator.actions.length") > 0)
+    chromium.evaluate(f"viewer.animator.pause(); viewer.animator.seek({converged.t[-1]}); 0")
+    wait_until_drawn(chromium)
+    image = pixels(chromium.screenshot())
+    keep(chromium.screenshot(), "replay_tip_on_target.png", tmp_path)
+    x, y = projected(chromium, "target")
+    rows, cols = np.ogrid[: image.shape[0], : image.shape[1]]
+    inner = (rows - y) ** 2 + (cols - x) ** 2 <= 6**2
+    ring = ((rows - y) ** 2 + (cols - x) ** 2 <= 15**2) & ~inner
+    assert int((tip_yellow_mask(image) & inner).sum()) > 20, "the tip is hidden by the target"
+    assert int((target_green_mask(image) & ring).sum()) > 40, "the target does not ring the tip"
+
+
+def test_a_tracking_replay_draws_the_target_path_solid(
+    chromium: Browser, repo_root: Path, tmp_path: Path
+) -> None:
+    scenario = Scenario.from_yaml(repo_root / "configs/scenarios/pa3_tracking.yaml")
+    run = simulate(scenario.with_overrides(duration=2.0))
+    page = write_replay_html(run, tmp_path / "tracking.html")
+    chromium.navigate(page.resolve().as_uri())
+    assert chromium.poll(lambda: chromium.evaluate("viewer.animator.actions.length") > 0)
+    chromium.evaluate("viewer.animator.pause(); viewer.animator.seek(0); 0")
+    wait_until_drawn(chromium)
+    image = pixels(chromium.screenshot())
+    keep(chromium.screenshot(), "replay_tracking_path.png", tmp_path)
+    green = target_green_mask(image)
+    # the desired path: a vertical segment 0.4 m long, a band some pixels wide
+    ys, xs = np.nonzero(green)
+    assert green.sum() > 250, "the desired path is faint"
+    assert ys.max() - ys.min() > 40 and xs.max() - xs.min() < ys.max() - ys.min()
+    columns = np.count_nonzero(green, axis=1)
+    assert np.median(columns[columns > 0]) >= 3  # solid, not one-pixel dashes

@@ -94,3 +94,46 @@ def test_chromium_renders_the_meshes_offline(name: str, tmp_path: Path) -> None:
         ys, xs = np.nonzero(robot)
         assert xs.max() - xs.min() > 40 and ys.max() - ys.min() > 80  # an arm, not a dot
         assert browser.errors == []
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+def test_a_floating_base_replay_frames_the_robot_over_a_grid_with_its_target(
+    tmp_path: Path,
+) -> None:
+    from PIL import Image
+
+    from pa_osc.config.cyclic_scenario import load_scenario
+    from pa_osc.simulation.simulate import simulate
+    from pa_osc.viz import replay_html as rollout_html
+
+    executable = find_chromium()
+    if executable is None:
+        if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
+            pytest.fail("CI is set but Chromium is missing: install the Debian package chromium")
+        pytest.skip("Chromium is not installed (apt-get install chromium)")
+    root = Path(__file__).resolve().parents[1]
+    scenario = load_scenario(root / "configs/scenarios/space_planar_track.yaml")
+    run = simulate(scenario.with_overrides(duration=1.0))
+    page = tmp_path / "space.html"
+    page.write_text(rollout_html(run), encoding="utf-8")
+    with Browser(executable, width=800, height=600) as browser:
+        browser.navigate(page.resolve().as_uri())
+        assert browser.poll(lambda: browser.evaluate("viewer.animator.actions.length") > 0)
+        browser.evaluate("viewer.animator.pause(); viewer.animator.seek(0.5); 0")
+        text = "document.getElementById('pa-osc-readout').textContent"
+        assert browser.poll(lambda: browser.evaluate(text).startswith("t = 0.50 s"))
+        assert "base at (" in browser.evaluate(text)
+        assert browser.evaluate("viewer.scene_tree.find(['Grid']).object.visible") is True
+        png = browser.screenshot()
+        if os.environ.get("PA_OSC_SCREENSHOT_DIR"):
+            Path(os.environ["PA_OSC_SCREENSHOT_DIR"]).mkdir(parents=True, exist_ok=True)
+            (Path(os.environ["PA_OSC_SCREENSHOT_DIR"]) / "replay_space_planar.png").write_bytes(png)
+        image = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=int)
+        r, g, b = image[..., 0], image[..., 1], image[..., 2]
+        green = (g > 120) & (g - r > 70) & (g - b > 50)
+        assert green.sum() > 30, "the target is not drawn"
+        robot = (b > 140) & (b - r > 90)  # the blue links
+        _, xs = np.nonzero(robot)
+        assert xs.max() - xs.min() > 0.2 * image.shape[1], "the robot is drawn small"
+        assert browser.errors == []

@@ -348,3 +348,39 @@ def test_cli_view_reports_a_missing_file(
 ) -> None:
     assert cli_main(["view", str(tmp_path / "nope.npz"), "--html", str(tmp_path / "x.html")]) == 2
     assert "no such rollout file" in capsys.readouterr().err
+
+
+def test_every_replay_carries_its_readout_scale_bar_and_no_world_axes(
+    rollout: Rollout,
+) -> None:
+    from pa_osc.viz.scene_commands import READOUT_PROPERTY, TIP_ORDER, scale_length
+
+    scene = build_replay_scene(rollout, fps=10.0)
+    (readout,) = [c for c in scene.commands if c.get("property") == READOUT_PROPERTY]
+    value = readout["value"]
+    assert len(value["lines"]) == scene.frames and value["fps"] == 10.0
+    q1 = float(np.interp(rollout.t[-1], rollout.t, rollout.q[:, 0]))
+    assert value["lines"][-1].startswith(f"passive q1 = {q1:+.3f} rad, p1 = ")
+    hidden = [c for c in scene.commands if c.get("path") == "/Axes"]
+    assert hidden and hidden[0]["value"] is False
+    objects = {c["path"]: c for c in scene.commands if c["type"] == "set_object"}
+    tip, target = objects[f"{ROOT}/tip_marker"], objects[f"{ROOT}/target"]
+    assert tip["object"]["object"]["renderOrder"] == TIP_ORDER
+    assert target["object"]["object"]["renderOrder"] < TIP_ORDER  # the tip above the target
+    assert f"{ROOT}/scale_bar/length" in objects
+    assert [scale_length(x) for x in (4.0, 3.9, 0.5, 9.0)] == [1.0, 0.5, 0.1, 2.0]
+
+
+def test_a_tracking_replay_draws_the_desired_path_as_a_solid_band(tracking: Rollout) -> None:
+    objects = {
+        c["path"]: c for c in build_replay_scene(tracking).commands if c["type"] == "set_object"
+    }
+    band = objects[f"{ROOT}/target_path_band"]
+    (geometry,) = band["object"]["geometries"]
+    packed = geometry["data"]["attributes"]["position"]["array"]  # msgpack Ext of float32
+    vertices = np.frombuffer(packed.data, dtype=np.float32).reshape(-1, 3)
+    left, right = vertices[0::2, :2], vertices[1::2, :2]
+    width = np.linalg.norm(left - right, axis=1)
+    assert width == pytest.approx(width[0], rel=1e-4) and width[0] > 0.02  # [m], not a line
+    centre = (left + right) / 2
+    assert np.abs(centre[:, 1]).max() == pytest.approx(np.abs(tracking.x_des[:, 1]).max(), abs=0.01)

@@ -27,9 +27,36 @@ __all__ = ["page_html", "replay_html", "show_replay", "viewer_js_path", "write_r
 
 LEGEND = (
     "blue links, <b style='color:#e0261a'>red</b>: passive joint, grey: motors, "
-    "<b style='color:#1fa33a'>green</b>: target, <b style='color:#f08c1e'>orange</b>: "
-    "end-effector trace &middot; Open Controls &rarr; Animations: play / pause / time"
+    "<b style='color:#c9a000'>yellow</b>: tip, <b style='color:#1fa33a'>green</b>: target "
+    "(and its path), <b style='color:#f08c1e'>orange</b>: end-effector trace, black bar: "
+    "scale &middot; Open Controls &rarr; Animations: play / pause / time"
 )
+
+# The readout under the caption: the simulated time at the played frame and the frame's
+# line (pa_osc.viz.scene_commands.set_readout), polled every animation frame; the same
+# script runs in the offline page and the live viewer (whose scene arrives later).
+READOUT_JS = """
+(function () {
+  var box = document.getElementById("pa-osc-readout");
+  function tick() {
+    var node = viewer.scene_tree.find(["meshcat", "pa_osc"]);
+    var readout = node && node.object ? node.object.pa_osc_readout : undefined;
+    if (readout) {
+      var played = 0;  // the played time [s]: the latest of the clips (as the scrubber)
+      var actions = viewer.animator ? viewer.animator.actions : [];
+      for (var i = 0; i < actions.length; i++) played = Math.max(played, actions[i].time);
+      var k = Math.round(played * readout.fps);
+      k = Math.max(0, Math.min(readout.lines.length - 1, k));
+      var t = readout.t0 + played * readout.speed;
+      box.textContent = "t = " + t.toFixed(2) + " s" +
+        (readout.lines.length ? " \u00b7 " + readout.lines[k] : "");
+      box.style.display = "block";
+    }
+    window.requestAnimationFrame(tick);
+  }
+  tick();
+})();
+"""
 
 
 def viewer_js_path() -> Path:
@@ -84,11 +111,15 @@ def page_html(
   #pa-osc-caption {{ position: absolute; left: 8px; top: 8px; max-width: 60vw;
     font: 12px sans-serif; color: #222; background: rgba(255, 255, 255, 0.8);
     padding: 4px 8px; border-radius: 4px; }}
+  #pa-osc-readout {{ position: absolute; left: 8px; bottom: 8px; display: none;
+    font: 13px monospace; color: #111; background: rgba(255, 255, 255, 0.85);
+    padding: 4px 8px; border-radius: 4px; }}
 </style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
 <div id="pa-osc-caption"><b>{html.escape(title)}</b><br>{legend or LEGEND}</div>
+<div id="pa-osc-readout"></div>
 {script}
 <script id="pa-osc-commands" type="application/json">{payload}</script>
 <script>
@@ -104,6 +135,7 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
   window.paOscCommands = commands.length;
 }})();
 {connect_js}
+{READOUT_JS}
 </script>
 </body>
 </html>

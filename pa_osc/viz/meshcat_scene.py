@@ -37,9 +37,15 @@ from pa_osc.viz.scene_commands import (
     ROOT,
     SceneCommands,
     animation_command,
+    draw_scale_bar,
+    hide_world_axes,
     pose_clip,
     require_meshcat,
     reveal_clips,
+    scale_length,
+    set_band,
+    set_readout,
+    set_tip_marker,
     translation,
 )
 from pa_osc.viz.scene_commands import animation_clip as _clip
@@ -62,6 +68,10 @@ __all__ = [
 
 TARGET_RGB = 0x1FA33A
 TRACE_RGB = 0xF08C1E
+TIP_RGB = 0xF2C40F
+TIP_SIZE = 0.8
+"""Radius of the tip marker in link widths: inside the target's, so a converged tip
+shows as a yellow dot in a green ring."""
 TARGET_SIZE = 1.6
 """Radius of the target sphere in link widths."""
 PATH_DOTS = 150
@@ -158,19 +168,36 @@ def _animation(
     frame_index: list[float],
     fps: float,
     target_frames: np.ndarray | None,
+    tip_frames: np.ndarray,
     chunk_frames: list[float],
     play: bool,
 ) -> dict[str, Any]:
-    """The ``set_animation`` command: link poses, the moving target, trace visibility."""
+    """The ``set_animation`` command: link poses, the moving target, the tip marker,
+    trace visibility."""
     animations = [
         pose_clip(f"{ROOT}/robot/{name}", fps, frame_index, poses[name]) for name in arm.links
     ]
+    tip = [[float(a), float(b), 0.0] for a, b in tip_frames]
+    animations.append(
+        _clip(f"{ROOT}/tip_marker", fps, [_track(".position", "vector3", frame_index, tip)])
+    )
     if target_frames is not None:
         positions = [[float(a), float(b), 0.0] for a, b in target_frames]
         track = _track(".position", "vector3", frame_index, positions)
         animations.append(_clip(f"{ROOT}/target", fps, [track]))
     animations += reveal_clips(ROOT, fps, chunk_frames)
     return animation_command(animations, play)
+
+
+def _state_lines(rollout: Rollout, times: np.ndarray, bar: float) -> list[str]:
+    """The readout's line at each keyframe: the passive joint, its momentum, the error."""
+    q1 = np.interp(times, rollout.t, np.asarray(rollout.q)[:, 0])
+    p1 = np.interp(times, rollout.t, np.asarray(rollout.p1, dtype=float))
+    err = np.interp(times, rollout.t, np.asarray(rollout.err, dtype=float))
+    return [
+        f"passive q1 = {a:+.3f} rad, p1 = {b:+.1e} kg·m²/s · ‖e‖ = {c:.1e} m · scale bar {bar:g} m"
+        for a, b, c in zip(q1, p1, err, strict=True)
+    ]
 
 
 def build_replay_scene(
@@ -250,6 +277,7 @@ def build_replay_scene(
     scene.set_transform("target", translation([*x_des[0], 0.0]))
     moving_target = float(np.ptp(x_des, axis=0).max()) > 1e-9
     if moving_target:
+        set_band(scene, "target_path_band", x_des, TARGET_RGB, 0.5 * arm.width, 0.003)
         scene.set_line("target_path", x_des, TARGET_RGB, width=3, on_top=True)
         every = max(1, len(x_des) // PATH_DOTS)
         dots = x_des[::every]
@@ -260,6 +288,17 @@ def build_replay_scene(
     reach = [np.zeros(2), *(p for k in shown for p in robot.joint_positions(q[k])), *x_des]
     _place_camera(scene, np.asarray(reach), arm.width)
 
+    # above the target, the tip; a scale bar under the workspace; the readout
+    tip = _sample(rollout, times, np.asarray(rollout.x, dtype=float))
+    set_tip_marker(scene, TIP_SIZE * arm.width, TIP_RGB)
+    scene.set_transform("tip_marker", translation([*tip[0], 0.0]))
+    points = np.asarray(reach)
+    half = float(np.max(np.abs(points))) * 1.12 + 2 * arm.width
+    bar = scale_length(2 * half)
+    draw_scale_bar(scene, bar, (0.9 * half - bar, -0.85 * half, 0.004), arm.width / 3)
+    hide_world_axes(scene)
+    set_readout(scene, t0, speed, fps, _state_lines(rollout, times, bar))
+
     if frames > 1:
         scene.append(
             _animation(
@@ -268,6 +307,7 @@ def build_replay_scene(
                 [float(v) for v in (times - t0) / speed * fps],  # in [frames]
                 fps,
                 _sample(rollout, times, x_des) if moving_target else None,
+                tip,
                 [(start - t0) / speed * fps for start in chunk_starts],
                 play,
             )

@@ -118,9 +118,36 @@ def build_rollout_model_scene(
         fps=fps,
         speed=speed,
         play=play,
+        target=_target(rollout),
+        lines=_state_lines(rollout),
     )
     if not scenario:
         return scene
     from dataclasses import replace
 
     return replace(scene, title=f"{scenario}: {scene.title}")
+
+
+def _target(rollout: Rollout) -> Any:
+    """The rollout's target ``x_des`` (T, d) [m], or None when it has none."""
+    x_des = getattr(rollout, "x_des", None)
+    if x_des is None or len(x_des) != len(rollout.t):
+        return None
+    return np.asarray(x_des, dtype=float)
+
+
+def _state_lines(rollout: Rollout) -> list[str] | None:
+    """Per sample: where the base is and the task error (the passive coordinates'
+    state; their momentum is zero by construction, see ``centroidal_momentum``)."""
+    pose = rollout.extra.get("base_pose") if hasattr(rollout, "extra") else None
+    err = np.asarray(rollout.err, dtype=float)
+    if pose is None or len(pose) != len(rollout.t):
+        return None
+    momentum = rollout.extra.get("centroidal_momentum")
+    lines = []
+    for k in range(len(rollout.t)):
+        text = f"base at ({pose[k, 0]:+.3f}, {pose[k, 1]:+.3f}, {pose[k, 2]:+.3f}) m"
+        if momentum is not None and len(momentum) == len(rollout.t):
+            text += f", |momentum| {float(np.max(np.abs(momentum[k]))):.1e}"
+        lines.append(f"{text} · ‖e‖ = {err[k]:.1e} m")
+    return lines

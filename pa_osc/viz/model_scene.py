@@ -35,29 +35,48 @@ import numpy as np
 from pa_osc.errors import ConfigError
 from pa_osc.viz.budget import HTML_BASE_BYTES, MAX_FRAMES, MAX_HTML_BYTES, replay_frames
 from pa_osc.viz.mesh_visuals import MeshPart, RobotVisuals, ShapePart, load_robot_visuals
-from pa_osc.viz.meshcat_scene import FIELD_OF_VIEW_DEG, MAX_TRACE_CHUNKS, TRACE_RGB, ReplayScene
+from pa_osc.viz.meshcat_scene import (
+    FIELD_OF_VIEW_DEG,
+    MAX_TRACE_CHUNKS,
+    TARGET_RGB,
+    TIP_RGB,
+    TRACE_RGB,
+    ReplayScene,
+)
 from pa_osc.viz.scene_commands import (
     ROOT,
     SceneCommands,
+    animation_clip,
     animation_command,
+    animation_track,
+    draw_scale_bar,
+    hide_world_axes,
     pose_clip,
     require_meshcat,
     reveal_clips,
     rgb_int,
     rot_x,
+    scale_length,
+    set_readout,
+    set_tip_marker,
+    translation,
 )
 
 __all__ = ["BASE_PATH_RGB", "MAX_TRACE_POINTS", "MODEL_LEGEND", "build_model_replay_scene"]
 
 BASE_PATH_RGB = 0x7A7A7A
+GRID_CELL = 0.5
+"""The cell of Meshcat's ground grid before scaling [m]."""
 MAX_TRACE_POINTS = 4000
 """The end-effector trace keeps at most about this many of the run's samples."""
 BYTES_PER_VISUAL_FRAME = 150
 """One visual's keyframe in the page [bytes] (as the PA^(N-1) budget's per-link cost)."""
 MODEL_LEGEND = (
-    "meshes from the URDF, <b style='color:#f08c1e'>orange</b>: end-effector trace, "
-    "<b style='color:#7a7a7a'>grey</b>: base path &middot; Open Controls &rarr; "
-    "Animations: play / pause / time"
+    "meshes from the URDF, <b style='color:#c9a000'>yellow</b>: tip, "
+    "<b style='color:#1fa33a'>green</b>: target, <b style='color:#f08c1e'>orange</b>: "
+    "end-effector trace, <b style='color:#7a7a7a'>grey</b>: base path, black bar: scale, "
+    "grid: the ground under the run &middot; Open Controls &rarr; Animations: play / "
+    "pause / time"
 )
 
 
@@ -178,11 +197,18 @@ def _ee_points(model: Any, q: np.ndarray, frame: int) -> np.ndarray:
     return np.array(points)
 
 
-def _place_camera(scene: SceneCommands, points: np.ndarray, margin: float) -> None:
-    """Look obliquely at the world origin from far enough to see every point (K, 3) [m].
+def _place_camera(scene: SceneCommands, points: np.ndarray, margin: float) -> np.ndarray:
+    """Frame every point (K, 3) [m] of the run; return the scene's offset [m].
 
-    Meshcat's orbit controls look at the world origin, so the camera aims there.
+    Meshcat's orbit controls look at the world origin, so the scene moves instead: the
+    middle of the run's points goes over the origin, its lowest point onto the ground
+    grid (z = 0), and the camera looks obliquely at the origin from far enough to see
+    every point.
     """
+    low, high = points.min(axis=0), points.max(axis=0)
+    offset = np.array([-(low[0] + high[0]) / 2, -(low[1] + high[1]) / 2, -low[2]])
+    scene.set_property(tuple(p for p in ROOT.split("/") if p), "position", offset.tolist())
+    points = points + offset
     radius = float(np.max(np.linalg.norm(points, axis=1))) + margin
     distance = 1.1 * radius / math.sin(math.radians(FIELD_OF_VIEW_DEG / 2))
     direction = np.array([1.0, -1.3, 0.9]) / np.linalg.norm([1.0, -1.3, 0.9])
@@ -190,7 +216,7 @@ def _place_camera(scene: SceneCommands, points: np.ndarray, margin: float) -> No
     # /Cameras/default/rotated has three.js' y up: our (x, y, z) is its (x, z, −y)
     scene.set_property(("Cameras", "default", "rotated", "<object>"), "position", [x, z, -y])
     scene.set_property(("Background",), "visible", False)  # the page paints a gradient
-    scene.set_property(("Grid",), "visible", False)  # no floor in space; a base can fly
+    return offset
 
 
 def build_model_replay_scene(
@@ -205,6 +231,8 @@ def build_model_replay_scene(
     speed: float = 1.0,
     play: bool = True,
     title: str | None = None,
+    target: np.ndarray | None = None,
+    lines: Sequence[str] | None = None,
 ) -> ReplayScene:
     """The Meshcat commands that replay configurations ``q`` of the robot ``urdf``.
 
@@ -222,6 +250,11 @@ def build_model_replay_scene(
         speed: playback speed relative to simulated time.
         play: start playing as soon as the viewer has the scene.
         title: the page's caption (default: the robot's name, base and duration).
+        target: the task's target at the times ``t``, (T, 3) or (T, 2) [m] (a planar
+            target is drawn at the trace's height), drawn as a green sphere that moves
+            along its path; None: no target.
+        lines: the readout's text after ``t = … s``, one per sample of ``t``
+            (default: where the base is).
 
     Raises:
         ConfigError: a mesh file is missing (naming it and the package dirs searched) or
@@ -231,6 +264,8 @@ def build_model_replay_scene(
     import pinocchio as pin
 
     require_meshcat()
+    from meshcat import geometry as g
+
     visuals = load_robot_visuals(urdf, package_dirs, root_joint)
     model, geometry = visuals.model, visuals.geometry
     t, q = _checked_inputs(visuals, t, q, fps, speed)
@@ -282,10 +317,37 @@ def build_model_replay_scene(
         reach.append(trace)
     if visuals.root_joint is not None:
         scene.set_polyline("base_path", np.array(base_points), BASE_PATH_RGB)
-    _place_camera(scene, np.vstack(reach), 0.5 * _extent(visuals))
+    size = 0.03 * max(_extent(visuals), 0.1)
+    tip = _ee_points(model, keys, _frame_id(model, ee_frame)) if ee_frame else None
+    goal = _target_points(target, t, times, tip)
+    if goal is not None:
+        target_material = g.MeshBasicMaterial(color=TARGET_RGB)
+        scene.set_object("target", g.Sphere(2 * size), target_material, on_top=True)
+        scene.set_transform("target", translation(goal[0]))
+        reach.append(goal)
+    if tip is not None:
+        set_tip_marker(scene, size, TIP_RGB)
+        scene.set_transform("tip_marker", translation(tip[0]))
+    offset = _place_camera(scene, np.vstack(reach), 0.5 * _extent(visuals))
+    points = np.vstack(reach) + offset
+    bar = scale_length(float(np.ptp(points[:, :2], axis=0).max()) or 1.0)
+    corner = (points[:, 0].min() - offset[0], points[:, 1].min() - offset[1] - 2 * size, 0.0)
+    draw_scale_bar(scene, bar, (corner[0], corner[1], -offset[2]), size / 2)
+    hide_world_axes(scene)
+    # Meshcat's ground grid has 0.5 m cells over 20 m: scaled, one cell per scale bar
+    grid = bar / GRID_CELL
+    scene.set_property(("Grid",), "scale", [grid, grid, grid])
+    base_xyz = np.array(base_points)
+    if lines is None:
+        text = [f"base at ({b[0]:+.3f}, {b[1]:+.3f}, {b[2]:+.3f}) m" for b in base_xyz]
+    else:
+        index = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
+        text = [str(lines[k]) for k in index]
+    set_readout(scene, t[0], speed, fps, [f"{line} · scale bar {bar:g} m" for line in text])
 
     if frames > 1:
-        scene.append(_animation(visuals, poses, times, t[0], speed, fps, chunk_starts, play))
+        extra = _moving_clips(times, t[0], speed, fps, goal, tip)
+        scene.append(_animation(visuals, poses, times, t[0], speed, fps, chunk_starts, play, extra))
     base = {"free": "a free-flying base", "planar": "a planar floating base"}.get(
         visuals.root_joint or "", "a fixed base"
     )
@@ -310,12 +372,46 @@ def _animation(
     fps: float,
     chunk_starts: list[float],
     play: bool,
+    extra: list[dict[str, Any]],
 ) -> dict[str, Any]:
-    """The ``set_animation`` command: every visual's pose, the trace's visibility."""
+    """The ``set_animation`` command: every visual's pose, the trace's visibility, and
+    the ``extra`` clips (target, tip marker)."""
     frame_index = [float(v) for v in (times - t0) / speed * fps]  # in [frames]
     animations = [
         pose_clip(f"{ROOT}/visuals/{visual.name}", fps, frame_index, track_poses)
         for visual, track_poses in zip(visuals.visuals, poses, strict=True)
     ]
     chunk_frames = [(start - t0) / speed * fps for start in chunk_starts]
-    return animation_command(animations + reveal_clips(ROOT, fps, chunk_frames), play)
+    return animation_command(animations + reveal_clips(ROOT, fps, chunk_frames) + extra, play)
+
+
+def _target_points(
+    target: np.ndarray | None, t: np.ndarray, times: np.ndarray, tip: np.ndarray | None
+) -> np.ndarray | None:
+    """The target at the keyframe ``times`` as (F, 3) [m], or None."""
+    if target is None:
+        return None
+    goal = np.asarray(target, dtype=float)
+    goal = goal.reshape(len(t), -1) if goal.ndim == 2 else np.tile(goal, (len(t), 1))
+    columns = [np.interp(times, t, goal[:, j]) for j in range(min(goal.shape[1], 3))]
+    if len(columns) == 2:  # a planar task: at the tip's height
+        columns.append(tip[:, 2] if tip is not None else np.zeros(len(times)))
+    return np.column_stack(columns)
+
+
+def _moving_clips(
+    times: np.ndarray,
+    t0: float,
+    speed: float,
+    fps: float,
+    goal: np.ndarray | None,
+    tip: np.ndarray | None,
+) -> list[dict[str, Any]]:
+    frame_index = [float(v) for v in (times - t0) / speed * fps]
+    clips = []
+    for name, points in (("target", goal), ("tip_marker", tip)):
+        if points is not None and float(np.ptp(points, axis=0).max()) > 1e-9:
+            values = [[float(v) for v in p] for p in points]
+            track = animation_track(".position", "vector3", frame_index, values)
+            clips.append(animation_clip(f"{ROOT}/{name}", fps, [track]))
+    return clips

@@ -229,3 +229,101 @@ def animation_command(animations: list[dict[str, Any]], play: bool) -> dict[str,
         "animations": animations,
         "options": {"play": bool(play), "repetitions": 1},
     }
+
+
+# ---------------------------------------------------------------- overlays
+# What every replay draws besides the robot, the same in the live viewer and the offline
+# page: a time readout (and a line of the run's state) written by the page's script from
+# the property :data:`READOUT_PROPERTY` of the root node, a scale bar, no world axes
+# (Meshcat's red x axis at the base read as the start of the trace), and markers above
+# the target.
+
+READOUT_PROPERTY = "pa_osc_readout"  # the viewer lower-cases property names
+"""The root node's property holding the readout: ``t0`` [s], ``speed``, ``fps`` and
+``lines`` (one text per keyframe, shown after ``t = … s``)."""
+TIP_ORDER = 2 * ON_TOP_ORDER
+"""three.js ``renderOrder`` of the tip marker: drawn after (above) the target."""
+SCALE_RGB = 0x222222
+
+
+def scale_length(extent: float) -> float:
+    """A round length (1, 2 or 5 × 10^k m) of about a quarter of ``extent`` [m]."""
+    if not (math.isfinite(extent) and extent > 0):
+        return 1.0
+    quarter = extent / 4
+    power = 10.0 ** math.floor(math.log10(quarter))
+    return max(f * power for f in (1.0, 2.0, 5.0) if f * power <= quarter)
+
+
+def set_readout(
+    scene: SceneCommands, t0: float, speed: float, fps: float, lines: Sequence[str]
+) -> None:
+    """The page's readout: ``t = … s`` at the played time, then the frame's line."""
+    value = {"t0": float(t0), "speed": float(speed), "fps": float(fps), "lines": list(lines)}
+    scene.set_property(tuple(p for p in ROOT.split("/") if p), READOUT_PROPERTY, value)
+
+
+def hide_world_axes(scene: SceneCommands) -> None:
+    """Hide Meshcat's world axes (their red x axis reads as a trace at the base)."""
+    scene.set_property(("Axes",), "visible", False)
+
+
+def draw_scale_bar(
+    scene: SceneCommands, length: float, start: Sequence[float], thickness: float
+) -> None:
+    """A dark bar of ``length`` [m] along +x from ``start`` (x, y, z) [m], with end ticks,
+    drawn on top; the readout names its length."""
+    from meshcat import geometry as g
+
+    material = g.MeshBasicMaterial(color=SCALE_RGB)
+    x, y, z = (float(v) for v in start)
+    scene.set_object(
+        "scale_bar/length", g.Box([length, thickness, thickness]), material, on_top=True
+    )
+    scene.set_transform("scale_bar/length", translation([x + length / 2, y, z]))
+    for k, at in enumerate((x, x + length)):
+        tick = g.Box([thickness, 4 * thickness, thickness])
+        scene.set_object(f"scale_bar/tick_{k}", tick, material, on_top=True)
+        scene.set_transform(f"scale_bar/tick_{k}", translation([at, y, z]))
+
+
+def set_band(
+    scene: SceneCommands, path: str, points: np.ndarray, color: int, width: float, z: float
+) -> None:
+    """A solid flat band of ``width`` [m] along the polyline ``points`` (K, 2) [m] at
+    height ``z``, drawn on top: a path that stays visible whatever the line width WebGL
+    allows (one pixel)."""
+    from meshcat import geometry as g
+
+    pts = np.asarray(points, dtype=float)[:, :2]
+    keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-12]
+    pts = pts[keep]
+    if len(pts) < 2:
+        return
+    segment = np.diff(pts, axis=0)
+    segment /= np.linalg.norm(segment, axis=1, keepdims=True)
+    before = np.vstack([segment[:1], segment])  # the unit direction into each vertex
+    after = np.vstack([segment, segment[-1:]])  # and out of it
+    tangent = before + after
+    norm = np.linalg.norm(tangent, axis=1, keepdims=True)
+    turning = norm[:, 0] < 1e-6  # the path reverses here: take the way out
+    tangent[turning], norm[turning] = after[turning], 1.0
+    tangent /= norm
+    normal = np.column_stack([-tangent[:, 1], tangent[:, 0]]) * (width / 2)
+    left, right = pts + normal, pts - normal
+    vertices = np.zeros((2 * len(pts), 3))
+    vertices[0::2, :2], vertices[1::2, :2], vertices[:, 2] = left, right, z
+    faces = []
+    for k in range(len(pts) - 1):
+        a, b, c, d = 2 * k, 2 * k + 1, 2 * k + 2, 2 * k + 3
+        faces += [[a, b, c], [b, d, c]]
+    mesh = g.TriangularMeshGeometry(vertices, np.asarray(faces))
+    scene.set_object(path, mesh, g.MeshBasicMaterial(color=color, side=2), on_top=True)
+
+
+def set_tip_marker(scene: SceneCommands, radius: float, color: int) -> None:
+    """A sphere ``tip_marker`` drawn after the target (the tip converges onto it)."""
+    from meshcat import geometry as g
+
+    scene.set_object("tip_marker", g.Sphere(radius), g.MeshBasicMaterial(color=color), on_top=True)
+    scene.commands[-1]["object"]["object"]["renderOrder"] = TIP_ORDER
