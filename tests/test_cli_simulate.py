@@ -81,7 +81,7 @@ def test_paper_cases_run_and_compare(tmp_path: Path, configs_dir: Path) -> None:
     assert all(r.torques_in_limits for r in results)
     assert all(r.max_abs_p1 < 1e-8 for r in results)
     table = format_comparison(results)
-    assert "| pa2_stabilization | final ‖e‖ | 2.6e-05 m |" in table
+    assert "| pa2_stabilization | final ‖e‖ | 2.60e-05 m |" in table  # one format: .2e
     assert "pa3_tracking" not in table
 
 

@@ -279,7 +279,7 @@ def format_table(results: Sequence[CaseResult]) -> str:
         in_range = "–" if r.joints_in_range is None else ("yes" if r.joints_in_range else "no")
         metric = "final ‖e‖" if r.metric == "final_error" else "max ‖e‖, last 5 s"
         lines.append(
-            f"| {r.name} | {metric} | {r.bound:.3g} m | {r.value:.2e} m | {r.error_at_10s:.2e} m "
+            f"| {r.name} | {metric} | {r.bound:.2e} m | {r.value:.2e} m | {r.error_at_10s:.2e} m "
             f"| {'met' if r.meets_goal else 'missed'} | {torques} | {r.max_abs_p1:.1e} "
             f"| {in_range} |"
         )
@@ -310,5 +310,5 @@ def format_comparison(results: Sequence[CaseResult]) -> str:
         cells = [
             "–" if r is None else f"{r.value:.2e} m {'✓' if r.meets_goal else '✗'}" for r in rows
         ]
-        lines.append(f"| {case} | {metric} | {first.bound:.3g} m | " + " | ".join(cells) + " |")
+        lines.append(f"| {case} | {metric} | {first.bound:.2e} m | " + " | ".join(cells) + " |")
     return "\n".join(lines)
