@@ -153,6 +153,8 @@ def plot_rollout(
             _limit_labels(ax, low, high, ax is u_axes[0])
     elif lower is not None and not many:
         u_axes[-1].plot([], [], color="0.4", ls=(0, (1, 2)), lw=1.2, label="limits (dotted)")
+    elif lower is None and not off_scale:
+        u_axes[-1].plot([], [], " ", label="no torque limits recorded")
     if off_scale:
         u_axes[-1].plot([], [], " ", label=f"limits {word}: off the axes")
     _label_time_axes(u_axes, "(c) motor torques", "torque [N·m]", split)
@@ -165,7 +167,11 @@ def plot_rollout(
         scale = ScalarMappable(norm=Normalize(1, n), cmap=_CMAP)
         fig.colorbar(scale, ax=[*q_axes, *u_axes], label="joint index i (q_i, u_i)", shrink=0.8)
 
-    ax_err.semilogy(t, np.maximum(rollout.err, 1e-16), color="tab:purple", lw=1.4)
+    err = np.asarray(rollout.err, dtype=float)
+    ax_err.semilogy(t, np.maximum(err, 1e-16), color="tab:purple", lw=1.4)
+    positive = err[np.isfinite(err) & (err > 0)]
+    if len(positive):  # a run that starts on its path: not 16 decades of nothing
+        ax_err.set_ylim(bottom=max(1e-16, 0.5 * float(np.percentile(positive, 1))))
     style_axes(ax_err, "(d) task error", "t [s]", "‖x_d − x‖ [m]")
     ax_err.grid(True, which="minor", alpha=0.15)
     if split is not None:
