@@ -102,7 +102,7 @@ def test_a_floating_base_replay_frames_the_robot_over_a_grid_with_its_target(
 ) -> None:
     from PIL import Image
 
-    from pa_osc.config.cyclic_scenario import load_scenario
+    from pa_osc.config.scenario import Scenario
     from pa_osc.simulation.simulate import simulate
     from pa_osc.viz import replay_html as rollout_html
 
@@ -112,7 +112,7 @@ def test_a_floating_base_replay_frames_the_robot_over_a_grid_with_its_target(
             pytest.fail("CI is set but Chromium is missing: install the Debian package chromium")
         pytest.skip("Chromium is not installed (apt-get install chromium)")
     root = Path(__file__).resolve().parents[1]
-    scenario = load_scenario(root / "configs/scenarios/space_planar_track.yaml")
+    scenario = Scenario.from_yaml(root / "configs/scenarios/space_planar_track.yaml")
     run = simulate(scenario.with_overrides(duration=1.0))
     page = tmp_path / "space.html"
     page.write_text(rollout_html(run), encoding="utf-8")
