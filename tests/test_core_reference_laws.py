@@ -1,4 +1,4 @@
-"""The fast law kernels against eqs. 15, 20 and 22 as printed (pa_osc.core.reference_laws).
+"""The fast law kernels against eqs. 15, 20 and 22 as printed (tests/reference_laws.py).
 
 Random arms N = 3..8 (seeded link parameters), random states and references; the
 kernels (``tau_osc`` on a projected state, and ``tau_osc_arrays`` on the control step's
@@ -17,10 +17,10 @@ from pa_osc import Robot, project
 from pa_osc.config.robot import CONVENTIONS
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
-from pa_osc.core.reference_laws import inverse_dynamics_reference, pd_reference
 from pa_osc.core.tasks import JointRangeObjective, Reference, SetPoint
 
 from closed_form import ChainParams
+from reference_laws import inverse_dynamics_reference, pd_reference
 
 SIZES = range(3, 9)
 MODES = ("measured", "zero", 0.37)  # the law's momentum: the states have p1 = A q̇ ≠ 0

@@ -17,7 +17,6 @@ from pa_osc.core.qp import (
     TorqueQPProblem,
     proxqp_solver,
 )
-from pa_osc.core.reference_laws import inverse_dynamics_reference, pd_reference
 from pa_osc.core.step_work import StepArrays
 from pa_osc.core.tasks import (
     CallableTask,
@@ -56,9 +55,7 @@ __all__ = [
     "Waypoints",
     "check_reachable",
     "gain_matrix",
-    "inverse_dynamics_reference",
     "inverse_inertia",
-    "pd_reference",
     "project",
     "projector",
     "proxqp_solver",

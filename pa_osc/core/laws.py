@@ -19,7 +19,6 @@ import numpy as np
 
 from pa_osc.core.momentum import MomentumMode, assumed_velocity, check_momentum_mode
 from pa_osc.core.projection import ProjectedState
-from pa_osc.core.reference_laws import inverse_dynamics_bound
 from pa_osc.core.step_work import StepArrays
 from pa_osc.core.task_inverse import (
     eigenvalue_threshold,
@@ -37,6 +36,7 @@ __all__ = [
     "Law",
     "PDLaw",
     "gain_matrix",
+    "inverse_dynamics_bound",
 ]
 
 DEFAULT_NULL_SPACE_DAMPING = 20.0
@@ -511,3 +511,54 @@ def _measured_only(momentum: MomentumMode) -> None:
 
 
 _ZERO_REF = Reference(np.zeros(2), np.zeros(2), np.zeros(2))
+
+
+def _assumed_velocity(state: ProjectedState, momentum: MomentumMode) -> np.ndarray:
+    """The velocity a law in mode ``momentum`` uses, formed: q̇, P q̇ or P q̇ + A⁺ p."""
+    dq = state.terms.dq
+    if momentum == "measured":
+        return np.array(dq)
+    if momentum == "zero":
+        return state.P @ dq
+    return state.P @ dq + state.A_pinv[:, 0] * float(momentum)
+
+
+def inverse_dynamics_bound(
+    state: ProjectedState,
+    ref: Reference,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    secondary: NullSpaceObjective | None,
+    kv: float,
+    sigma0: float,
+    momentum: MomentumMode = "measured",
+) -> float:
+    """The bound ‖J‖ (2/μ₀) (‖f‖ + ‖J M̄⁻¹ P τ0‖) + ‖τ0‖ on ‖τ_osc‖ of eq. 20, in [N·m].
+
+    f = ẍ_d + Kd ė + Kp e + Jx M̄⁻¹ c̄_v − J̇x v (v the velocity the law assumes,
+    c̄_v = P h + (I − P M) A⁺ Ȧ v), τ0 = M̄ q̈0 + c̄ with q̈0 = d/dt q̇0 + kv (q̇0 − q̇)
+    (none without a secondary objective and damping), μ₀ = σ₀²/tr(PMP). It holds because
+    ‖Λ‖ ≤ 2/μ₀ for the truncated inverse (docs/mathematics.md, "Singular passages");
+    infinite when σ₀ = 0. Formed through M̄⁻¹: for diagnostics and tests.
+    """
+    if sigma0 <= 0.0:
+        return float("inf")
+    P, M, Mbar = state.P, state.terms.M, state.Mbar
+    mu0 = sigma0**2 / float(np.trace(P @ M @ P))
+    Jx, dJx = state.terms.Jx, state.terms.dJx
+    q, dq = state.terms.q, state.terms.dq
+    v = _assumed_velocity(state, momentum)
+    Mbar_inv = np.linalg.inv(Mbar)
+    f = ref.ddx + kd @ (ref.dx - Jx @ v) + kp @ (ref.x - state.x)
+    f = f + Jx @ Mbar_inv @ state.bias_at(v) - dJx @ v
+    null = free = 0.0
+    if secondary is not None or kv != 0.0:
+        if secondary is None:
+            dq0, ddq0 = np.zeros(q.shape[0]), np.zeros(q.shape[0])
+        else:
+            dq0, ddq0 = secondary.desired_motion(q, dq)
+        tau0 = Mbar @ (ddq0 + kv * (dq0 - dq)) + state.cbar
+        null = float(np.linalg.norm(state.J @ Mbar_inv @ P @ tau0))
+        free = float(np.linalg.norm(tau0))
+    norm_J = float(np.linalg.norm(state.J, 2))
+    return norm_J * (2.0 / mu0) * (float(np.linalg.norm(f)) + null) + free
