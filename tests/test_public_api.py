@@ -37,7 +37,6 @@ MODULES = [
     "pa_osc.config.sweep",
     "pa_osc.config.reference",
     "pa_osc.simulation",
-    "pa_osc.simulation.cyclic",
     "pa_osc.identification",
     "pa_osc.tools.cyclic_bench",
     "pa_osc.viz",

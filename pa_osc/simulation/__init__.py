@@ -1,9 +1,9 @@
 """Plant simulation (ABA + RK4), closed-loop runs and the Rollout record."""
 
 from pa_osc.simulation.compensation import FrictionFeedForward
-from pa_osc.simulation.cyclic import CyclicPlant, simulate_cyclic
 from pa_osc.simulation.integration import (
     AUTO,
+    GroupPlant,
     IntegrationReport,
     IntegrationWarning,
     Integrator,
@@ -21,9 +21,9 @@ from pa_osc.simulation.simulate import (
 __all__ = [
     "AUTO",
     "CHANNELS",
-    "CyclicPlant",
     "Friction",
     "FrictionFeedForward",
+    "GroupPlant",
     "IntegrationReport",
     "IntegrationWarning",
     "Integrator",
@@ -34,6 +34,5 @@ __all__ = [
     "SimulationFailedWarning",
     "SingularityWarning",
     "simulate",
-    "simulate_cyclic",
     "singular_stall",
 ]

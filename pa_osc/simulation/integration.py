@@ -23,7 +23,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
+from pa_osc.core.model import RobotModel
 from pa_osc.errors import PaOscError
 from pa_osc.simulation.plant import Plant
 
@@ -200,3 +202,62 @@ class Integrator:
             redone=self._redone,
             periods=periods,
         )
+
+
+_ARG1 = pin.ArgumentPosition.ARG1
+
+
+class GroupPlant:
+    """Forward dynamics on the configuration's Lie group with held motor torques, RKMK4.
+
+    Runge–Kutta–Munthe-Kaas of order 4 for any base: the stages live in the tangent
+    space at the period's start, q_i = q ⊕ θ_i (``pinocchio.integrate``), and each
+    stage's velocity is pulled back to that tangent space with the inverse of
+    ``pinocchio.dIntegrate`` (for a free flyer, the inverse of SE(3)'s right Jacobian),
+    so the quaternion stays unit and the method keeps order 4 on the group (on a vector
+    space it is RK4). Accelerations are ``pinocchio.aba`` with B u held (zero-order hold).
+
+    Args:
+        robot: the robot simulated.
+    """
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        self._data = robot.model.createData()
+
+    def acceleration(self, q: np.ndarray, v: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """v̇ (nv,) under motor torques ``u`` [N·m] (m,)."""
+        return pin.aba(self.robot.model, self._data, q, v, self.robot.B.dot(u))
+
+    def step(
+        self, q: np.ndarray, v: np.ndarray, u: np.ndarray, dt: float, substeps: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Advance (q, v) by ``dt`` [s] holding ``u``, in ``substeps`` RKMK4 steps."""
+        model, data = self.robot.model, self._data
+        tau = self.robot.B.dot(u)
+        h = dt / substeps
+
+        def tangent(theta: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+            # θ̇ with d/dt (q ⊕ θ) = velocity: solve dIntegrate/dθ · θ̇ = velocity
+            jac = pin.dIntegrate(model, q, theta, _ARG1)
+            return np.linalg.solve(jac, velocity)
+
+        for _ in range(substeps):
+            k1, a1 = v, pin.aba(model, data, q, v, tau)
+            th2 = 0.5 * h * k1
+            v2 = v + 0.5 * h * a1
+            k2, a2 = tangent(th2, v2), pin.aba(model, data, pin.integrate(model, q, th2), v2, tau)
+            th3 = 0.5 * h * k2
+            v3 = v + 0.5 * h * a2
+            k3, a3 = tangent(th3, v3), pin.aba(model, data, pin.integrate(model, q, th3), v3, tau)
+            th4 = h * k3
+            v4 = v + h * a3
+            k4, a4 = tangent(th4, v4), pin.aba(model, data, pin.integrate(model, q, th4), v4, tau)
+            theta = h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            q = pin.integrate(model, q, theta)
+            v = v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            raise NonFiniteStateError(
+                "the plant's state became non-finite over a control period; reduce dt or the gains"
+            )
+        return q, v

@@ -1,4 +1,16 @@
-"""Closed-loop simulation: a controller against the true plant, recorded as a Rollout."""
+"""Closed-loop simulation: a controller against the true plant, recorded as a Rollout.
+
+One :func:`simulate` for every scenario. A PA^(N-1) arm runs on
+:class:`~pa_osc.simulation.integration.Integrator` (RK4 with the float fast path of a
+PA², ``substeps: auto``, the p1 and energy watch). Any other robot (a floating base or
+named passive joints) runs on :class:`~pa_osc.simulation.integration.GroupPlant`
+(RKMK4 on the configuration's Lie group) and records the same ``.npz`` format:
+q (T, nq), dq (T, nv), u (T, m), tau_osc (T, nv), x and x_des (T, d), p1 = ‖S M v‖, plus
+the extras ``base_pose`` (T, 7: x, y, z, qx, qy, qz, qw of the root body in the world),
+``centroidal_momentum`` (T, 6: Pinocchio's, linear then angular) and ``substeps``;
+``meta`` adds ``kind: "cyclic"``, ``base``, ``nq``, ``nv``, ``k``, ``passive_joints``,
+``actuated_joints``, ``task_dim``, ``urdf_path`` and ``package_dirs`` (for meshes).
+"""
 
 from __future__ import annotations
 
@@ -10,13 +22,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pa_osc.core.controller import OperationalSpaceController
-from pa_osc.simulation.integration import IntegrationWarning, Integrator
+from pa_osc.simulation.integration import GroupPlant, IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
 
 if TYPE_CHECKING:
     from pa_osc.config.scenario import Scenario
     from pa_osc.core.controller import ControlStep
+    from pa_osc.core.model import RobotModel
+    from pa_osc.core.step_work import StepDiagnostics
 
 __all__ = ["SimulationFailedWarning", "SingularityWarning", "simulate", "singular_stall"]
 
@@ -63,7 +77,7 @@ def simulate(
     (:class:`~pa_osc.simulation.integration.IntegrationWarning`).
 
     A scenario whose robot is not a PA^(N-1) arm (a floating base or named passive
-    joints) runs in :func:`~pa_osc.simulation.cyclic.simulate_cyclic` instead
+    joints) runs on the configuration's Lie group instead (:class:`GroupPlant`, RKMK4)
     (``on_step`` then receives its
     :class:`~pa_osc.core.step_work.StepDiagnostics`; ``plant`` must be None).
     With ``scenario.friction_compensation`` the robot config's ``friction:`` on the
@@ -82,9 +96,7 @@ def simulate(
         failure).
     """
     if not scenario.robot.planar_chain:
-        from pa_osc.simulation.cyclic import simulate_cyclic
-
-        return simulate_cyclic(scenario, on_step=on_step)
+        return _simulate_on_group(scenario, on_step=on_step)
     plant = plant or Plant(scenario.robot)
     controller = scenario.make_controller()
     if scenario.friction_compensation:
@@ -102,9 +114,10 @@ def simulate(
         from tqdm import tqdm
 
         bar = tqdm(total=steps + 1, unit="step", desc=scenario.name, mininterval=0.5)
-    # the operational-space controller itself hands over a lean record (σ_min, ‖e‖ and
-    # the saturation follow for the whole run at once); wrappers give diagnostics
-    lean = type(controller) is OperationalSpaceController
+    # a controller whose step is the operational-space controller's own hands over a
+    # lean record (σ_min, ‖e‖ and the saturation follow for the whole run at once);
+    # wrappers and controllers with a step of their own give diagnostics
+    lean = getattr(type(controller), "torques", None) is OperationalSpaceController.torques
     take: Callable[[], Any] = controller.record if lean else controller.diagnostics
     store: Callable[..., None] = buffer.append_record if lean else buffer.append_step
     wall = time.perf_counter()
@@ -235,3 +248,167 @@ def singular_stall(rollout: Rollout) -> str:
         f"at q = [{q}] rad; the PD law (eq. 15) can settle where J is rank-deficient — "
         "try the inverse-dynamics law, another initial posture, or another convention"
     )
+
+
+def _simulate_on_group(
+    scenario: Scenario,
+    *,
+    plant: GroupPlant | None = None,
+    on_step: Any = None,
+) -> Rollout:
+    """Run ``scenario`` in closed loop (zero-order hold, RKMK4) and record it.
+
+    Args:
+        scenario: the case.
+        plant: the true plant; default the scenario's robot.
+        on_step: called with the :class:`StepDiagnostics` of every control step.
+
+    Returns:
+        The rollout (see the module docstring for its channels, extras and meta). A
+        controller or plant failure stops the run: the rows before it are kept and
+        ``meta["error"]`` says what failed (with a :class:`SimulationFailedWarning`).
+    """
+    robot = scenario.robot
+    plant = plant or GroupPlant(robot)
+    controller = scenario.make_controller()
+    steps = scenario.steps
+    q = np.array(scenario.q0, dtype=float)
+    v = np.array(scenario.dq0, dtype=float)
+    rows: dict[str, list[Any]] = {name: [] for name in _ROW_NAMES}
+    error: dict[str, object] | None = None
+    wall = time.perf_counter()
+    for k in range(steps + 1):
+        t = k * scenario.dt
+        try:
+            u = controller.torques(t, q, v)
+            d = controller.diagnostics()
+        except Exception as exc:  # recorded in meta
+            error = {"type": type(exc).__name__, "message": str(exc), "t": t}
+            break
+        _group_row(rows, t, q, v, u, d, robot)
+        if on_step is not None:
+            on_step(d)
+        if k < steps:
+            try:
+                q, v = plant.step(q, v, u, scenario.dt, int(scenario.substeps))
+            except Exception as exc:  # recorded in meta
+                error = {"type": type(exc).__name__, "message": str(exc), "t": t}
+                break
+    meta = _group_meta(scenario, time.perf_counter() - wall)
+    if error is not None:
+        meta["error"] = error
+        warnings.warn(
+            f"the simulation of {scenario.name!r} stopped at t = {error['t']:.6g} s: "
+            f"{error['type']}: {error['message']}",
+            SimulationFailedWarning,
+            stacklevel=2,
+        )
+    return _group_rollout(rows, robot, meta)
+
+
+_ROW_NAMES = [
+    "t",
+    "q",
+    "dq",
+    "u",
+    "tau_osc",
+    "x",
+    "x_des",
+    "err",
+    "p1",
+    "sigma_min",
+    "qp_iters",
+    "qp_status",
+    "saturated",
+    "step_time",
+    "base_pose",
+    "centroidal_momentum",
+]
+
+
+def _group_row(
+    rows: dict[str, list[Any]],
+    t: float,
+    q: np.ndarray,
+    v: np.ndarray,
+    u: np.ndarray,
+    d: StepDiagnostics,
+    robot: RobotModel,
+) -> None:
+    values = {
+        "t": t,
+        "q": q,
+        "dq": v,
+        "u": u,
+        "tau_osc": d.tau_osc,
+        "x": d.x,
+        "x_des": d.x_des,
+        "err": d.err,
+        "p1": d.p1,
+        "sigma_min": d.sigma_min,
+        "qp_iters": d.qp_iterations,
+        "qp_status": d.qp_status,
+        "saturated": d.saturated,
+        "step_time": d.compute_time,
+        "base_pose": robot.base_pose(q),
+        "centroidal_momentum": robot.centroidal_momentum(q, v),
+    }
+    for name, value in values.items():
+        rows[name].append(np.array(value, copy=True))
+
+
+def _group_rollout(rows: dict[str, list[Any]], robot: RobotModel, meta: dict[str, Any]) -> Rollout:
+    d, m = robot.task_dim, len(robot.actuated)
+    shapes = {
+        "q": (robot.nq,),
+        "dq": (robot.nv,),
+        "u": (m,),
+        "tau_osc": (robot.nv,),
+        "x": (d,),
+        "x_des": (d,),
+        "saturated": (m,),
+        "base_pose": (7,),
+        "centroidal_momentum": (6,),
+    }
+    arrays = {}
+    for name, values in rows.items():
+        shape = shapes.get(name, ())
+        arrays[name] = np.array(values).reshape((len(values), *shape))
+    arrays["qp_iters"] = arrays["qp_iters"].astype(np.int32)
+    arrays["qp_status"] = arrays["qp_status"].astype(np.int32)
+    arrays["saturated"] = arrays["saturated"].astype(bool)
+    extra = {
+        "base_pose": arrays.pop("base_pose"),
+        "centroidal_momentum": arrays.pop("centroidal_momentum"),
+        "substeps": np.full(len(rows["t"]), float(meta["substeps"])),
+    }
+    return Rollout(**arrays, meta=meta, extra=extra)
+
+
+def _group_meta(scenario: Scenario, wall_time: float) -> dict[str, Any]:
+    robot = scenario.robot
+    return {
+        "source": "simulation",
+        "kind": "cyclic",
+        "scenario": scenario.name,
+        "scenario_file": scenario.source,
+        "robot_name": robot.name,
+        "robot_urdf": robot.urdf,
+        "urdf_path": robot.urdf_path or "",
+        "package_dirs": list(robot.package_dirs),
+        "ee_frame": robot.ee_frame,
+        "base": robot.base,
+        "root_joint": robot.base,  # what the mesh replay (pa_osc.viz.replay_inputs) reads
+        "nq": robot.nq,
+        "nv": robot.nv,
+        "k": robot.k,
+        "passive_joints": list(robot.passive_names),
+        "actuated_joints": list(robot.actuated_names),
+        "task_dim": robot.task_dim,
+        **run_settings(scenario),
+        "torque_limits": [
+            np.asarray(b).tolist() for b in scenario.torque_limits or robot.torque_limits
+        ],
+        "wall_time": wall_time,
+        "convention": "",
+    }
