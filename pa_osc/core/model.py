@@ -140,6 +140,29 @@ class Terms:
             object.__setattr__(self, name, value)
 
 
+def _arm_checks(
+    base: str,
+    passive_joints: Sequence[str] | None,
+    base_mass: float | None,
+    checks: str | None,
+    source: str,
+) -> bool:
+    """Whether the PA^(N-1) arm's checks run (``checks``, or the default for the base)."""
+    if base not in BASES:
+        raise ModelError(f"{source}: base {base!r} is not one of {', '.join(BASES)}; give one")
+    if checks is None:
+        checks = "arm" if base == "fixed" and passive_joints is None else "cyclic"
+    if checks not in ("arm", "cyclic"):
+        raise ModelError(f"{source}: checks must be 'arm' or 'cyclic', got {checks!r}")
+    arm = checks == "arm"
+    if arm and (base != "fixed" or base_mass is not None or len(passive_joints or ()) > 1):
+        raise ModelError(
+            f"{source}: a PA^(N-1) arm has a fixed base, no base body and one "
+            "passive joint; use checks='cyclic' for other robots"
+        )
+    return arm
+
+
 class RobotModel:
     """A robot with k passive, cyclic coordinates on a fixed, planar or free base, in Pinocchio.
 
@@ -219,26 +242,15 @@ class RobotModel:
         urdf_path: str | None = None,
         package_dirs: Sequence[str] = (),
     ) -> None:
-        if base not in BASES:
-            raise ModelError(f"{source}: base {base!r} is not one of {', '.join(BASES)}; give one")
-        if checks is None:
-            checks = "arm" if base == "fixed" and passive_joints is None else "cyclic"
-        if checks not in ("arm", "cyclic"):
-            raise ModelError(f"{source}: checks must be 'arm' or 'cyclic', got {checks!r}")
         self.urdf, self.base, self.source, self.config = urdf, base, source, config
         self.urdf_path = urdf_path
         self.package_dirs = tuple(str(p) for p in package_dirs)
-        self.planar_chain = checks == "arm"
+        self.planar_chain = _arm_checks(base, passive_joints, base_mass, checks, source)
         try:
             root = ET.fromstring(urdf)
         except ET.ParseError as exc:
             raise ModelError(f"{source}: not well-formed XML ({exc}); fix the URDF text") from exc
         if self.planar_chain:
-            if base != "fixed" or base_mass is not None or len(passive_joints or ()) > 1:
-                raise ModelError(
-                    f"{source}: a PA^(N-1) arm has a fixed base, no base body and one "
-                    "passive joint; use checks='cyclic' for other robots"
-                )
             self._load_arm(root, passive_joints[0] if passive_joints else None)
         else:
             self._load_cyclic(root, passive_joints or (), base_mass, base_inertia, base_com)
@@ -247,12 +259,7 @@ class RobotModel:
         self.nq, self.nv = int(self.model.nq), int(self.model.nv)
         self.k = len(self.passive)
         self.actuated = tuple(i for i in range(self.nv) if i not in set(self.passive))
-        default_dim = 2 if self.planar_chain or base == "planar" else 3
-        self.task_dim = task_dim or default_dim
-        if self.task_dim not in (2, 3) or (self.planar_chain and self.task_dim != 2):
-            raise ModelError(
-                f"{source}: task_dim must be 2 or 3 (2 for a PA^(N-1) arm), got {task_dim!r}"
-            )
+        self.task_dim = self._task_dim(task_dim)
         self.data = self.model.createData()
         if self.planar_chain:
             self.ee_frame = find_ee_frame(self.model, ee_frame, source)
@@ -269,6 +276,15 @@ class RobotModel:
             check_inertia(self.model, source)
 
     # ---------------------------------------------------------------- loading
+    def _task_dim(self, given: int | None) -> int:
+        """The task dimension: ``given``, else 2 for an arm or a planar base, else 3."""
+        dim = given or (2 if self.planar_chain or self.base == "planar" else 3)
+        if dim not in (2, 3) or (self.planar_chain and dim != 2):
+            raise ModelError(
+                f"{self.source}: task_dim must be 2 or 3 (2 for a PA^(N-1) arm), got {given!r}"
+            )
+        return dim
+
     def _build(self, urdf: str, root_joint: Any = None) -> None:
         try:
             if root_joint is None:
@@ -613,19 +629,23 @@ class RobotModel:
 
     def summary(self) -> str:
         """A few lines describing the model: joints, limits, masses (and reach for an arm)."""
+        if self.planar_chain:
+            return self._arm_summary()
         masses = [self.model.inertias[j].mass for j in range(1, self.model.njoints)]
-        if not self.planar_chain:
-            return "\n".join(
-                [
-                    f"robot {self.name}: base {self.base}, nq = {self.nq}, nv = {self.nv}, "
-                    f"k = {self.k} passive coordinates",
-                    "  passive:   " + ", ".join(self.passive_names),
-                    "  actuated:  " + ", ".join(self.actuated_names),
-                    "  |u| limits: " + ", ".join(f"{u:g}" for u in self.torque_limits[1]) + " N·m",
-                    "  body masses: " + ", ".join(f"{m:.3g}" for m in masses) + " kg",
-                    f"  end-effector frame: {self.ee_frame} (task in {self.task_dim}-D)",
-                ]
-            )
+        return "\n".join(
+            [
+                f"robot {self.name}: base {self.base}, nq = {self.nq}, nv = {self.nv}, "
+                f"k = {self.k} passive coordinates",
+                "  passive:   " + ", ".join(self.passive_names),
+                "  actuated:  " + ", ".join(self.actuated_names),
+                "  |u| limits: " + ", ".join(f"{u:g}" for u in self.torque_limits[1]) + " N·m",
+                "  body masses: " + ", ".join(f"{m:.3g}" for m in masses) + " kg",
+                f"  end-effector frame: {self.ee_frame} (task in {self.task_dim}-D)",
+            ]
+        )
+
+    def _arm_summary(self) -> str:
+        masses = [self.model.inertias[j].mass for j in range(1, self.model.njoints)]
         u_max = self.torque_limits[1]
         inner, outer = self.reach()
         convention = self.config.convention if self.config else "from URDF"
