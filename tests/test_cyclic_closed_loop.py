@@ -13,8 +13,8 @@ import pytest
 
 from pa_osc import simulate
 from pa_osc.config.scenario import Scenario
-from pa_osc.core.point_tasks import PointTarget, point_circle
 from pa_osc.core.qp import QPSettings
+from pa_osc.core.tasks import SetPoint, point_circle
 from pa_osc.simulation.rollout import Rollout
 
 from cyclic_cases import planar_space_robot, ur5_space_robot
@@ -41,7 +41,7 @@ def case(name: str, dt: float) -> Scenario:
     else:
         robot = ur5_space_robot()
         q0 = robot.neutral([0.0, -1.2, 1.5, -1.0, -1.5, 0.0])
-        task = PointTarget(robot.ee_position(q0) + np.array([0.1, -0.1, 0.1]))
+        task = SetPoint(robot.ee_position(q0) + np.array([0.1, -0.1, 0.1]))
     limit = np.full(len(robot.actuated), LOOSE)
     return Scenario(
         name,

@@ -25,7 +25,6 @@ MODULES = [
     "pa_osc.core.qp",
     "pa_osc.core.controller",
     "pa_osc.core.cyclic_checks",
-    "pa_osc.core.point_tasks",
     "pa_osc.config.io",
     "pa_osc.config.robot",
     "pa_osc.config.robot_params",

@@ -166,7 +166,8 @@ def test_waypoints_copy_their_input_and_are_read_only() -> None:
         lambda: Sinusoid([0.0, 0.0], [1.0, 0.0], omega=1.0, phase=np.nan),
         lambda: Sinusoid([0.0, 0.0], [1.0, 0.0], omega=np.inf),
         lambda: SetPoint([1.0, np.nan]),
-        lambda: SetPoint([1.0, 2.0, 3.0]),
+        lambda: SetPoint([1.0, 2.0, 3.0, 4.0]),
+        lambda: Sinusoid([0.0, 0.0, 0.0], [1.0, 0.0], omega=1.0),
     ],
 )
 def test_malformed_references_are_refused(make) -> None:
@@ -206,3 +207,19 @@ def test_minimum_jerk_rests_at_both_ends_and_peaks_at_the_textbook_speed() -> No
 def test_minimum_jerk_refuses_a_bad_duration(duration: float) -> None:
     with pytest.raises(ConfigError, match="duration"):
         MinimumJerk([0.0, 0.0], [0.1, 0.0], duration=duration)
+
+
+def test_point_tasks_have_the_dimension_of_their_points() -> None:
+    """One task family: a 3-D set-point and sinusoid for spatial robots, 2-D by default."""
+    assert SetPoint([1.0, 2.0]).dim == 2 and SetPoint([1.0, 2.0, 3.0]).dim == 3
+    wave = Sinusoid([0.0, 0.0, 1.0], [0.1, 0.0, 0.2], omega=2.0, phase=[0.0, 0.0, 0.5])
+    ref = wave.reference(0.3)
+    arg = 2.0 * 0.3 + np.array([0.0, 0.0, 0.5])
+    np.testing.assert_allclose(ref.x, [0.0, 0.0, 1.0] + np.array([0.1, 0.0, 0.2]) * np.sin(arg))
+    np.testing.assert_allclose(ref.dx, np.array([0.1, 0.0, 0.2]) * 2.0 * np.cos(arg))
+    # a per-axis phase equal on both axes is the paper's scalar-phase sinusoid
+    flat = Sinusoid([-1.0, -1.5], [0.0, 0.2], omega=np.pi, phase=0.25)
+    axes = Sinusoid([-1.0, -1.5], [0.0, 0.2], omega=np.pi, phase=[0.25, 0.25])
+    for t in (0.0, 0.37, 1.9):
+        for a, b in zip(flat.reference(t), axes.reference(t), strict=True):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-15)

@@ -31,9 +31,15 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, TORQUE_LIMIT
-from pa_osc.core.point_tasks import PointSinusoid, PointTarget, point_circle
 from pa_osc.core.qp import QP_MODES, QPSettings
-from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task, Waypoints
+from pa_osc.core.tasks import (
+    JointRangeObjective,
+    SetPoint,
+    Sinusoid,
+    Task,
+    Waypoints,
+    point_circle,
+)
 from pa_osc.errors import ConfigError
 
 __all__ = [
@@ -195,7 +201,7 @@ def parse_point_task(data: Any, where: str = "task") -> Task:
     mapping(data, where, required=("type", *required), optional=optional)
     with located("", where):
         if data["type"] == "setpoint":
-            return PointTarget(np.array(vector(expressions(data["target"], "target"), "target")))
+            return SetPoint(np.array(vector(expressions(data["target"], "target"), "target")))
         center = np.array(vector(expressions(data["center"], "center"), "center"))
         omega = number(expression(data["omega"], where="omega"), "omega")
         if data["type"] == "circle":
@@ -209,7 +215,9 @@ def parse_point_task(data: Any, where: str = "task") -> Task:
             if isinstance(phase, list)
             else expression(phase, where="phase")
         )
-        return PointSinusoid(center, amplitude, omega, np.asarray(phase, dtype=float))
+        return Sinusoid(
+            center, amplitude, omega, np.broadcast_to(np.asarray(phase, float), center.shape)
+        )
 
 
 def _circle_axes(value: Any, dim: int) -> tuple[int, int]:

@@ -37,6 +37,7 @@ from pa_osc.core.projection import ProjectedState, project, projector
 from pa_osc.core.qp import QPResult, QPSettings, TorqueQP
 from pa_osc.core.step_work import PA2StepArrays, StepArrays, StepDiagnostics, StepRecord
 from pa_osc.core.tasks import Reference, Task
+from pa_osc.errors import ConfigError
 
 __all__ = [
     "ControlStep",
@@ -167,6 +168,12 @@ class OperationalSpaceController:
         qp: QPSettings | None = None,
         torque_limits: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> None:
+        dim = getattr(task, "dim", 2)
+        if dim != robot.task_dim:
+            raise ConfigError(
+                f"the task is {dim}-D but the robot's task is {robot.task_dim}-D "
+                f"(its {robot.ee_frame} position); give {robot.task_dim} numbers per point"
+            )
         self.robot = robot
         self._law = law
         self.task = task

@@ -33,6 +33,7 @@ __all__ = [
     "Task",
     "Waypoints",
     "check_reachable",
+    "point_circle",
 ]
 
 
@@ -42,6 +43,17 @@ def _vec2(value: Sequence[float] | np.ndarray, name: str) -> np.ndarray:
         raise ConfigError(f"{name} must be two finite numbers (x, y) in [m], got {value!r}")
     array.flags.writeable = False
     return array
+
+
+def _point(value: Sequence[float] | np.ndarray, name: str, dim: int | None = None) -> np.ndarray:
+    """A task point: (x, y) as :func:`_vec2`, or (x, y, z) for a spatial task, read-only."""
+    array = np.array(value, dtype=float).reshape(-1)
+    if dim is not None and array.shape[0] != dim:
+        raise ConfigError(f"{name} must have {dim} entries like the center, got {value!r}")
+    if array.shape == (3,) and np.all(np.isfinite(array)):
+        array.setflags(write=False)
+        return array
+    return _vec2(array if array.shape == (2,) else value, name)
 
 
 class Reference(NamedTuple):
@@ -62,8 +74,23 @@ _ZERO2 = np.zeros(2)
 _ZERO2.flags.writeable = False
 
 
+def _frozen_zeros(d: int) -> np.ndarray:
+    zero = np.zeros(d)
+    zero.setflags(write=False)
+    return zero
+
+
 class Task(ABC):
-    """An end-effector reference; subclasses define :meth:`reference`."""
+    """An end-effector reference; subclasses define :meth:`reference`.
+
+    A point task has the dimension d of its points (:attr:`dim`): 2 for planar robots
+    (the PA^(N-1) arms), 3 for spatial ones.
+    """
+
+    @property
+    def dim(self) -> int:
+        """Task dimension d (2 unless the task says otherwise)."""
+        return 2
 
     @abstractmethod
     def reference(self, t: float) -> Reference:
@@ -91,19 +118,19 @@ class SetPoint(Task):
     """A constant target: x_d = target, ẋ_d = ẍ_d = 0 (stabilization).
 
     Attributes:
-        target: (x, y) in [m] in the base frame.
+        target: (x, y) in [m] in the base frame, or (x, y, z) in the world frame for a
+            spatial task.
     """
 
     target: np.ndarray
     _reference: Reference = field(init=False, repr=False, compare=False)
-    _values: tuple[float, float, float, float, float, float] = field(
-        init=False, repr=False, compare=False
-    )
+    _values: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        target = _vec2(self.target, "set-point target")
+        target = _point(self.target, "set-point target")
         object.__setattr__(self, "target", target)
-        object.__setattr__(self, "_reference", Reference(target, _ZERO2, _ZERO2))
+        zero = _ZERO2 if target.shape == (2,) else _frozen_zeros(target.shape[0])
+        object.__setattr__(self, "_reference", Reference(target, zero, zero))
         object.__setattr__(self, "_values", (*target.tolist(), 0.0, 0.0, 0.0, 0.0))
 
     def reference(self, t: float) -> Reference:
@@ -111,51 +138,81 @@ class SetPoint(Task):
         return self._reference
 
     def reference_values(self, t: float) -> tuple[float, float, float, float, float, float]:
-        """The constant target and zeros, as floats."""
-        return self._values
+        """The constant target and zeros, as floats (a 2-D target)."""
+        return self._values  # type: ignore[return-value]  # six for a 2-D target
 
     @property
     def is_setpoint(self) -> bool:
         """Always True."""
         return True
 
+    @property
+    def dim(self) -> int:
+        """Task dimension d."""
+        return int(self.target.shape[0])
+
 
 @dataclass(frozen=True)
 class Sinusoid(Task):
     """x_d(t) = center + amplitude ⊙ sin(ω t + φ), per axis (the paper's tracking tasks).
 
+    A circle of radius r in the (x, y) plane: amplitude (r, r), phase (π/2, 0)
+    (:func:`point_circle`).
+
     Attributes:
-        center: offset in [m], (2,).
-        amplitude: per-axis amplitude in [m], (2,).
+        center: offset in [m], (d,) (d = 2, or 3 for a spatial task).
+        amplitude: per-axis amplitude in [m], (d,).
         omega: angular frequency ω in [rad/s].
-        phase: phase φ in [rad].
+        phase: phase φ in [rad]: one number, or one per axis, (d,).
     """
 
     center: np.ndarray
     amplitude: np.ndarray
     omega: float
-    phase: float = 0.0
-    _floats: tuple[float, float, float, float] = field(init=False, repr=False, compare=False)
+    phase: float | np.ndarray = 0.0
+    _floats: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _vec2(self.center, "sinusoid center"))
-        object.__setattr__(self, "amplitude", _vec2(self.amplitude, "sinusoid amplitude"))
-        if not (math.isfinite(self.omega) and math.isfinite(self.phase)):
+        center = _point(self.center, "sinusoid center")
+        object.__setattr__(self, "center", center)
+        amplitude = _point(self.amplitude, "sinusoid amplitude", center.shape[0])
+        object.__setattr__(self, "amplitude", amplitude)
+        phase = np.asarray(self.phase, dtype=float)
+        if not (math.isfinite(self.omega) and np.all(np.isfinite(phase))):
             raise ConfigError(
                 f"sinusoid omega [rad/s] and phase [rad] must be finite, got {self.omega!r} "
                 f"and {self.phase!r}"
             )
+        if phase.ndim:  # one phase per axis
+            phase = np.broadcast_to(phase, center.shape).copy()
+            phase.setflags(write=False)
+            object.__setattr__(self, "phase", phase)
+            object.__setattr__(self, "omega", float(self.omega))
+            object.__setattr__(self, "_floats", ())
+            return
         # center and amplitude as Python floats, for reference()
-        object.__setattr__(self, "_floats", (*self.center.tolist(), *self.amplitude.tolist()))
+        object.__setattr__(self, "_floats", (*center.tolist(), *amplitude.tolist()))
+
+    @property
+    def dim(self) -> int:
+        """Task dimension d."""
+        return int(self.center.shape[0])
 
     def reference(self, t: float) -> Reference:
         """Position, velocity and acceleration of the sinusoid at ``t`` [s]."""
+        if len(self._floats) != 4:  # per-axis phases or a 3-D task: on arrays
+            arg = self.omega * t + np.asarray(self.phase)
+            s, c = np.sin(arg), np.cos(arg)
+            a, w = self.amplitude, self.omega
+            return Reference(self.center + a * s, a * w * c, -a * w * w * s)
         # on Python floats: three small arrays built once cost less than six numpy ops
         x0, x1, v0, v1, a0, a1 = self.reference_values(t)
         return Reference(np.array((x0, x1)), np.array((v0, v1)), np.array((a0, a1)))
 
     def reference_values(self, t: float) -> tuple[float, float, float, float, float, float]:
         """:meth:`reference` on floats."""
+        if len(self._floats) != 4:
+            return super().reference_values(t)
         cx, cy, ax, ay = self._floats
         w, arg = self.omega, self.omega * t + self.phase
         s, c = math.sin(arg), math.cos(arg)
@@ -290,3 +347,28 @@ def check_reachable(
                 f"{radius:.4g} m from joint 1, outside the reachable annulus "
                 f"{inner:.4g} m ≤ |x| ≤ {outer:.4g} m; move the target inside it"
             )
+
+
+def point_circle(
+    center: Sequence[float] | np.ndarray,
+    radius: float,
+    omega: float,
+    axes: tuple[int, int] = (0, 1),
+) -> Sinusoid:
+    """A circle of ``radius`` [m] about ``center`` in the plane of two world ``axes``.
+
+    It starts at center + radius·e_axes[0] and turns from axes[0] towards axes[1] at
+    ``omega`` [rad/s].
+    """
+    center_array = _point(center, "circle center")
+    d = center_array.shape[0]
+    if not (np.isfinite(radius) and radius > 0):
+        raise ConfigError(f"circle radius must be > 0 [m], got {radius!r}")
+    i, j = axes
+    if not (0 <= i < d and 0 <= j < d and i != j):
+        raise ConfigError(f"circle axes must be two different axes among 0..{d - 1}, got {axes!r}")
+    amplitude = np.zeros(d)
+    amplitude[[i, j]] = radius
+    phase = np.zeros(d)
+    phase[i] = np.pi / 2
+    return Sinusoid(center_array, amplitude, omega, phase)
