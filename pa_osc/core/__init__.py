@@ -18,7 +18,6 @@ from pa_osc.core.qp import (
     TorqueQPProblem,
     proxqp_solver,
 )
-from pa_osc.core.reference_laws import inverse_dynamics_reference, pd_reference
 from pa_osc.core.step_work import StepArrays, StepDiagnostics
 from pa_osc.core.tasks import (
     CallableTask,
@@ -57,9 +56,7 @@ __all__ = [
     "Waypoints",
     "check_reachable",
     "gain_matrix",
-    "inverse_dynamics_reference",
     "inverse_inertia",
-    "pd_reference",
     "project",
     "projector",
     "proxqp_solver",

@@ -1,9 +1,9 @@
 """Plant simulation (ABA + RK4), closed-loop runs and the Rollout record."""
 
 from pa_osc.simulation.compensation import FrictionFeedForward
-from pa_osc.simulation.cyclic import CyclicPlant, simulate_cyclic
 from pa_osc.simulation.integration import (
     AUTO,
+    GroupPlant,
     IntegrationReport,
     IntegrationWarning,
     Integrator,
@@ -22,9 +22,9 @@ from pa_osc.simulation.simulate import (
 __all__ = [
     "AUTO",
     "CHANNELS",
-    "CyclicPlant",
     "Friction",
     "FrictionFeedForward",
+    "GroupPlant",
     "IntegrationReport",
     "IntegrationWarning",
     "Integrator",
@@ -35,6 +35,5 @@ __all__ = [
     "SimulationFailedWarning",
     "SingularityWarning",
     "simulate",
-    "simulate_cyclic",
     "singular_stall",
 ]
