@@ -316,7 +316,7 @@ def test_controller_refuses_a_state_of_the_wrong_shape() -> None:
 def test_the_null_space_term_has_no_effect_at_n_3(n: int) -> None:
     """P (I − Jᵀ J^T#) = 0 at N = 3 (rank P = 2 = rank J), not above: at N = 3 the
     damping cannot change the realized torque P τ_osc."""
-    from reference_laws import inverse_dynamics_reference
+    from tests.support.reference_laws import inverse_dynamics_reference
 
     arm = robot(n)
     for q, dq, ref in states(n, seed=30):
