@@ -70,7 +70,7 @@ def test_a_broken_urdf_robot_names_the_file(tmp_path: Path, configs_dir: Path) -
     (tmp_path / "arm.urdf").write_text("<robot name='empty'/>")
     with pytest.raises(ModelError, match=r"arm\.urdf: the URDF has no <link> elements"):
         Scenario.from_yaml(scenario_file(tmp_path, configs_dir, robot="arm.urdf"))
-    with pytest.raises(ModelError, match="cannot read the URDF"):
+    with pytest.raises(ModelError, match=r"cannot read the file \(no such URDF file"):
         Scenario.from_yaml(scenario_file(tmp_path, configs_dir, robot="missing.urdf"))
 
 
@@ -81,9 +81,9 @@ def test_from_urdf_of_an_empty_string_says_what_to_give(given: str) -> None:
 
 
 def test_from_urdf_of_a_folder_or_a_binary_file_says_so(tmp_path: Path) -> None:
-    with pytest.raises(ModelError, match="is a folder; give a URDF file"):
+    with pytest.raises(ModelError, match="is a folder, not a URDF file"):
         Robot.from_urdf(tmp_path)
     binary = tmp_path / "arm.urdf"
     binary.write_bytes(b"\xff\xfe\x00binary")
-    with pytest.raises(ModelError, match="not a text file"):
+    with pytest.raises(ModelError, match="is UTF-16LE text; save it as UTF-8"):
         Robot.from_urdf(binary)

@@ -232,7 +232,7 @@ def test_malformed_xml() -> None:
 
 def test_missing_urdf_file(tmp_path: Path) -> None:
     missing = tmp_path / "absent.urdf"
-    with pytest.raises(ModelError, match=r"absent\.urdf: cannot read the URDF .*check the path"):
+    with pytest.raises(ModelError, match=r"absent\.urdf: cannot read the file .*check the path"):
         Robot.from_urdf(missing)
 
 

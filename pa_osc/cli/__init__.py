@@ -86,7 +86,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except PaOscError as exc:
-        print(f"pa-osc {args.command}: error: {exc}", file=sys.stderr)
+        print(f"pa-osc {args.command}: error: {_short(str(exc))}", file=sys.stderr)
         return 2
     except (FileExistsError, NotADirectoryError) as exc:  # a file where a folder is needed
         print(
@@ -103,6 +103,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+
+
+MESSAGE_CHARS = 1000
+"""The longest error message printed: a message quoting a user's value stays short."""
+
+
+def _short(message: str) -> str:
+    """``message`` cut to :data:`MESSAGE_CHARS` characters."""
+    return message if len(message) <= MESSAGE_CHARS else f"{message[: MESSAGE_CHARS - 1]}…"
 
 
 if __name__ == "__main__":

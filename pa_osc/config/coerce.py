@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from pa_osc.errors import ConfigError
+from pa_osc.errors import ConfigError, preview
 
 __all__ = [
     "ANY",
@@ -166,7 +166,7 @@ def _not_a_number(value: Any, where: str, expected: str, fix: str) -> FieldError
         reason = " (a string is not a number; drop the quotes)"
     else:
         reason = ""
-    return FieldError(where, f"expected {expected}, got {value!r}{reason}; {fix}")
+    return FieldError(where, f"expected {expected}, got {preview(value)}{reason}; {fix}")
 
 
 def number(value: Any, where: str, rule: Range = ANY) -> float:
@@ -182,7 +182,7 @@ def number(value: Any, where: str, rule: Range = ANY) -> float:
     if not math.isfinite(result) or not rule.contains(result):
         described = rule.describe()
         wanted = f"a finite number {described}" if described else "a finite number"
-        raise FieldError(where, f"must be {wanted}, got {value!r}; {rule.advice()}")
+        raise FieldError(where, f"must be {wanted}, got {preview(value)}; {rule.advice()}")
     return result
 
 
@@ -212,20 +212,20 @@ def one_of(value: Any, allowed: Sequence[Any], where: str) -> Any:
         if type(value) is type(option) and value == option:
             return value
     choices = ", ".join(str(option) for option in allowed)
-    raise FieldError(where, f"{value!r} is not one of {choices}; give one of {choices}")
+    raise FieldError(where, f"{preview(value)} is not one of {choices}; give one of {choices}")
 
 
 def flag(value: Any, where: str) -> bool:
     """``value`` if it is a boolean (``true``/``false``), never a number or string."""
     if not isinstance(value, (bool, np.bool_)):
-        raise FieldError(where, f"expected true or false, got {value!r}; write true or false")
+        raise FieldError(where, f"expected true or false, got {preview(value)}; write one of them")
     return bool(value)
 
 
 def text(value: Any, where: str, *, empty: bool = True) -> str:
     """``value`` if it is a string (and not empty unless ``empty``)."""
     if not isinstance(value, str) or (not empty and not value):
-        raise FieldError(where, f"expected a non-empty text, got {value!r}; quote it if needed")
+        raise FieldError(where, f"expected a non-empty text, got {preview(value)}; quote it")
     return value
 
 
@@ -245,7 +245,7 @@ def vector(
     items = _items(value)
     count = "numbers" if length is None else f"{length} numbers"
     if items is None:
-        raise FieldError(where, f"expected a list of {count}, got {value!r}; write [a, b, ...]")
+        raise FieldError(where, f"expected a list of {count}, got {preview(value)}; write [a, b]")
     if length is not None and len(items) != length:
         raise FieldError(
             where, f"expected {count}, got {len(items)}; give exactly {length}, one per entry"
@@ -323,7 +323,7 @@ def mapping(
         keys = ", ".join([*required, *optional])
         hint = f" with keys {keys}" if keys else ""
         raise ConfigError(
-            f"{where}: expected a mapping{hint}, got {type(value).__name__} {value!r}"
+            f"{where}: expected a mapping{hint}, got {type(value).__name__} {preview(value)}"
         )
     if check:
         check_keys(value, required=required, optional=optional, where=where)

@@ -39,7 +39,8 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
-from pa_osc.config.io import load_yaml_mapping, relative_path
+from pa_osc.config.io import load_yaml_mapping, read_text, relative_path
+from pa_osc.config.reference import resolve
 from pa_osc.config.rules import MASS, MAX_INERTIA, MAX_LENGTH, TORQUE_LIMIT
 from pa_osc.core.cyclic_checks import BASES
 from pa_osc.core.cyclic_model import CyclicRobotModel
@@ -198,10 +199,7 @@ def cyclic_robot_from_mapping(
             path, share, default_ee = example_robot_urdf(str(data["example_robot_data"]))
             package_dirs.append(str(share))
             ee_frame = ee_frame or default_ee
-        try:
-            urdf = path.read_text()
-        except OSError as exc:
-            raise ConfigError(f"urdf: cannot read {path} ({exc.strerror}); check the path") from exc
+        urdf = read_text(path, what="URDF file")
         passive = data.get("passive_joints") or []
         if not isinstance(passive, Sequence) or isinstance(passive, str):
             raise ConfigError(f"passive_joints: expected a list of joint names, got {passive!r}")
@@ -229,8 +227,8 @@ def cyclic_robot_from_mapping(
 
 
 def load_cyclic_robot(path: str | os.PathLike[str]) -> CyclicRobotModel:
-    """Load a cyclic robot config file (see the module docstring)."""
-    path = Path(path)
+    """Load a cyclic robot config file, or a shipped one by name (see the module docstring)."""
+    path = resolve(path, "robots")
     return cyclic_robot_from_mapping(
         load_yaml_mapping(path), base_dir=path.parent, source=str(path)
     )

@@ -53,6 +53,7 @@ from pa_osc.config.coerce import (
 )
 from pa_osc.config.cyclic_robot import is_cyclic_robot_file, load_cyclic_robot
 from pa_osc.config.io import load_yaml_mapping, relative_path
+from pa_osc.config.reference import resolve
 from pa_osc.config.rules import ANGLE, DURATION, GAIN, TORQUE_LIMIT
 from pa_osc.config.scenario import Scenario
 from pa_osc.config.scenario_sections import parse_qp
@@ -63,7 +64,7 @@ from pa_osc.core.laws import DEFAULT_NULL_SPACE_DAMPING, DEFAULT_SIGMA0
 from pa_osc.core.point_tasks import PointSinusoid, PointTarget, point_circle
 from pa_osc.core.qp import QPSettings
 from pa_osc.core.tasks import Task
-from pa_osc.errors import ConfigError
+from pa_osc.errors import ConfigError, preview
 
 __all__ = ["CyclicScenario", "is_cyclic_scenario_file", "load_scenario", "parse_point_task"]
 
@@ -175,8 +176,8 @@ class CyclicScenario:
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> CyclicScenario:
-        """Load ``configs/scenarios/*.yaml`` (see the module docstring)."""
-        path = Path(path)
+        """Load a scenario file, or a shipped one by name (see the module docstring)."""
+        path = resolve(path, "scenarios")
         data = load_yaml_mapping(path)
         return cls.from_mapping(data, base_dir=path.parent, source=str(path))
 
@@ -261,7 +262,7 @@ def _circle_axes(value: Any, dim: int) -> tuple[int, int]:
     names = ", ".join(f"{i} = {'xyz'[i]}" for i in range(min(dim, 3)))
     fix = f"write e.g. axes: [0, 1] (two different axes among {names})"
     if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise FieldError("axes", f"expected two axis numbers, got {value!r}; {fix}")
+        raise FieldError("axes", f"expected two axis numbers, got {preview(value)}; {fix}")
     i, j = (integer(a, f"axes[{n}]", 0, dim - 1) for n, a in enumerate(value))
     if i == j:
         raise FieldError("axes", f"the two axes are the same ({i}); {fix}")
@@ -305,7 +306,9 @@ def is_cyclic_scenario_file(path: str | os.PathLike[str]) -> bool:
 
 
 def load_scenario(path: str | os.PathLike[str]) -> Scenario | CyclicScenario:
-    """A PA^(N-1) :class:`~pa_osc.config.scenario.Scenario` or a :class:`CyclicScenario`."""
+    """A PA^(N-1) :class:`~pa_osc.config.scenario.Scenario` or a :class:`CyclicScenario`,
+    from a file or the name of a shipped one (``"pa2_stabilization"``)."""
+    path = resolve(path, "scenarios")
     if is_cyclic_scenario_file(path):
         return CyclicScenario.from_yaml(path)
     return Scenario.from_yaml(path)

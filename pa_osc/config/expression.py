@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from pa_osc.config.coerce import FieldError, _is_number
+from pa_osc.errors import preview
 
 __all__ = ["expression", "expressions", "parse_expression"]
 
@@ -44,17 +45,17 @@ def parse_expression(value: Any, *, where: str = "value") -> float:
             expression; division by zero or overflow.
     """
     if isinstance(value, (bool, np.bool_)):
-        raise FieldError(where, f"expected a number, got {value!r}; write e.g. 1.57 or pi/2")
+        raise FieldError(where, f"expected a number, got {preview(value)}; write e.g. 1.57 or pi/2")
     if _is_number(value):
         result = float(value)
     elif isinstance(value, str):
         result = _evaluate(value, where)
     else:
         raise FieldError(
-            where, f"expected a number or an expression like pi/2, got {value!r}; write one"
+            where, f"expected a number or an expression like pi/2, got {preview(value)}; write one"
         )
     if not math.isfinite(result):
-        raise FieldError(where, f"{value!r} is not finite; give a finite number")
+        raise FieldError(where, f"{preview(value)} is not finite; give a finite number")
     return result
 
 
@@ -76,19 +77,19 @@ def _evaluate(value: str, where: str) -> float:
             return _OPERATORS[type(node.op)](evaluate(node.operand))
         raise FieldError(
             where,
-            f"{value!r} is not a number or an arithmetic expression in pi "
+            f"{preview(value)} is not a number or an arithmetic expression in pi "
             "(numbers, pi, + - * / and parentheses); write e.g. 1.57 or pi/2",
         )
 
     try:
         tree = ast.parse(value.strip(), mode="eval")
     except (SyntaxError, ValueError):
-        raise FieldError(where, f"cannot parse {value!r}; write e.g. 1.57 or pi/2") from None
+        raise FieldError(where, f"cannot parse {preview(value)}; write e.g. 1.57 or pi/2") from None
     try:
         return evaluate(tree)
     except (ZeroDivisionError, OverflowError) as exc:
         raise FieldError(
-            where, f"{value!r} has no finite value ({exc}); fix the arithmetic"
+            where, f"{preview(value)} has no finite value ({exc}); fix the arithmetic"
         ) from None
 
 

@@ -43,7 +43,7 @@ def resolve(path_or_name: str | os.PathLike[str], kind: str) -> Path:
         ConfigError: neither a file nor a shipped name; the message lists the names.
     """
     path = Path(path_or_name)
-    if path.is_file():
+    if path.exists() and not path.is_dir():  # a FIFO or a device: the reader names it
         return path
     name = path.name[: -len(".yaml")] if path.name.endswith(".yaml") else path.name
     if path.parent == Path(".") or path.parent == Path(f"configs/{kind}"):
@@ -53,6 +53,7 @@ def resolve(path_or_name: str | os.PathLike[str], kind: str) -> Path:
     if path.is_dir():
         raise ConfigError(f"{path}: is a directory; give a {kind[:-1]} YAML file or name")
     raise ConfigError(
-        f"{path}: no such file, and no shipped {kind[:-1]} of that name; give a path to a "
-        f"YAML file or one of: {', '.join(reference_names(kind))}"
+        f"{path}: cannot read the file (no such file, and no shipped {kind[:-1]} of that "
+        f"name); check the path: give a path to a YAML file or one of: "
+        f"{', '.join(reference_names(kind))}"
     )

@@ -58,6 +58,7 @@ from typing import Any
 from pa_osc.config.coerce import FieldError, Range, check_keys, located, mapping, number, one_of
 from pa_osc.config.friction import FRICTION_KEYS, JointFriction
 from pa_osc.config.io import load_yaml_mapping
+from pa_osc.config.reference import resolve
 from pa_osc.config.rig_config import RigConfig
 from pa_osc.config.rig_specs import (
     BUS_INTERFACES,
@@ -73,7 +74,7 @@ from pa_osc.config.rig_specs import (
 )
 from pa_osc.config.robot import Robot
 from pa_osc.config.rules import ANGLE
-from pa_osc.errors import ConfigError, ModelError
+from pa_osc.errors import ConfigError, ModelError, preview
 
 __all__ = [
     "BUS_INTERFACES",
@@ -253,7 +254,7 @@ def _plant(raw: Any, robot: Robot, base: Path, src: str) -> Robot | None:
     if not isinstance(value, str) or not value:
         raise ConfigError(
             f"{src}: emulator.plant: expected the path of a robot config YAML (relative to "
-            f"the rig config), got {value!r}"
+            f"the rig config), got {preview(value)}"
         )
     path = Path(value)
     if not path.is_absolute():
@@ -261,10 +262,10 @@ def _plant(raw: Any, robot: Robot, base: Path, src: str) -> Robot | None:
     try:
         plant = Robot.from_config(path)
     except (ConfigError, ModelError) as exc:
-        raise ConfigError(f"{src}: emulator.plant = {value!r}: {exc}") from exc
+        raise ConfigError(f"{src}: emulator.plant = {preview(value)}: {exc}") from exc
     if plant.joint_names != robot.joint_names or plant.passive_joint != robot.passive_joint:
         raise ConfigError(
-            f"{src}: emulator.plant = {value!r} has joints {', '.join(plant.joint_names)} "
+            f"{src}: emulator.plant = {preview(value)} has joints {', '.join(plant.joint_names)} "
             f"(passive {plant.passive_joint}), the robot has {', '.join(robot.joint_names)} "
             f"(passive {robot.passive_joint}); the twin's plant must be the same arm with "
             "other parameters"
@@ -366,5 +367,5 @@ def load_rig(path: str | os.PathLike[str]) -> RigConfig:
     Raises:
         ConfigError: naming the file, the key and the fix.
     """
-    path = Path(path)
+    path = resolve(path, "rigs")
     return rig_from_mapping(load_yaml_mapping(path), source=str(path), base=path.parent)

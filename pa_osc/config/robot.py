@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, overload
 
+from pa_osc.config.io import read_text
 from pa_osc.config.robot_params import CONVENTIONS, LinkParams, RobotConfig
 from pa_osc.config.urdf import render_urdf
 from pa_osc.core.cyclic_model import CyclicRobotModel
@@ -148,16 +149,4 @@ class Robot(RobotModel):
         if text.lstrip().startswith("<"):
             return text, "URDF"
         path = Path(text)
-        if path.is_dir():
-            raise ModelError(f"{path}: is a folder; give a URDF file or its XML")
-        try:
-            urdf = path.read_text()
-        except OSError as exc:
-            raise ModelError(
-                f"{path}: cannot read the URDF ({exc.strerror}); check the path"
-            ) from exc
-        except UnicodeDecodeError as exc:
-            raise ModelError(
-                f"{path}: not a text file ({exc.reason}); give a URDF file or its XML"
-            ) from exc
-        return urdf, str(path)
+        return read_text(path, what="URDF file (or give its XML)", error=ModelError), str(path)

@@ -43,6 +43,7 @@ from pa_osc.config.coerce import (
 )
 from pa_osc.config.friction import FRICTION_KEYS, JointFriction
 from pa_osc.config.io import atomic_write_text, load_yaml_mapping
+from pa_osc.config.reference import resolve
 from pa_osc.config.rules import (
     INERTIA,
     LENGTH,
@@ -260,7 +261,8 @@ class RobotConfig:
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> RobotConfig:
-        """Load and validate ``configs/robots/*.yaml``."""
+        """Load and validate a robot config file, or a shipped one by name."""
+        path = resolve(path, "robots")
         return cls.from_mapping(load_yaml_mapping(path), source=str(path))
 
     def to_mapping(self) -> dict[str, Any]:

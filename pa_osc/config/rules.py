@@ -37,7 +37,7 @@ import numpy as np
 
 from pa_osc.config.coerce import FieldError, Range, number
 from pa_osc.core.laws import gain_matrix
-from pa_osc.errors import ConfigError
+from pa_osc.errors import ConfigError, preview
 
 __all__ = [
     "ANGLE",
@@ -154,7 +154,7 @@ def gain(value: Any, where: str) -> np.ndarray:
                 for i, row in enumerate(items)
             ]
         )
-    raise FieldError(where, f"expected a gain, got {value!r}; {shape_fix}")
+    raise FieldError(where, f"expected a gain, got {preview(value)}; {shape_fix}")
 
 
 def check_gain(value: Any, where: str) -> np.ndarray:

@@ -57,6 +57,7 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.io import load_yaml_mapping, relative_path
+from pa_osc.config.reference import resolve
 from pa_osc.config.robot import Robot
 from pa_osc.config.rules import (
     ANGLE,
@@ -328,8 +329,9 @@ class Scenario:
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> Scenario:
-        """Load and validate a scenario file; errors name the file and the key."""
-        path = Path(path)
+        """Load and validate a scenario file (or a shipped one by name); errors name the
+        file and the key."""
+        path = resolve(path, "scenarios")
         data = load_yaml_mapping(path)
         return cls.from_mapping(data, base_dir=path.parent, source=str(path))
 

@@ -33,7 +33,7 @@ from pa_osc.config.coerce import (
 from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, TORQUE_LIMIT
 from pa_osc.core.qp import QP_MODES, QPSettings
 from pa_osc.core.tasks import JointRangeObjective, SetPoint, Sinusoid, Task, Waypoints
-from pa_osc.errors import ConfigError
+from pa_osc.errors import ConfigError, preview
 
 __all__ = [
     "SUBSTEPS_AUTO",
@@ -154,7 +154,7 @@ def check_substeps(value: Any, where: str) -> int | str:
         if value.strip().lower() == SUBSTEPS_AUTO:
             return SUBSTEPS_AUTO
         raise FieldError(
-            where, f"got {value!r}; give a whole number ≥ 1 or auto (the integrator chooses)"
+            where, f"got {preview(value)}; give a whole number ≥ 1 or auto (the integrator chooses)"
         )
     return integer(value, where, 1, 10**6)
 

@@ -63,6 +63,7 @@ from pa_osc.config.coerce import (
     vector,
 )
 from pa_osc.config.io import load_yaml_mapping, relative_path
+from pa_osc.config.reference import resolve
 from pa_osc.config.robot import RobotConfig
 from pa_osc.config.rules import joint_count
 from pa_osc.config.sweep_axes import (
@@ -259,8 +260,9 @@ class SweepSpec:
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> SweepSpec:
-        """Load and validate a sweep spec; errors name the file and the key."""
-        path = Path(path)
+        """Load and validate a sweep spec (or a shipped one by name); errors name the
+        file and the key."""
+        path = resolve(path, "sweeps")
         data = load_yaml_mapping(path)
         return cls.from_mapping(data, base_dir=path.parent, source=str(path))
 

@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from pa_osc.config.io import input_file
 from pa_osc.errors import RolloutError
 from pa_osc.simulation import RolloutBuffer
 
@@ -46,9 +47,9 @@ def journal_path(log_path: str | os.PathLike[str]) -> Path:
 def is_journal(path: str | os.PathLike[str]) -> bool:
     """Whether ``path`` is a rig-log journal (by its first bytes)."""
     try:
-        with open(path, "rb") as handle:
+        with open(input_file(path, error=RolloutError), "rb") as handle:
             return handle.read(len(MAGIC)) == MAGIC
-    except OSError:
+    except (OSError, RolloutError):  # missing, or a FIFO or device (never opened)
         return False
 
 
@@ -173,7 +174,12 @@ def read_journal(path: str | os.PathLike[str]) -> Any:
     """
     from pa_osc.simulation import Rollout
 
-    path = Path(path)
+    path = input_file(
+        path,
+        what="journal",
+        fix="give the LOG.npz.partial a rig run left next to its --log",
+        error=RolloutError,
+    )
     try:
         records = _records(path.read_bytes(), path)
     except OSError as exc:

@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pa_osc.config.io import input_file
 from pa_osc.errors import OutputError, RolloutError
 
 if TYPE_CHECKING:
@@ -227,12 +228,12 @@ class Rollout:
             RolloutError: the file is missing, a folder, truncated, or not a pa_osc
                 rollout; the message says which.
         """
-        path = Path(path)
-        if path.is_dir():
-            raise RolloutError(
-                f"{path}: is a folder, not a rollout file; give the .npz written by "
-                "`pa-osc simulate --out` or `pa-osc rig run --log`"
-            )
+        path = input_file(
+            path,
+            what="rollout file",
+            fix="give the .npz written by `pa-osc simulate --out` or `pa-osc rig run --log`",
+            error=RolloutError,
+        )
         try:
             with path.open("rb") as handle:
                 magic = handle.read(4)
