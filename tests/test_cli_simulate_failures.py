@@ -174,12 +174,13 @@ def test_a_figure_or_rollout_that_cannot_be_written_at_the_end_goes_to_the_temp_
     monkeypatch.setattr(outputs, "atomic_write_bytes", full_disk)
     out, plot = tmp_path / "r.npz", tmp_path / "f.png"
     args = ["simulate", "pa2_stabilization", "--out", str(out), "--plot", str(plot)]
-    assert main([*args, "--no-progress"]) == 0
-    text = capsys.readouterr().out
-    lines = [line for line in text.splitlines() if line.startswith("could not write")]
+    assert main([*args, "--no-progress"]) == 1  # the results are not where they were asked
+    text = capsys.readouterr().err
+    lines = [line for line in text.splitlines() if "could not write" in line]
     assert len(lines) == 2 and all("No space left on device" in line for line in lines)
-    saved = Path(lines[0].rsplit(" is in ", 1)[1])
-    figure = Path(lines[1].rsplit(" is in ", 1)[1])
+    assert str(out) in lines[0] and str(plot) in lines[1]
+    saved = Path(lines[0].rsplit(" is in ", 1)[1].removesuffix(" instead"))
+    figure = Path(lines[1].rsplit(" is in ", 1)[1].removesuffix(" instead"))
     try:
         assert Rollout.load(saved).final_error() == short.final_error()
         assert figure.read_bytes()[:4] == b"\x89PNG"

@@ -137,8 +137,8 @@ def test_a_signal_stops_the_motors_saves_the_log_and_exits_128_plus_n(
 
 
 def test_the_first_signal_raises_later_ones_wait_and_the_handlers_come_back() -> None:
-    from pa_osc.hardware.safety import StopSignal, classify
-    from pa_osc.hardware.signals import stop_on_signals
+    from pa_osc.hardware.safety import classify
+    from pa_osc.signals import StopSignal, stop_on_signals
 
     before = signal.getsignal(signal.SIGTERM)
     with stop_on_signals() as scope:
@@ -160,7 +160,7 @@ def test_the_first_signal_raises_later_ones_wait_and_the_handlers_come_back() ->
 
 
 def test_a_signal_while_stopping_is_recorded_not_raised() -> None:
-    from pa_osc.hardware.signals import stop_on_signals
+    from pa_osc.signals import stop_on_signals
 
     with stop_on_signals() as scope:
         scope.deferring += 1  # what the loop does first when it stops

@@ -4,19 +4,26 @@ Each module in :data:`SUBCOMMANDS` defines ``register(subparsers)``, which adds 
 parser and sets ``func`` to a handler taking the parsed namespace and returning an
 exit code. Modules keep heavy imports inside their handlers so ``pa-osc --help``
 stays fast. Library errors and argument mistakes are printed as one line (the cause
-and the fix) and exit with status 2.
+and the fix) and exit with status 2. A result that could only be written to the temporary
+directory (a full disk) is named with both paths and the command exits with status 1.
+Every command runs under one signal policy (:mod:`pa_osc.signals`): SIGINT, SIGTERM and
+SIGHUP end it with one line and exit status 128 + the signal number; a command that has
+partial results (a simulation's rows, a sweep's finished rows, the cases run so far)
+saves them on the way out and says where.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import importlib.util
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from pa_osc.errors import PaOscError
+from pa_osc.signals import exit_code, signal_name, stop_on_signals
 
 __all__ = ["SUBCOMMANDS", "ArgumentParser", "build_parser", "main"]
 
@@ -83,8 +90,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+    before = len(_fallbacks())
     try:
-        return int(args.func(args) or 0)
+        with stop_on_signals():
+            return _fell_back(args.command, int(args.func(args) or 0), before)
+    except KeyboardInterrupt as stop:  # Ctrl-C, SIGTERM, SIGHUP: what was computed is saved
+        _fell_back(args.command, 0, before)
+        with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
+            print(f"pa-osc {args.command}: stopped by {signal_name(stop)}", file=sys.stderr)
+        return exit_code(stop)
     except PaOscError as exc:
         print(f"pa-osc {args.command}: error: {_short(str(exc))}", file=sys.stderr)
         return 2
@@ -103,6 +117,25 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
         return 2
+
+
+def _fallbacks() -> list[Any]:
+    """The writes of this process that fell back to the temporary directory."""
+    outputs = sys.modules.get("pa_osc.config.outputs")  # never imported: nothing written
+    return list(getattr(outputs, "FALLBACKS", ()))
+
+
+def _fell_back(command: str, code: int, before: int) -> int:
+    """``code``, or 1 if a result went to the temporary directory since ``before`` fallbacks
+    (one line for each, naming the path asked for, why it failed, and where it is)."""
+    fallbacks = _fallbacks()[before:]
+    for written in fallbacks:
+        print(
+            f"pa-osc {command}: error: could not write {written.requested} ({written.error}); "
+            f"the result is in {written.path} instead",
+            file=sys.stderr,
+        )
+    return max(code, 1) if fallbacks else code
 
 
 MESSAGE_CHARS = 1000

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -40,16 +41,39 @@ def register(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the campaign, print the summary, optionally write the JSON; 1 if any case failed."""
-    from pa_osc.config.io import atomic_write_text
     from pa_osc.config.outputs import check_output
-    from pa_osc.tools.campaign import format_summary, run_campaign, summary
+    from pa_osc.signals import exit_code, signal_name
+    from pa_osc.tools.campaign import iter_campaign
 
     if args.json is not None:
         check_output(args.json, what="the campaign JSON", suffixes=(".json",))
-    outcomes = run_campaign(args.cases, seed=args.seed, workers=args.workers)
+    outcomes: list[Any] = []
+    try:
+        for outcome in iter_campaign(args.cases, seed=args.seed, workers=args.workers):
+            outcomes.append(outcome)
+    except KeyboardInterrupt as stop:  # Ctrl-C, SIGTERM, SIGHUP: report the cases run
+        if outcomes:
+            _report(outcomes, args)
+        with contextlib.suppress(OSError):
+            where = f"; they are in {args.json}" if args.json and outcomes else ""
+            print(
+                f"pa-osc campaign: stopped by {signal_name(stop)} after {len(outcomes)} of "
+                f"{args.cases} cases{where}",
+                file=sys.stderr,
+            )
+        return exit_code(stop)
+    return 1 if _report(outcomes, args)["exceptions"] else 0
+
+
+def _report(outcomes: list[Any], args: argparse.Namespace) -> dict[str, Any]:
+    """Print the summary of ``outcomes``, write it as JSON with --json; the summary data."""
+    from pa_osc.config.outputs import write_with_fallback
+    from pa_osc.tools.campaign import format_summary, summary
+
     print(format_summary(outcomes))
     data = summary(outcomes)
     if args.json is not None:
-        atomic_write_text(args.json, json.dumps(data, indent=2, allow_nan=True) + "\n")
-        print(f"wrote {args.json}", file=sys.stderr)
-    return 1 if data["exceptions"] else 0
+        payload = json.dumps(data, indent=2, allow_nan=True) + "\n"
+        if not write_with_fallback(args.json, payload.encode()).fell_back:
+            print(f"wrote {args.json}", file=sys.stderr)
+    return data

@@ -49,6 +49,25 @@ def register(subparsers: Any) -> None:
     paper.set_defaults(func=run_paper)
 
 
+def _stopped(stop: BaseException, done: list[Any], total: int, out: Any) -> int:
+    """The runs finished before a stop signal as a table, then one line; 128 + n."""
+    import contextlib
+
+    from pa_osc.signals import exit_code, signal_name
+    from pa_osc.tools.paper import format_table
+
+    if done:
+        print(format_table(done))
+    where = f"; their rollouts and figures are in {out}" if out is not None and done else ""
+    with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
+        print(
+            f"pa-osc paper: stopped by {signal_name(stop)} after {len(done)} of {total} "
+            f"runs{where}",
+            file=sys.stderr,
+        )
+    return exit_code(stop)
+
+
 def run_paper(args: argparse.Namespace) -> int:
     """Run the four cases in each variant and print the table; 1 if a case missed its goal."""
     from pa_osc.config.reference import reference_dir
@@ -84,7 +103,10 @@ def run_paper(args: argparse.Namespace) -> int:
 
         threading.Thread(target=tick, name="pa-osc-paper-progress", daemon=True).start()
 
+    done: list[Any] = []
+
     def finished(result: Any) -> None:
+        done.append(result)
         if bar is not None:
             bar.set_postfix_str(f"{result.name}: {'met' if result.meets_goal else 'missed'}")
             bar.update(1)
@@ -93,6 +115,8 @@ def run_paper(args: argparse.Namespace) -> int:
         results = run_cases(
             scenarios, names, workers=args.workers, out_dir=args.out, on_result=finished
         )
+    except KeyboardInterrupt as stop:  # Ctrl-C, SIGTERM, SIGHUP: the finished cases stay
+        return _stopped(stop, done, len(names), args.out)
     finally:
         ticking.set()
         if bar is not None:

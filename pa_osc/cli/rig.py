@@ -186,8 +186,7 @@ def _stopped(signum: int, when: str) -> int:
 
 def check_command(args: argparse.Namespace) -> int:
     """``pa-osc rig check``: print one line per device; exit 0 if all answered, else 2."""
-    from pa_osc.hardware.safety import StopSignal
-    from pa_osc.hardware.signals import stop_on_signals
+    from pa_osc.signals import StopSignal, stop_on_signals
 
     config = _load(args)
     with stop_on_signals():
@@ -223,8 +222,7 @@ def run_command(args: argparse.Namespace) -> int:
     from pa_osc.cli.rig_preflight import requested_task
     from pa_osc.hardware.preflight import check_duration, check_target
     from pa_osc.hardware.rig_log import check_log_path
-    from pa_osc.hardware.safety import StopSignal
-    from pa_osc.hardware.signals import stop_on_signals
+    from pa_osc.signals import StopSignal, stop_on_signals
 
     config = _load(args)
     _check_silence(args, config)
@@ -324,7 +322,7 @@ def _run(args: argparse.Namespace, config: Any, log: Path, scope: Any) -> Any:
 
 def preflight_check(session: Any, args: argparse.Namespace, command: str) -> int | None:
     """The rig check before motion (unless --skip-check): an exit code if it fails, else None."""
-    from pa_osc.hardware.safety import StopSignal
+    from pa_osc.signals import StopSignal
 
     if args.skip_check:
         return None
@@ -369,6 +367,7 @@ def catch_up(session: Any, elapsed: float) -> None:
 
 def recover_command(args: argparse.Namespace) -> int:
     """``pa-osc rig recover``: write the rows of a journal as a log."""
+    from pa_osc.config.outputs import check_output
     from pa_osc.hardware.journal import read_journal
     from pa_osc.hardware.rig_log import check_log_path
 
@@ -379,6 +378,7 @@ def recover_command(args: argparse.Namespace) -> int:
         raise ConfigError(
             f"{args.journal} does not end in .partial; say where to write: --out LOG.npz"
         )
+    check_output(out, what="--out", inputs=(args.journal,))
     check_log_path(out, what="--out")
     rollout = read_journal(args.journal)
     rollout.save(out)

@@ -17,9 +17,8 @@ def emulate_command(args: argparse.Namespace) -> int:
     from pa_osc.hardware.clock import WallClock
     from pa_osc.hardware.emulator import RigTwin
     from pa_osc.hardware.runner import default_channel
-    from pa_osc.hardware.safety import StopSignal
-    from pa_osc.hardware.signals import stop_on_signals
     from pa_osc.hardware.transport import open_bus
+    from pa_osc.signals import StopSignal, stop_on_signals
 
     config = load_rig(args.config)
     interface = args.bus or config.bus.interface

@@ -76,8 +76,7 @@ def excite_command(args: argparse.Namespace) -> int:
     from pa_osc.cli.rig import _load, _stopped, report_end
     from pa_osc.hardware.preflight import check_duration
     from pa_osc.hardware.rig_log import check_log_path
-    from pa_osc.hardware.safety import StopSignal
-    from pa_osc.hardware.signals import stop_on_signals
+    from pa_osc.signals import StopSignal, stop_on_signals
 
     config = _load(args)
     check_duration(config, args.duration)

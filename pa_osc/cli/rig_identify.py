@@ -122,7 +122,9 @@ def identify_command(args: argparse.Namespace) -> int:
     from pa_osc.identification.physical import fit_links
     from pa_osc.identification.report import config_text, fit_lines, physical_lines
 
-    out = check_output(args.out, what="-o", suffixes=(".yaml", ".yml"))
+    out = check_output(
+        args.out, what="-o", suffixes=(".yaml", ".yml"), inputs=(args.rig, *args.logs)
+    )
     config = load_rig(args.rig)
     estimate = config.robot.config
     if estimate is None:
@@ -184,9 +186,7 @@ def identify_command(args: argparse.Namespace) -> int:
         print(line)
     text = config_text(estimate, fit, result, [str(p) for p in args.logs])
     written = write_with_fallback(out, text.encode())
-    if written.fell_back:
-        print(f"could not write {out} ({written.error}); wrote {written.path} instead")
-    else:
+    if not written.fell_back:  # a fallback is reported by pa_osc.cli.main
         print(f"wrote {written.path}")
     return 0
 

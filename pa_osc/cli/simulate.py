@@ -128,12 +128,13 @@ def check_outputs(args: argparse.Namespace) -> None:
     """Refuse --out, --plot and --html paths that cannot be written, before any work."""
     from pa_osc.config.outputs import check_output
 
+    inputs = (getattr(args, "scenario", None),)
     if args.out is not None:
-        check_output(args.out, what="--out rollout", suffixes=(".npz",))
+        check_output(args.out, what="--out rollout", suffixes=(".npz",), inputs=inputs)
     if args.plot is not None:
-        check_output(args.plot, what="--plot figure", suffixes=FIGURE_SUFFIXES)
+        check_output(args.plot, what="--plot figure", suffixes=FIGURE_SUFFIXES, inputs=inputs)
     if getattr(args, "html", None):
-        check_output(args.html, what="--html replay", suffixes=(".html",))
+        check_output(args.html, what="--html replay", suffixes=(".html",), inputs=inputs)
 
 
 def _counting_plant(robot: Any) -> Any:
@@ -167,6 +168,24 @@ def _failed(exc: BaseException, when: float | None) -> int:
     return 1
 
 
+def _stopped(stop: Any, args: argparse.Namespace) -> int:
+    """A run stopped by a signal: save the rows computed (with --out), one line, 128 + n."""
+    import contextlib
+    import sys
+
+    from pa_osc.signals import exit_code, signal_name
+
+    rollout = stop.partial
+    saved = ""
+    if args.out is not None and len(rollout):
+        written = rollout.save_with_fallback(args.out)  # a fallback is named by cli.main
+        saved = f"; the {len(rollout)} rows computed are in {written.path}"
+    when = f" at t = {float(rollout.t[-1]):.4g} s" if len(rollout) else ""
+    with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
+        print(f"pa-osc simulate: stopped by {signal_name(stop)}{when}{saved}", file=sys.stderr)
+    return int(exit_code(stop))
+
+
 def run_simulate(args: argparse.Namespace) -> int:
     """Check the outputs, load, simulate, summarize, save, plot, replay.
 
@@ -181,6 +200,7 @@ def run_simulate(args: argparse.Namespace) -> int:
     from pa_osc.config.cyclic_scenario import CyclicScenario, load_scenario
     from pa_osc.config.reference import resolve
     from pa_osc.errors import PaOscError
+    from pa_osc.signals import Interrupted
     from pa_osc.simulation.diagnosis import divergence, failure, momentum_drift
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
@@ -195,6 +215,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         plant = _counting_plant(scenario.robot)
         try:
             rollout = simulate(scenario, plant=plant, progress=progress)
+        except Interrupted as stop:
+            return _stopped(stop, args)
         except (PaOscError, ArithmeticError, np.linalg.LinAlgError) as exc:
             return _failed(exc, plant.steps * scenario.dt)
     failed = failure(rollout)
@@ -245,6 +267,7 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
     import sys
 
     from pa_osc.errors import ConfigError
+    from pa_osc.signals import Interrupted
     from pa_osc.simulation.diagnosis import failure
     from pa_osc.simulation.simulate import simulate
 
@@ -255,7 +278,10 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
             "save the rollout with --out"
         )
     scenario = _prepared(scenario, args, scenario.robot.nq)
-    rollout = simulate(scenario)
+    try:
+        rollout = simulate(scenario)
+    except Interrupted as stop:
+        return _stopped(stop, args)
     for line in cyclic_summary_lines(rollout):
         print(line)
     if args.out is not None:
@@ -298,10 +324,8 @@ def cyclic_summary_lines(rollout: Any) -> list[str]:
 
 
 def _save(rollout: Any, path: Path) -> None:
-    written = rollout.save_with_fallback(path)
-    if written.fell_back:
-        print(f"could not write {path} ({written.error}); the rollout is in {written.path}")
-    else:
+    written = rollout.save_with_fallback(path)  # a fallback is reported by pa_osc.cli.main
+    if not written.fell_back:
         print(f"wrote {written.path}")
 
 
@@ -310,9 +334,7 @@ def _plot(rollout: Any, path: Path) -> None:
     from pa_osc.viz.plots import figure_bytes, plot_rollout
 
     written = write_with_fallback(path, figure_bytes(plot_rollout(rollout), path.suffix))
-    if written.fell_back:
-        print(f"could not write {path} ({written.error}); the figure is in {written.path}")
-    else:
+    if not written.fell_back:
         print(f"wrote {written.path}")
 
 

@@ -18,45 +18,12 @@ import argparse
 import contextlib
 import signal
 import sys
-import threading
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from pa_osc.cli.arguments import bounded_float, bounded_int
-
-STOP_SIGNALS = ("SIGTERM", "SIGHUP")
-"""Signals that stop a run the way Ctrl-C does (the finished rows are written first)."""
-
-
-class _Stopped(BaseException):
-    """Raised in the main thread by a stop signal (not an Exception: nothing swallows it)."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signum)
-        self.signum = signum
-
-
-@contextlib.contextmanager
-def _stop_on_signals() -> Iterator[None]:
-    """Turn SIGTERM and SIGHUP into :class:`_Stopped` while the sweep runs."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    numbers = [getattr(signal, name) for name in STOP_SIGNALS if hasattr(signal, name)]
-
-    def stop(signum: int, frame: Any) -> None:
-        for number in numbers:  # one stop is enough: let the flush finish
-            signal.signal(number, signal.SIG_IGN)
-        raise _Stopped(signum)
-
-    previous = {number: signal.signal(number, stop) for number in numbers}
-    try:
-        yield
-    finally:
-        for number, handler in previous.items():
-            signal.signal(number, handler)
 
 
 @contextlib.contextmanager
@@ -196,6 +163,7 @@ def _run(args: argparse.Namespace) -> int:
         )
     if args.workers is not None and args.scheduler:
         raise ConfigError("give --workers (local pool) or --scheduler (Dask), not both")
+    from pa_osc.signals import exit_code, signal_number
     from pa_osc.sweep import SweepSpec, run_sweep
     from pa_osc.sweep.execute import check_scheduler
 
@@ -208,25 +176,23 @@ def _run(args: argparse.Namespace) -> int:
             f"`pa-osc sweep report {args.spec} --out report.png`"
         )
     spec = SweepSpec.from_yaml(args.spec)
-    try:
-        with _stop_on_signals():
-            summary = run_sweep(
-                spec,
-                args.out,
-                workers=args.workers,
-                scheduler=args.scheduler,
-                fresh=args.fresh,
-                max_rows=args.limit,
-                progress=not args.no_progress,
-            )
-    except (KeyboardInterrupt, _Stopped) as stop:
-        signum = stop.signum if isinstance(stop, _Stopped) else int(signal.SIGINT)
+    try:  # SIGTERM and SIGHUP arrive as Ctrl-C does (pa_osc.signals, set up by cli.main)
+        summary = run_sweep(
+            spec,
+            args.out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            fresh=args.fresh,
+            max_rows=args.limit,
+            progress=not args.no_progress,
+        )
+    except KeyboardInterrupt as stop:
         with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
             print(
-                f"stopped by {signal.Signals(signum).name}: the finished rows are in "
-                f"{args.out}; rerun the same command to resume where it stopped",
+                f"stopped by {signal.Signals(signal_number(stop)).name}: the finished rows "
+                f"are in {args.out}; rerun the same command to resume where it stopped",
                 file=sys.stderr,
             )
-        return 128 + signum
+        return exit_code(stop)
     print(summary)
     return 0

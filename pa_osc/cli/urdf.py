@@ -56,6 +56,10 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is not None and args.out.is_dir():
         raise ConfigError(f"-o {args.out} is a directory; give the URDF file to write")
+    if args.out is not None:
+        from pa_osc.config.outputs import check_output
+
+        check_output(args.out, what="-o", inputs=(args.config,))
 
     if args.config is not None:
         config = RobotConfig.from_yaml(args.config)

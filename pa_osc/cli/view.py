@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
     if args.html:
         from pa_osc.config.outputs import check_output
 
-        check_output(args.html, what="--html replay", suffixes=(".html",))
+        check_output(args.html, what="--html replay", suffixes=(".html",), inputs=(args.run,))
     if args.run.suffix == ".partial":  # the journal of a rig run that did not end
         from pa_osc.hardware.journal import read_journal
 

@@ -143,9 +143,7 @@ def run_viz_from_args(rollout: Any, args: argparse.Namespace) -> int:
         from pa_osc.viz.html_export import replay_html
 
         written = write_with_fallback(html_path, replay_html(scene).encode("utf-8"))
-        if written.fell_back:
-            print(f"could not write {html_path} ({written.error}); the replay is in {written.path}")
-        else:
+        if not written.fell_back:  # a fallback is reported by pa_osc.cli.main
             print(f"wrote {written.path} (open it in any browser; works offline)")
     if want_server:
         from pa_osc.viz import serve_replay

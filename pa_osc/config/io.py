@@ -21,7 +21,7 @@ from typing import Any
 import yaml
 
 from pa_osc.config.coerce import check_keys  # re-exported: it lived here
-from pa_osc.errors import ConfigError, PaOscError, preview
+from pa_osc.errors import ConfigError, OutputError, PaOscError, preview
 
 YAML_LIMIT = 1 << 20
 """The largest YAML config read [bytes] (1 MiB: the shipped ones are a few KiB)."""
@@ -42,6 +42,7 @@ __all__ = [
     "check_keys",
     "input_file",
     "load_yaml_mapping",
+    "output_target",
     "parse_yaml",
     "read_text",
     "relative_path",
@@ -322,9 +323,42 @@ def _umask() -> int:
     return mask
 
 
+def output_target(path: str | os.PathLike[str]) -> tuple[Path, str]:
+    """Where a write to ``path`` lands, and what is there: ``(target, kind)``.
+
+    A symbolic link is written through: the target is the file it names (the link stays a
+    link, as after ``cat > link``). ``kind`` is "" for a regular file or a new path,
+    "a character device" for one (``/dev/null``: written in place, never replaced), else
+    what the node is (a folder, a FIFO, a block device, a socket): those are refused.
+    """
+    target = Path(os.path.realpath(path)) if Path(path).is_symlink() else Path(path)
+    try:
+        mode = target.stat().st_mode
+    except OSError:
+        return target, ""
+    return target, _special_kind(mode)
+
+
 def atomic_write_bytes(path: str | os.PathLike[str], payload: bytes) -> Path:
-    """Write ``payload`` to ``path`` atomically: readers see the old file or the new one."""
-    path = Path(path)
+    """Write ``payload`` to ``path`` atomically: readers see the old file or the new one.
+
+    Through a symbolic link, the file it names is replaced (the link stays). A character
+    device (``/dev/null``) is written in place: a rename would replace the device node.
+
+    Raises:
+        OutputError: ``path`` is a folder, a FIFO, a block device or a socket.
+        OSError: the write failed (a full disk, no permission).
+    """
+    path, kind = output_target(path)
+    if kind == "a character device":
+        try:
+            with path.open("wb") as handle:
+                handle.write(payload)
+        except OSError as exc:  # /dev/full: name the device
+            raise OSError(exc.errno, exc.strerror, str(path)) from None
+        return path
+    if kind:
+        raise OutputError(f"{path}: is {kind}, not a file to write; give a file name")
     path.parent.mkdir(parents=True, exist_ok=True)
     try:
         mode = stat.S_IMODE(path.stat().st_mode)  # replacing a file keeps its permissions

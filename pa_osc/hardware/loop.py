@@ -6,7 +6,7 @@ filtered velocities → check the envelope (the checks are
 :class:`~pa_osc.hardware.safety.SafetyMonitor`'s) → PD law (eq. 15) and torque QP with the
 envelope's torque box → currents (clipped at each motor's limit) → SET_CURRENT → log.
 
-Any exception, signal (SIGINT, SIGTERM, SIGHUP: :mod:`pa_osc.hardware.signals`), stale
+Any exception, signal (SIGINT, SIGTERM, SIGHUP: :mod:`pa_osc.signals`), stale
 sensor, envelope violation or QP failure sends zero current to every motor first, then
 records the fault (:func:`~pa_osc.hardware.safety.classify`) and saves the log
 (:mod:`pa_osc.hardware.rig_log`), on every exit path. During the run the rows go to a
@@ -38,9 +38,9 @@ from pa_osc.hardware.preflight import CheckReport, check_duration, check_target,
 from pa_osc.hardware.realtime import realtime
 from pa_osc.hardware.rig_log import extra_shapes, log_meta, log_row, save_log
 from pa_osc.hardware.safety import EXIT_OK, SafetyMonitor, classify
-from pa_osc.hardware.signals import stop_on_signals
 from pa_osc.hardware.timing import RateKeeper, TimingReport
 from pa_osc.hardware.transport import VescBus
+from pa_osc.signals import stop_on_signals
 
 __all__ = ["RigRunner", "RunResult"]
 

@@ -26,7 +26,6 @@ from pa_osc.hardware.safety import (
     EXIT_INTERRUPT,
     EXIT_OK,
     SafetyMonitor,
-    StopSignal,
     classify,
 )
 from pa_osc.hardware.session import RigSession, default_channel, open_session
@@ -45,7 +44,6 @@ __all__ = [
     "RigSession",
     "RunResult",
     "SafetyMonitor",
-    "StopSignal",
     "TimingReport",
     "check_duration",
     "check_target",

@@ -26,33 +26,19 @@ from pa_osc.hardware.encoders import EncoderSource
 from pa_osc.hardware.errors import FaultKind, RigError, RigFault
 from pa_osc.hardware.timing import MissedDeadline
 from pa_osc.hardware.transport import VescBus
+from pa_osc.signals import StopSignal
 
 __all__ = [
     "EXIT_FAULT",
     "EXIT_INTERRUPT",
     "EXIT_OK",
     "SafetyMonitor",
-    "StopSignal",
     "classify",
 ]
 
 EXIT_OK = 0
 EXIT_FAULT = 1
 EXIT_INTERRUPT = 128 + signal.SIGINT  # 130, as a shell reports Ctrl-C
-
-
-class StopSignal(KeyboardInterrupt):
-    """A termination signal (SIGTERM, SIGHUP…) raised in the loop like Ctrl-C.
-
-    A :class:`KeyboardInterrupt` so that every path that handles Ctrl-C handles it too.
-
-    Attributes:
-        signum: the signal number.
-    """
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(signal.Signals(signum).name)
-        self.signum = int(signum)
 
 
 def _signal_label(signum: int) -> str:

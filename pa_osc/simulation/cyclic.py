@@ -25,6 +25,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pinocchio as pin
 
+from pa_osc.signals import Interrupted, signal_name
 from pa_osc.simulation.integration import NonFiniteStateError
 from pa_osc.simulation.rollout import Rollout
 from pa_osc.simulation.simulate import SimulationFailedWarning, run_settings
@@ -115,24 +116,34 @@ def simulate_cyclic(
     rows: dict[str, list[Any]] = {name: [] for name in _ROW_NAMES}
     error: dict[str, object] | None = None
     wall = time.perf_counter()
-    for k in range(steps + 1):
-        t = k * scenario.dt
-        try:
-            u = controller.torques(t, q, v)
-            d = controller.diagnostics()
-        except Exception as exc:  # recorded in meta
-            error = {"type": type(exc).__name__, "message": str(exc), "t": t}
-            break
-        _record(rows, t, q, v, u, d, robot)
-        if on_step is not None:
-            on_step(d)
-        if k < steps:
+    stopped: KeyboardInterrupt | None = None
+    try:
+        for k in range(steps + 1):
+            t = k * scenario.dt
             try:
-                q, v = plant.step(q, v, u, scenario.dt, scenario.substeps)
+                u = controller.torques(t, q, v)
+                d = controller.diagnostics()
             except Exception as exc:  # recorded in meta
                 error = {"type": type(exc).__name__, "message": str(exc), "t": t}
                 break
+            _record(rows, t, q, v, u, d, robot)
+            if on_step is not None:
+                on_step(d)
+            if k < steps:
+                try:
+                    q, v = plant.step(q, v, u, scenario.dt, scenario.substeps)
+                except Exception as exc:  # recorded in meta
+                    error = {"type": type(exc).__name__, "message": str(exc), "t": t}
+                    break
+    except KeyboardInterrupt as stop:  # Ctrl-C or a stop signal: keep the whole rows
+        stopped = stop
+        whole = min(len(values) for values in rows.values())
+        for values in rows.values():
+            del values[whole:]
     meta = _meta(scenario, time.perf_counter() - wall)
+    if stopped is not None:
+        meta["stopped"] = signal_name(stopped)
+        raise Interrupted(stopped, _freeze(rows, robot, meta)) from None
     if error is not None:
         meta["error"] = error
         warnings.warn(

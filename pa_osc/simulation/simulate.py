@@ -11,6 +11,7 @@ import numpy as np
 
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.model import RobotModel
+from pa_osc.signals import Interrupted, signal_name
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout, RolloutBuffer
@@ -59,6 +60,9 @@ def simulate(
     non-finite, the run stops there and the rollout holds every row before the failure,
     with ``meta["error"] = {"type", "message", "t"}`` (the exception's class name, its
     message, the time [s] of the failed step) and a :class:`SimulationFailedWarning`.
+    Ctrl-C (or SIGTERM/SIGHUP under :func:`pa_osc.signals.stop_on_signals`) raises
+    :class:`pa_osc.signals.Interrupted`, whose ``partial`` is the rollout of the rows
+    computed so far (``meta["stopped"]`` names the signal).
     ``meta`` also records the integrator's report (``p1_drift_max``,
     ``energy_residual_max``, ``substeps_max``, ...); a drift past
     :data:`~pa_osc.simulation.integration.P1_DRIFT_BOUND` warns
@@ -110,6 +114,7 @@ def simulate(
     take: Callable[[], Any] = controller.record if lean else controller.diagnostics
     store: Callable[..., None] = buffer.append_record if lean else buffer.append_step
     wall = time.perf_counter()
+    stopped: KeyboardInterrupt | None = None
     try:
         for k in range(steps + 1):
             t = k * dt
@@ -139,6 +144,8 @@ def simulate(
                 break
             if k < steps:
                 q, dq = q_next, dq_next
+    except KeyboardInterrupt as stop:  # Ctrl-C or a stop signal: keep the rows computed
+        stopped = stop
     finally:
         if bar is not None:
             bar.close()
@@ -149,7 +156,11 @@ def simulate(
     meta.update(report.as_meta())
     if error is not None:
         meta["error"] = error
+    if stopped is not None:
+        meta["stopped"] = signal_name(stopped)
     rollout = buffer.freeze(meta=meta)
+    if stopped is not None:
+        raise Interrupted(stopped, rollout) from None
     if error is not None:
         warnings.warn(
             f"the simulation of {scenario.name!r} stopped at t = {error['t']:.6g} s: "

@@ -14,9 +14,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -241,15 +242,34 @@ def run_campaign(cases: int, *, seed: int = 0, workers: int = 1) -> list[CaseOut
         seed: the first case's seed.
         workers: processes (1: in this process; more: a spawned process pool).
     """
+    return list(iter_campaign(cases, seed=seed, workers=workers))
+
+
+def iter_campaign(cases: int, *, seed: int = 0, workers: int = 1) -> Iterator[CaseOutcome]:
+    """The outcomes of :func:`run_campaign` one by one, in order, as they finish (a stop
+    signal keeps those already yielded and runs no further case)."""
     seeds = range(seed, seed + cases)
     if workers <= 1:
-        return [_run_seed(s) for s in seeds]
+        for s in seeds:
+            yield _run_seed(s)
+        return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
 
+    from pa_osc.sweep.lifeline import die_with_parent
+
     context = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=workers, mp_context=context) as pool:
-        return list(pool.map(_run_seed, seeds))
+    with ProcessPoolExecutor(
+        max_workers=workers,
+        mp_context=context,
+        initializer=die_with_parent,  # a killed `pa-osc campaign` leaves no worker behind
+        initargs=(os.getpid(),),
+    ) as pool:
+        try:
+            yield from pool.map(_run_seed, seeds)
+        except BaseException:
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
 
 
 def summary(outcomes: Sequence[CaseOutcome]) -> dict[str, Any]:

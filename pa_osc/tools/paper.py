@@ -234,10 +234,14 @@ def run_cases(
         initargs=(os.getpid(),),
     ) as pool:
         futures = {pool.submit(run_case, path, out_dir): i for i, path in enumerate(paths)}
-        for future in as_completed(futures):
-            done[futures[future]] = future.result()
-            if on_result is not None:
-                on_result(done[futures[future]])
+        try:
+            for future in as_completed(futures):
+                done[futures[future]] = future.result()
+                if on_result is not None:
+                    on_result(done[futures[future]])
+        except BaseException:  # a stop signal: run no further case (workers die with us)
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
     return [done[i] for i in range(len(paths))]
 
 

@@ -1,9 +1,11 @@
-"""Termination signals take the Ctrl-C path.
+"""Termination signals take the Ctrl-C path: one signal policy for every long command.
 
 Inside :func:`stop_on_signals` (main thread only), SIGINT, SIGTERM and SIGHUP raise
-:class:`~pa_osc.hardware.safety.StopSignal`, a :class:`KeyboardInterrupt`: the loop's
-stop path sends zero current to every motor, saves the log with the signal in its
-metadata, and the command exits with 128 + the signal number, whichever signal it was.
+:class:`StopSignal`, a :class:`KeyboardInterrupt`, so every path that handles Ctrl-C
+handles them too: a simulation keeps the rows computed so far, a sweep writes its
+finished rows, the rig loop sends zero current to every motor and saves its log with the
+signal in its metadata; ``pa-osc`` then prints one line and exits with 128 + the signal
+number (:func:`exit_code`), whichever signal it was.
 
 Only the first signal raises. Later ones, and any that arrive once the loop has begun
 to stop (:attr:`SignalScope.deferring`: zero current, saving the log), are recorded and
@@ -19,9 +21,62 @@ import threading
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from pa_osc.hardware.safety import StopSignal
+__all__ = [
+    "STOP_SIGNALS",
+    "Interrupted",
+    "SignalScope",
+    "StopSignal",
+    "exit_code",
+    "signal_name",
+    "signal_number",
+    "stop_on_signals",
+]
 
-__all__ = ["STOP_SIGNALS", "SignalScope", "stop_on_signals"]
+
+class StopSignal(KeyboardInterrupt):
+    """A termination signal (SIGTERM, SIGHUP…) raised in the main thread like Ctrl-C.
+
+    A :class:`KeyboardInterrupt` so that every path that handles Ctrl-C handles it too.
+
+    Attributes:
+        signum: the signal number.
+    """
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop (Ctrl-C or a stop signal) that carries what was computed before it.
+
+    Attributes:
+        signum: the signal number (SIGINT for Ctrl-C).
+        partial: the partial result (e.g. the rollout of the rows simulated so far).
+    """
+
+    def __init__(self, stop: BaseException, partial: Any) -> None:
+        super().__init__(str(stop))
+        self.signum = signal_number(stop)
+        self.partial = partial
+
+
+def signal_number(stop: BaseException) -> int:
+    """The signal behind a :class:`KeyboardInterrupt`: its ``signum``, else SIGINT (Ctrl-C)."""
+    return int(getattr(stop, "signum", signal.SIGINT))
+
+
+def signal_name(stop: BaseException) -> str:
+    """``"SIGTERM"``, or ``"SIGINT (Ctrl-C)"``, for a :class:`KeyboardInterrupt`."""
+    signum = signal_number(stop)
+    name = signal.Signals(signum).name
+    return f"{name} (Ctrl-C)" if signum == signal.SIGINT else name
+
+
+def exit_code(stop: BaseException) -> int:
+    """The exit status of a command a signal stopped: 128 + the signal number."""
+    return 128 + signal_number(stop)
+
 
 STOP_SIGNALS: tuple[signal.Signals, ...] = tuple(
     s
