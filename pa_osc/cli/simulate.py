@@ -38,8 +38,6 @@ def _add_viz_arguments(parser: argparse.ArgumentParser) -> None:
     add_viz_arguments(parser)
 
 
-MEMORY_LIMIT = 4 * 2**30
-"""Largest rollout [bytes] simulate allocates without asking (also capped by free memory)."""
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
@@ -54,43 +52,23 @@ def rollout_bytes(steps: int, n: int) -> int:
     return int(steps) * columns * 8
 
 
-def _memory_limit() -> int:
-    import os
-
-    try:
-        free = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, OSError, ValueError):
-        return MEMORY_LIMIT
-    return min(MEMORY_LIMIT, int(free) // 2) if free > 0 else MEMORY_LIMIT
-
-
-def _size(count: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
-        if count < 1024 or unit == "PiB":
-            return f"{count:.3g} {unit}"
-        count /= 1024
-    return f"{count:.3g} PiB"  # pragma: no cover
-
-
 def check_memory(scenario: Any) -> None:
     """Refuse a scenario whose rollout would not fit in memory, before allocating it.
 
     Raises:
         ConfigError: with the estimate, the limit and the longest duration that fits.
     """
-    from pa_osc.errors import ConfigError
+    from pa_osc.config.budget import check_memory as check
+    from pa_osc.config.budget import memory_limit, size_text
 
     need = rollout_bytes(scenario.steps + 1, scenario.robot.n)
-    limit = _memory_limit()
-    if need > limit:
-        per_second = rollout_bytes(1, scenario.robot.n) / scenario.dt
-        longest = limit / per_second
-        raise ConfigError(
-            f"duration {scenario.duration:g} s at dt = {scenario.dt:g} s is "
-            f"{scenario.steps + 1:.3g} steps, a {_size(need)} rollout (over the "
-            f"{_size(limit)} this machine allows); give --duration {longest:.3g} or less, "
-            "or a larger dt"
-        )
+    longest = memory_limit() / (rollout_bytes(1, scenario.robot.n) / scenario.dt)
+    check(
+        need,
+        what=f"duration {scenario.duration:g} s at dt = {scenario.dt:g} s is "
+        f"{scenario.steps + 1:.3g} steps, a {size_text(need)} rollout: it",
+        fix=f"give --duration {longest:.3g} or less, or a larger dt",
+    )
 
 
 def summary_lines(rollout: Any) -> list[str]:

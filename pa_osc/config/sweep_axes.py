@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pa_osc.config.budget import check_memory
 from pa_osc.config.coerce import (
     ANY,
     Range,
@@ -116,6 +117,12 @@ def annulus_grid(
             "margin"
         )
     count = math.floor(outer / spacing)
+    check_memory(
+        (2 * count + 1) ** 2 * 200,  # a kept point is a list of two floats
+        what=f"annulus_grid: spacing {spacing:g} m over |x| ≤ {outer:.4g} m is "
+        f"{(2 * count + 1) ** 2:.3g} lattice points: it",
+        fix="give a larger spacing",
+    )
     ticks = np.arange(-count, count + 1) * spacing
     points = []
     for y in ticks:

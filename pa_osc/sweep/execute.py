@@ -7,6 +7,7 @@ return rows as they finish; the driver writes them in atomic chunks
 
 from __future__ import annotations
 
+import itertools
 import multiprocessing
 import os
 import re
@@ -208,6 +209,35 @@ def _dask_rows(
         client.close()
 
 
+ROW_BYTES = 200
+"""Memory a row costs the driver while the sweep runs [bytes]: its index in the to-do list
+and the done set, its result until the chunk is written (a lower bound)."""
+
+
+def check_budget(spec: SweepSpec, workers: int, max_rows: int | None = None) -> None:
+    """Refuse a sweep whose rows would not fit in memory, or whose rollouts would take
+    longer than :data:`~pa_osc.config.budget.TIME_LIMIT`, before any work.
+
+    Raises:
+        ConfigError: with the estimate, the limit and the fix.
+    """
+    from pa_osc.config.budget import STEP_SECONDS, check_memory, check_time
+
+    rows = spec.rows if max_rows is None else min(spec.rows, max_rows)
+    fix = "give fewer grid values, a smaller random count, or run a part with --limit"
+    check_memory(rows * ROW_BYTES, what=f"{spec.source or spec.name}: {rows:.3g} rows", fix=fix)
+    fixed = {**spec.scenario, **spec.overrides}
+    duration, dt = fixed.get("duration"), fixed.get("dt")
+    if isinstance(duration, (int, float)) and isinstance(dt, (int, float)) and dt > 0:
+        seconds = rows * (duration / dt) * STEP_SECONDS / max(workers, 1)
+        check_time(
+            seconds,
+            what=f"{spec.source or spec.name}: {rows:.3g} rollouts of {duration / dt:.3g} "
+            f"steps on {max(workers, 1)} processes",
+            fix=fix,
+        )
+
+
 def run_sweep(
     spec: SweepSpec | str | os.PathLike[str],
     out: str | os.PathLike[str],
@@ -252,11 +282,11 @@ def run_sweep(
         check_scheduler(scheduler)
     workers = workers or os.cpu_count() or 1
     types = columns(spec.n)
+    check_budget(spec, workers if scheduler is None else 1, max_rows)
     store = ResultStore(out, key=spec.key, name=spec.name, rows=spec.rows, types=types, fresh=fresh)
     skipped = len(store.done)
-    todo = [index for index in range(spec.rows) if index not in store.done]
-    if max_rows is not None:
-        todo = todo[:max_rows]
+    missing = (index for index in range(spec.rows) if index not in store.done)
+    todo = list(itertools.islice(missing, max_rows))
     payload = {**spec.to_payload(), "_key": spec.key, "_run": store.run_id}
     backend = scheduler or f"local:{min(workers, max(len(todo), 1))}"
     start = time.perf_counter()
