@@ -161,3 +161,41 @@ def test_shipped_names_load_from_another_directory(
     assert SweepSpec.from_yaml("pa2_workspace").rows > 0
     assert load_rig("pa2_rig").n == 3
     assert RobotConfig.from_yaml("pa3").n == 4  # PA^3: four joints
+
+
+def test_public_functions_name_a_wrong_argument() -> None:
+    import numpy as np
+
+    import pa_osc
+
+    robot = pa_osc.load_scenario("pa2_stabilization").robot
+    for bad, phrase in [
+        ([0, 0], r"q must be 3 real numbers \[rad\] \(shape \(3,\)\), got shape \(2,\)"),
+        ([1j, 0, 0], "q must be 3 real numbers"),  # complex: never drop the imaginary part
+        ("abc", "q must be 3 real numbers"),
+        ([np.nan, 0, 0], "q must be finite"),
+    ]:
+        with pytest.raises(ModelError, match=phrase):
+            robot.ee_position(bad)
+        with pytest.raises(ModelError, match=phrase):
+            robot.joint_positions(bad)
+    with pytest.raises(ModelError, match="q and dq must be real"):
+        robot.terms(np.array([1 + 1j, 0, 0]), np.zeros(3))
+    with pytest.raises(ConfigError, match="scenario must be a Scenario"):
+        pa_osc.simulate(42)  # type: ignore[arg-type]
+
+
+def test_simulate_takes_a_file_and_a_rollout_prints_short(
+    tmp_path: Path, configs_dir: Path
+) -> None:
+    import pa_osc
+
+    text = (configs_dir / "scenarios" / "pa2_stabilization.yaml").read_text()
+    text = text.replace("../robots/", f"{configs_dir / 'robots'}/")
+    (tmp_path / "short.yaml").write_text(text.replace("duration: 20.0", "duration: 0.01"))
+    assert len(pa_osc.simulate(tmp_path / "short.yaml")) == 11  # a path, not a Scenario
+    rollout = pa_osc.simulate(
+        pa_osc.load_scenario("pa2_stabilization").with_overrides(duration=0.01)
+    )
+    assert repr(rollout) == "Rollout(pa2_stabilization, N = 3, 11 rows, t 0…0.01 s)"
+    assert len(str(rollout)) < 100

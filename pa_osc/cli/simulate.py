@@ -182,6 +182,10 @@ def run_simulate(args: argparse.Namespace) -> int:
     from pa_osc.simulation.diagnosis import divergence, failure, momentum_drift
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
+    if getattr(args, "html", None) or getattr(args, "viz", False):
+        from pa_osc.cli.extras import require
+
+        require("viz", "--html" if getattr(args, "html", None) else "--viz")
     check_outputs(args)
     scenario = load_scenario(resolve(args.scenario, "scenarios"))
     if isinstance(scenario, CyclicScenario):

@@ -113,7 +113,10 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
+    from pa_osc.cli.extras import require
     from pa_osc.errors import ConfigError
+
+    require("sweep", "pa-osc sweep report")
 
     if args.results is None:
         raise ConfigError(
@@ -150,7 +153,10 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
+    from pa_osc.cli.extras import require
     from pa_osc.errors import ConfigError
+
+    require("sweep", "pa-osc sweep")  # before any work: the results are a Parquet dataset
 
     if args.results is not None:
         raise ConfigError(

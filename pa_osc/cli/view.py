@@ -41,10 +41,12 @@ def run(args: argparse.Namespace) -> int:
     """
     import sys
 
+    from pa_osc.cli.extras import require
     from pa_osc.cli.viz_args import run_viz_from_args
     from pa_osc.errors import RolloutError
     from pa_osc.simulation.rollout import Rollout
 
+    require("viz", "pa-osc view")  # the replay, in a browser or as --html, is Meshcat's
     if args.html:
         from pa_osc.config.outputs import check_output
 

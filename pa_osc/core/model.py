@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from pa_osc.core.arguments import real_vector
 from pa_osc.core.urdf_checks import (
     Transmission,
     check_horizontal,
@@ -23,7 +24,7 @@ from pa_osc.core.urdf_checks import (
     parse_transmissions,
     validate_chain,
 )
-from pa_osc.errors import ModelError
+from pa_osc.errors import ModelError, preview
 
 __all__ = ["RobotModel", "Terms", "Transmission", "inverse_inertia"]
 
@@ -222,6 +223,8 @@ class RobotModel:
             q: joint angles in [rad].
             dq: joint velocities in [rad/s].
         """
+        if np.iscomplexobj(q) or np.iscomplexobj(dq):  # the imaginary part would be dropped
+            raise ModelError(f"q and dq must be real, got q = {preview(q)}, dq = {preview(dq)}")
         try:
             q = np.array(q, dtype=float)
             dq = np.array(dq, dtype=float)
@@ -275,12 +278,13 @@ class RobotModel:
 
     def ee_position(self, q: np.ndarray) -> np.ndarray:
         """End-effector (x, y) in the base frame in [m] at joint angles ``q`` [rad]."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        q = real_vector(q, "q", self.n, unit="rad")
+        pin.framesForwardKinematics(self.model, self.data, q)
         return np.array(self.data.oMf[self._ee_id].translation[:2])
 
     def joint_positions(self, q: np.ndarray) -> np.ndarray:
         """(x, y) of every joint and of the tip in [m], shape (N+1, 2)."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        pin.framesForwardKinematics(self.model, self.data, real_vector(q, "q", self.n, unit="rad"))
         points = [self.data.oMi[j].translation[:2] for j in range(1, self.model.njoints)]
         points.append(self.data.oMf[self._ee_id].translation[:2])
         return np.array(points)

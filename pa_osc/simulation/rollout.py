@@ -103,6 +103,13 @@ class Rollout:
         object.__setattr__(self, "extra", extras)
         object.__setattr__(self, "meta", dict(self.meta))
 
+    def __repr__(self) -> str:
+        """One line: the scenario, N, the rows and the span (not every channel and the
+        metadata, which holds the whole URDF)."""
+        span = f", t {float(self.t[0]):.4g}…{float(self.t[-1]):.4g} s" if len(self) else ""
+        name = self.meta.get("scenario") or self.meta.get("source") or "?"
+        return f"Rollout({name!s}, N = {self.n}, {len(self)} rows{span})"
+
     def __len__(self) -> int:
         return int(self.t.shape[0])
 

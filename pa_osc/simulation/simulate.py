@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from collections.abc import Callable
@@ -11,6 +12,7 @@ import numpy as np
 
 from pa_osc.core.controller import OperationalSpaceController
 from pa_osc.core.model import RobotModel
+from pa_osc.errors import ConfigError, preview
 from pa_osc.signals import Interrupted, signal_name
 from pa_osc.simulation.integration import IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
@@ -38,7 +40,7 @@ class SimulationFailedWarning(UserWarning):
 
 
 def simulate(
-    scenario: Scenario | CyclicScenario,
+    scenario: Scenario | CyclicScenario | str | os.PathLike[str],
     *,
     plant: Plant | None = None,
     progress: bool = False,
@@ -78,7 +80,7 @@ def simulate(
     is unchanged.
 
     Args:
-        scenario: the case to run.
+        scenario: the case to run, or its YAML file, or the name of a shipped one.
         plant: the true plant; default the scenario's robot without friction.
         progress: show a progress bar (tqdm) on the terminal.
         on_step: called with every :class:`ControlStep` (its exceptions propagate).
@@ -87,6 +89,15 @@ def simulate(
         The rollout, one row per control step from t = 0 to t = duration (or to the
         failure).
     """
+    if isinstance(scenario, (str, os.PathLike)):  # a file or a shipped name
+        from pa_osc.config.cyclic_scenario import load_scenario
+
+        scenario = load_scenario(scenario)
+    if not hasattr(scenario, "make_controller"):
+        raise ConfigError(
+            f"scenario must be a Scenario, a scenario YAML file or a shipped name "
+            f"(e.g. 'pa2_stabilization'), got {type(scenario).__name__} {preview(scenario)}"
+        )
     if not isinstance(scenario.robot, RobotModel):
         from pa_osc.simulation.cyclic import simulate_cyclic
 
