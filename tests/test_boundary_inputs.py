@@ -199,3 +199,13 @@ def test_simulate_takes_a_file_and_a_rollout_prints_short(
     )
     assert repr(rollout) == "Rollout(pa2_stabilization, N = 3, 11 rows, t 0…0.01 s)"
     assert len(str(rollout)) < 100
+
+
+def test_shipped_names_on_the_command_line_from_another_directory(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "pa2_workspace", "--out", "results", "--limit", "0"]) == 0
+    assert "0/1168" in capsys.readouterr().out
+    assert main(["urdf", "--config", "pa3", "-o", "pa3.urdf", "--quiet"]) == 0
+    assert (tmp_path / "pa3.urdf").read_text().startswith("<?xml")
