@@ -79,11 +79,12 @@ def run(args: argparse.Namespace) -> int:
     if iterations < 1:
         raise ConfigError(f"--iterations must be ≥ 1, got {iterations}")
     # the rollout's scenario first: a bad --scenario fails before minutes of timing
-    bench.rollout_scenario(args.scenario or bench.REFERENCE_ROLLOUT)
+    scenario = bench.REFERENCE_ROLLOUT if args.scenario is None else args.scenario
+    bench.rollout_scenario(scenario)  # an empty --scenario is refused, not the default
     report = bench.run(
         iterations,
         sizes=sizes,
-        rollout_path=args.scenario or bench.REFERENCE_ROLLOUT,
+        rollout_path=scenario,
         rollout_repeats=1 if args.quick else max(1, args.repeats),
         rollout_duration=QUICK_ROLLOUT_DURATION if args.quick else None,
         progress=lambda message: print(f"bench: {message}", file=sys.stderr, flush=True),

@@ -42,6 +42,11 @@ def resolve(path_or_name: str | os.PathLike[str], kind: str) -> Path:
     Raises:
         ConfigError: neither a file nor a shipped name; the message lists the names.
     """
+    if not str(path_or_name).strip():
+        raise ConfigError(
+            f"an empty path: give a {kind[:-1]} YAML file or one of: "
+            f"{', '.join(reference_names(kind))}"
+        )
     path = Path(path_or_name)
     if path.exists() and not path.is_dir():  # a FIFO or a device: the reader names it
         return path
