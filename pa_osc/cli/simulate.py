@@ -38,8 +38,6 @@ def _add_viz_arguments(parser: argparse.ArgumentParser) -> None:
     add_viz_arguments(parser)
 
 
-MEMORY_LIMIT = 4 * 2**30
-"""Largest rollout [bytes] simulate allocates without asking (also capped by free memory)."""
 FIGURE_SUFFIXES = (".png", ".svg", ".pdf")
 
 
@@ -54,43 +52,23 @@ def rollout_bytes(steps: int, n: int) -> int:
     return int(steps) * columns * 8
 
 
-def _memory_limit() -> int:
-    import os
-
-    try:
-        free = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (AttributeError, OSError, ValueError):
-        return MEMORY_LIMIT
-    return min(MEMORY_LIMIT, int(free) // 2) if free > 0 else MEMORY_LIMIT
-
-
-def _size(count: float) -> str:
-    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
-        if count < 1024 or unit == "PiB":
-            return f"{count:.3g} {unit}"
-        count /= 1024
-    return f"{count:.3g} PiB"  # pragma: no cover
-
-
 def check_memory(scenario: Any) -> None:
     """Refuse a scenario whose rollout would not fit in memory, before allocating it.
 
     Raises:
         ConfigError: with the estimate, the limit and the longest duration that fits.
     """
-    from pa_osc.errors import ConfigError
+    from pa_osc.config.budget import check_memory as check
+    from pa_osc.config.budget import memory_limit, size_text
 
     need = rollout_bytes(scenario.steps + 1, scenario.robot.n)
-    limit = _memory_limit()
-    if need > limit:
-        per_second = rollout_bytes(1, scenario.robot.n) / scenario.dt
-        longest = limit / per_second
-        raise ConfigError(
-            f"duration {scenario.duration:g} s at dt = {scenario.dt:g} s is "
-            f"{scenario.steps + 1:.3g} steps, a {_size(need)} rollout (over the "
-            f"{_size(limit)} this machine allows); give --duration {longest:.3g} or less, "
-            "or a larger dt"
-        )
+    longest = memory_limit() / (rollout_bytes(1, scenario.robot.n) / scenario.dt)
+    check(
+        need,
+        what=f"duration {scenario.duration:g} s at dt = {scenario.dt:g} s is "
+        f"{scenario.steps + 1:.3g} steps, a {size_text(need)} rollout: it",
+        fix=f"give --duration {longest:.3g} or less, or a larger dt",
+    )
 
 
 def summary_lines(rollout: Any) -> list[str]:
@@ -129,12 +107,13 @@ def check_outputs(args: argparse.Namespace) -> None:
     """Refuse --out, --plot and --html paths that cannot be written, before any work."""
     from pa_osc.config.outputs import check_output
 
+    inputs = (getattr(args, "scenario", None),)
     if args.out is not None:
-        check_output(args.out, what="--out rollout", suffixes=(".npz",))
+        check_output(args.out, what="--out rollout", suffixes=(".npz",), inputs=inputs)
     if args.plot is not None:
-        check_output(args.plot, what="--plot figure", suffixes=FIGURE_SUFFIXES)
+        check_output(args.plot, what="--plot figure", suffixes=FIGURE_SUFFIXES, inputs=inputs)
     if getattr(args, "html", None):
-        check_output(args.html, what="--html replay", suffixes=(".html",))
+        check_output(args.html, what="--html replay", suffixes=(".html",), inputs=inputs)
 
 
 def _counting_plant(robot: Any) -> Any:
@@ -168,6 +147,24 @@ def _failed(exc: BaseException, when: float | None) -> int:
     return 1
 
 
+def _stopped(stop: Any, args: argparse.Namespace) -> int:
+    """A run stopped by a signal: save the rows computed (with --out), one line, 128 + n."""
+    import contextlib
+    import sys
+
+    from pa_osc.signals import exit_code, signal_name
+
+    rollout = stop.partial
+    saved = ""
+    if args.out is not None and len(rollout):
+        written = rollout.save_with_fallback(args.out)  # a fallback is named by cli.main
+        saved = f"; the {len(rollout)} rows computed are in {written.path}"
+    when = f" at t = {float(rollout.t[-1]):.4g} s" if len(rollout) else ""
+    with contextlib.suppress(OSError):  # after SIGHUP the terminal may be gone
+        print(f"pa-osc simulate: stopped by {signal_name(stop)}{when}{saved}", file=sys.stderr)
+    return int(exit_code(stop))
+
+
 def run_simulate(args: argparse.Namespace) -> int:
     """Check the outputs, load, simulate, summarize, save, plot, replay.
 
@@ -182,9 +179,14 @@ def run_simulate(args: argparse.Namespace) -> int:
     from pa_osc.config.reference import resolve
     from pa_osc.config.scenario import Scenario
     from pa_osc.errors import PaOscError
+    from pa_osc.signals import Interrupted
     from pa_osc.simulation.diagnosis import divergence, failure, momentum_drift
     from pa_osc.simulation.simulate import SingularityWarning, simulate
 
+    if getattr(args, "html", None) or getattr(args, "viz", False):
+        from pa_osc.cli.extras import require
+
+        require("viz", "--html" if getattr(args, "html", None) else "--viz")
     check_outputs(args)
     scenario = Scenario.from_yaml(resolve(args.scenario, "scenarios"))
     if not scenario.robot.planar_chain:
@@ -196,6 +198,8 @@ def run_simulate(args: argparse.Namespace) -> int:
         plant = _counting_plant(scenario.robot)
         try:
             rollout = simulate(scenario, plant=plant, progress=progress)
+        except Interrupted as stop:
+            return _stopped(stop, args)
         except (PaOscError, ArithmeticError, np.linalg.LinAlgError) as exc:
             return _failed(exc, plant.steps * scenario.dt)
     failed = failure(rollout)
@@ -245,11 +249,15 @@ def _run_cyclic(scenario: Any, args: argparse.Namespace) -> int:
     """``simulate`` for a floating-base (cyclic) scenario: summary, --out, --plot, replays."""
     import sys
 
+    from pa_osc.signals import Interrupted
     from pa_osc.simulation.diagnosis import failure
     from pa_osc.simulation.simulate import simulate
 
     scenario = _prepared(scenario, args, scenario.robot.nq)
-    rollout = simulate(scenario)
+    try:
+        rollout = simulate(scenario)
+    except Interrupted as stop:
+        return _stopped(stop, args)
     for line in cyclic_summary_lines(rollout):
         print(line)
     if args.out is not None:
@@ -295,10 +303,8 @@ def cyclic_summary_lines(rollout: Any) -> list[str]:
 
 
 def _save(rollout: Any, path: Path) -> None:
-    written = rollout.save_with_fallback(path)
-    if written.fell_back:
-        print(f"could not write {path} ({written.error}); the rollout is in {written.path}")
-    else:
+    written = rollout.save_with_fallback(path)  # a fallback is reported by pa_osc.cli.main
+    if not written.fell_back:
         print(f"wrote {written.path}")
 
 
@@ -308,15 +314,5 @@ def _plot(rollout: Any, path: Path, description: str = "") -> None:
 
     figure = plot_rollout(rollout, description=description)
     written = write_with_fallback(path, figure_bytes(figure, path.suffix))
-    if written.fell_back:
-        print(f"could not write {path} ({written.error}); the figure is in {written.path}")
-    else:
+    if not written.fell_back:  # a fallback is reported by pa_osc.cli.main
         print(f"wrote {written.path}")
-
-
-def __getattr__(name: str) -> object:
-    if name == "run_paper":  # moved to pa_osc.cli.paper; the old path keeps working
-        from pa_osc.cli.paper import run_paper
-
-        return run_paper
-    raise AttributeError(f"module 'pa_osc.cli.simulate' has no attribute {name!r}")

@@ -46,7 +46,8 @@ from pa_osc.config.coerce import (
     text,
     vector,
 )
-from pa_osc.config.io import load_yaml_mapping, relative_path
+from pa_osc.config.io import load_yaml_mapping, read_text, relative_path
+from pa_osc.config.reference import resolve
 from pa_osc.config.robot_params import RobotConfig
 from pa_osc.config.rules import MASS, MAX_INERTIA, MAX_LENGTH, TORQUE_LIMIT
 from pa_osc.config.urdf import render_urdf
@@ -65,7 +66,7 @@ class Robot(RobotModel):
 
     @classmethod
     def from_config(cls, path_or_config: str | os.PathLike[str] | RobotConfig) -> Robot:
-        """Load ``configs/robots/*.yaml`` (or a :class:`RobotConfig`).
+        """Load a robot config file, a shipped one by name (``"pa2"``), or a :class:`RobotConfig`.
 
         A PA^(N-1) config (``links``) is rendered through xacro; a URDF-based one (a
         ``base`` key, the module docstring's schema) loads its URDF on that base.
@@ -76,13 +77,13 @@ class Robot(RobotModel):
         """
         if isinstance(path_or_config, RobotConfig):
             config = path_or_config
-        elif names_a_base(path_or_config):
-            path = Path(path_or_config)
-            return _robot_from_mapping(
-                load_yaml_mapping(path), base_dir=path.parent, source=str(path)
-            )
         else:
-            config = RobotConfig.from_yaml(path_or_config)
+            path = resolve(path_or_config, "robots")  # a file, or a shipped config's name
+            if names_a_base(path):
+                return _robot_from_mapping(
+                    load_yaml_mapping(path), base_dir=path.parent, source=str(path)
+                )
+            config = RobotConfig.from_yaml(path)
         return cls(render_urdf(config), config=config, source=config.source or config.name)
 
     @classmethod
@@ -163,19 +164,7 @@ class Robot(RobotModel):
         if text.lstrip().startswith("<"):
             return text, "URDF"
         path = Path(text)
-        if path.is_dir():
-            raise ModelError(f"{path}: is a folder; give a URDF file or its XML")
-        try:
-            urdf = path.read_text()
-        except OSError as exc:
-            raise ModelError(
-                f"{path}: cannot read the URDF ({exc.strerror}); check the path"
-            ) from exc
-        except UnicodeDecodeError as exc:
-            raise ModelError(
-                f"{path}: not a text file ({exc.reason}); give a URDF file or its XML"
-            ) from exc
-        return urdf, str(path)
+        return read_text(path, what="URDF file (or give its XML)", error=ModelError), str(path)
 
 
 EXAMPLE_ROBOTS = {
@@ -323,10 +312,7 @@ def _robot_from_mapping(
             path, share, default_ee = example_robot_urdf(str(data["example_robot_data"]))
             package_dirs.append(str(share))
             ee_frame = ee_frame or default_ee
-        try:
-            urdf = path.read_text()
-        except OSError as exc:
-            raise ConfigError(f"urdf: cannot read {path} ({exc.strerror}); check the path") from exc
+        urdf = read_text(path, what="URDF file")
         passive = data.get("passive_joints") or []
         if not isinstance(passive, Sequence) or isinstance(passive, str):
             raise ConfigError(f"passive_joints: expected a list of joint names, got {passive!r}")

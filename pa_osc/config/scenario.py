@@ -79,6 +79,7 @@ from pa_osc.config.coerce import (
 )
 from pa_osc.config.expression import expressions, parse_expression
 from pa_osc.config.io import load_yaml_mapping, relative_path
+from pa_osc.config.reference import resolve
 from pa_osc.config.robot import Robot, names_a_base
 from pa_osc.config.rules import (
     ANGLE,
@@ -398,8 +399,9 @@ class Scenario:
 
     @classmethod
     def from_yaml(cls, path: str | os.PathLike[str]) -> Scenario:
-        """Load and validate a scenario file; errors name the file and the key."""
-        path = Path(path)
+        """Load and validate a scenario file (or a shipped one by name); errors name the
+        file and the key."""
+        path = resolve(path, "scenarios")
         data = load_yaml_mapping(path)
         return cls.from_mapping(data, base_dir=path.parent, source=str(path))
 

@@ -33,7 +33,7 @@ from pa_osc.config.rules import ANGLE, GAIN, QP_WEIGHT, TORQUE_LIMIT
 from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.qp import QP_MODES, QPSettings
 from pa_osc.core.tasks import SetPoint, Sinusoid, Task, Waypoints, point_circle
-from pa_osc.errors import ConfigError
+from pa_osc.errors import ConfigError, preview
 
 __all__ = [
     "SUBSTEPS_AUTO",
@@ -157,7 +157,7 @@ def check_substeps(value: Any, where: str) -> int | str:
         if value.strip().lower() == SUBSTEPS_AUTO:
             return SUBSTEPS_AUTO
         raise FieldError(
-            where, f"got {value!r}; give a whole number ≥ 1 or auto (the integrator chooses)"
+            where, f"got {preview(value)}; give a whole number ≥ 1 or auto (the integrator chooses)"
         )
     return integer(value, where, 1, 10**6)
 
@@ -236,7 +236,7 @@ def _circle_axes(value: Any, dim: int) -> tuple[int, int]:
     names = ", ".join(f"{i} = {'xyz'[i]}" for i in range(min(dim, 3)))
     fix = f"write e.g. axes: [0, 1] (two different axes among {names})"
     if not isinstance(value, (list, tuple)) or len(value) != 2:
-        raise FieldError("axes", f"expected two axis numbers, got {value!r}; {fix}")
+        raise FieldError("axes", f"expected two axis numbers, got {preview(value)}; {fix}")
     i, j = (integer(a, f"axes[{n}]", 0, dim - 1) for n, a in enumerate(value))
     if i == j:
         raise FieldError("axes", f"the two axes are the same ({i}); {fix}")

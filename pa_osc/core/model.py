@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from pa_osc.core.arguments import real_vector
 from pa_osc.core.cyclic_checks import (
     BASES,
     check_cyclic,
@@ -32,7 +33,7 @@ from pa_osc.core.urdf_checks import (
     parse_transmissions,
     validate_chain,
 )
-from pa_osc.errors import ModelError
+from pa_osc.errors import ModelError, preview
 
 __all__ = ["RobotModel", "Terms", "inverse_inertia"]
 
@@ -502,6 +503,8 @@ class RobotModel:
             q: configuration (joint angles in [rad] for an arm).
             dq: velocity (joint velocities in [rad/s]).
         """
+        if np.iscomplexobj(q) or np.iscomplexobj(dq):  # the imaginary part would be dropped
+            raise ModelError(f"q and dq must be real, got q = {preview(q)}, dq = {preview(dq)}")
         try:
             q = np.array(q, dtype=float)
             dq = np.array(dq, dtype=float)
@@ -579,12 +582,13 @@ class RobotModel:
 
     def ee_position(self, q: Any) -> np.ndarray:
         """End-effector position [m] in the world (base) frame, (task_dim,)."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        q = real_vector(q, "q", self.nq)
+        pin.framesForwardKinematics(self.model, self.data, q)
         return np.array(self.data.oMf[self._ee_id].translation[: self.task_dim])
 
     def joint_positions(self, q: Any) -> np.ndarray:
         """(x, y) of every joint and of the tip in [m], shape (joints + 1, 2)."""
-        pin.framesForwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
+        pin.framesForwardKinematics(self.model, self.data, real_vector(q, "q", self.nq))
         points = [self.data.oMi[j].translation[:2] for j in range(1, self.model.njoints)]
         points.append(self.data.oMf[self._ee_id].translation[:2])
         return np.array(points)

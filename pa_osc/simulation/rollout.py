@@ -28,6 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pa_osc.config.io import input_file
 from pa_osc.errors import OutputError, RolloutError
 
 if TYPE_CHECKING:
@@ -101,6 +102,13 @@ class Rollout:
             extras[name] = array
         object.__setattr__(self, "extra", extras)
         object.__setattr__(self, "meta", dict(self.meta))
+
+    def __repr__(self) -> str:
+        """One line: the scenario, N, the rows and the span (not every channel and the
+        metadata, which holds the whole URDF)."""
+        span = f", t {float(self.t[0]):.4g}…{float(self.t[-1]):.4g} s" if len(self) else ""
+        name = self.meta.get("scenario") or self.meta.get("source") or "?"
+        return f"Rollout({name!s}, N = {self.n}, {len(self)} rows{span})"
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -227,12 +235,12 @@ class Rollout:
             RolloutError: the file is missing, a folder, truncated, or not a pa_osc
                 rollout; the message says which.
         """
-        path = Path(path)
-        if path.is_dir():
-            raise RolloutError(
-                f"{path}: is a folder, not a rollout file; give the .npz written by "
-                "`pa-osc simulate --out` or `pa-osc rig run --log`"
-            )
+        path = input_file(
+            path,
+            what="rollout file",
+            fix="give the .npz written by `pa-osc simulate --out` or `pa-osc rig run --log`",
+            error=RolloutError,
+        )
         try:
             with path.open("rb") as handle:
                 magic = handle.read(4)

@@ -14,6 +14,7 @@ the extras ``base_pose`` (T, 7: x, y, z, qx, qy, qz, qw of the root body in the 
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from collections.abc import Callable
@@ -22,6 +23,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from pa_osc.core.controller import OperationalSpaceController
+from pa_osc.errors import ConfigError, preview
+from pa_osc.signals import Interrupted, signal_name
 from pa_osc.simulation.integration import GroupPlant, IntegrationWarning, Integrator
 from pa_osc.simulation.plant import Plant
 from pa_osc.simulation.rollout import Rollout
@@ -53,7 +56,7 @@ class SimulationFailedWarning(UserWarning):
 
 
 def simulate(
-    scenario: Scenario,
+    scenario: Scenario | str | os.PathLike[str],
     *,
     plant: Plant | None = None,
     progress: bool = False,
@@ -75,6 +78,9 @@ def simulate(
     non-finite, the run stops there and the rollout holds every row before the failure,
     with ``meta["error"] = {"type", "message", "t"}`` (the exception's class name, its
     message, the time [s] of the failed step) and a :class:`SimulationFailedWarning`.
+    Ctrl-C (or SIGTERM/SIGHUP under :func:`pa_osc.signals.stop_on_signals`) raises
+    :class:`pa_osc.signals.Interrupted`, whose ``partial`` is the rollout of the rows
+    computed so far (``meta["stopped"]`` names the signal).
     ``meta`` also records the integrator's report (``p1_drift_max``,
     ``energy_residual_max``, ``substeps_max``, ...); a drift past
     :data:`~pa_osc.simulation.integration.P1_DRIFT_BOUND` warns
@@ -90,7 +96,7 @@ def simulate(
     is unchanged.
 
     Args:
-        scenario: the case to run.
+        scenario: the case to run, or its YAML file, or the name of a shipped one.
         plant: the true plant; default the scenario's robot without friction.
         progress: show a progress bar (tqdm) on the terminal.
         on_step: called with every :class:`ControlStep` (its exceptions propagate).
@@ -99,6 +105,15 @@ def simulate(
         The rollout, one row per control step from t = 0 to t = duration (or to the
         failure).
     """
+    if isinstance(scenario, (str, os.PathLike)):  # a file or a shipped name
+        from pa_osc.config.scenario import Scenario
+
+        scenario = Scenario.from_yaml(scenario)
+    if not hasattr(scenario, "make_controller"):
+        raise ConfigError(
+            f"scenario must be a Scenario, a scenario YAML file or a shipped name "
+            f"(e.g. 'pa2_stabilization'), got {type(scenario).__name__} {preview(scenario)}"
+        )
     if not scenario.robot.planar_chain:
         return _simulate_on_group(scenario, on_step=on_step)
     plant = plant or Plant(scenario.robot)
@@ -125,6 +140,7 @@ def simulate(
     take: Callable[[], Any] = controller.record if lean else controller.diagnostics
     store: Callable[..., None] = buffer.append_record if lean else buffer.append_step
     wall = time.perf_counter()
+    stopped: KeyboardInterrupt | None = None
     try:
         for k in range(steps + 1):
             t = k * dt
@@ -154,6 +170,8 @@ def simulate(
                 break
             if k < steps:
                 q, dq = q_next, dq_next
+    except KeyboardInterrupt as stop:  # Ctrl-C or a stop signal: keep the rows computed
+        stopped = stop
     finally:
         if bar is not None:
             bar.close()
@@ -164,7 +182,11 @@ def simulate(
     meta.update(report.as_meta())
     if error is not None:
         meta["error"] = error
+    if stopped is not None:
+        meta["stopped"] = signal_name(stopped)
     rollout = buffer.freeze(meta=meta)
+    if stopped is not None:
+        raise Interrupted(stopped, rollout) from None
     if error is not None:
         warnings.warn(
             f"the simulation of {scenario.name!r} stopped at t = {error['t']:.6g} s: "
@@ -317,24 +339,34 @@ def _simulate_on_group(
     rows: dict[str, list[Any]] = {name: [] for name in _ROW_NAMES}
     error: dict[str, object] | None = None
     wall = time.perf_counter()
-    for k in range(steps + 1):
-        t = k * scenario.dt
-        try:
-            u = controller.torques(t, q, v)
-            d = controller.diagnostics()
-        except Exception as exc:  # recorded in meta
-            error = {"type": type(exc).__name__, "message": str(exc), "t": t}
-            break
-        _group_row(rows, t, q, v, u, d, robot)
-        if on_step is not None:
-            on_step(d)
-        if k < steps:
+    stopped: KeyboardInterrupt | None = None
+    try:
+        for k in range(steps + 1):
+            t = k * scenario.dt
             try:
-                q, v = plant.step(q, v, u, scenario.dt, int(scenario.substeps))
+                u = controller.torques(t, q, v)
+                d = controller.diagnostics()
             except Exception as exc:  # recorded in meta
                 error = {"type": type(exc).__name__, "message": str(exc), "t": t}
                 break
+            _group_row(rows, t, q, v, u, d, robot)
+            if on_step is not None:
+                on_step(d)
+            if k < steps:
+                try:
+                    q, v = plant.step(q, v, u, scenario.dt, int(scenario.substeps))
+                except Exception as exc:  # recorded in meta
+                    error = {"type": type(exc).__name__, "message": str(exc), "t": t}
+                    break
+    except KeyboardInterrupt as stop:  # Ctrl-C or a stop signal: keep the whole rows
+        stopped = stop
+        whole = min(len(values) for values in rows.values())
+        for values in rows.values():
+            del values[whole:]
     meta = _group_meta(scenario, time.perf_counter() - wall)
+    if stopped is not None:
+        meta["stopped"] = signal_name(stopped)
+        raise Interrupted(stopped, _group_rollout(rows, robot, meta)) from None
     if error is not None:
         meta["error"] = error
         warnings.warn(
