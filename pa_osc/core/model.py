@@ -580,15 +580,21 @@ class RobotModel:
             q[start:] = np.asarray(joints, dtype=float)
         return q
 
+    @property
+    def _q_unit(self) -> str:
+        """The unit of q in messages: [rad] for joint angles only, none with a floating base."""
+        return "rad" if self.base == "fixed" else ""
+
     def ee_position(self, q: Any) -> np.ndarray:
         """End-effector position [m] in the world (base) frame, (task_dim,)."""
-        q = real_vector(q, "q", self.nq)
+        q = real_vector(q, "q", self.nq, unit=self._q_unit)
         pin.framesForwardKinematics(self.model, self.data, q)
         return np.array(self.data.oMf[self._ee_id].translation[: self.task_dim])
 
     def joint_positions(self, q: Any) -> np.ndarray:
         """(x, y) of every joint and of the tip in [m], shape (joints + 1, 2)."""
-        pin.framesForwardKinematics(self.model, self.data, real_vector(q, "q", self.nq))
+        q = real_vector(q, "q", self.nq, unit=self._q_unit)
+        pin.framesForwardKinematics(self.model, self.data, q)
         points = [self.data.oMi[j].translation[:2] for j in range(1, self.model.njoints)]
         points.append(self.data.oMf[self._ee_id].translation[:2])
         return np.array(points)

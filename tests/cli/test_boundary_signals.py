@@ -54,9 +54,10 @@ def test_simulate_saves_the_rows_computed_and_exits_128_plus_n(
 def test_a_cyclic_simulation_keeps_its_rows_too(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from pa_osc.simulation import cyclic
+    import importlib
 
-    _kill_on_call(monkeypatch, cyclic, "_record", 30, signal.SIGTERM)
+    module = importlib.import_module("pa_osc.simulation.simulate")  # the module, not simulate()
+    _kill_on_call(monkeypatch, module, "_group_row", 30, signal.SIGTERM)
     out = tmp_path / "space.npz"
     code = main(["simulate", "space_planar_track", "--out", str(out), "--no-progress"])
     err = capsys.readouterr().err
