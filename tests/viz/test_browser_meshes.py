@@ -111,7 +111,7 @@ def test_a_floating_base_replay_frames_the_robot_over_a_grid_with_its_target(
         if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
             pytest.fail("CI is set but Chromium is missing: install the Debian package chromium")
         pytest.skip("Chromium is not installed (apt-get install chromium)")
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     scenario = Scenario.from_yaml(root / "configs/scenarios/space_planar_track.yaml")
     run = simulate(scenario.with_overrides(duration=1.0))
     page = tmp_path / "space.html"
