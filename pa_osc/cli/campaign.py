@@ -11,6 +11,10 @@ from typing import Any
 
 from pa_osc.cli.arguments import bounded_int
 
+NULL_SPACE_FORMS = ("plain", "dissipative")
+"""The choices of --null-space-form: :data:`pa_osc.core.laws.NULL_SPACE_FORMS`, written out
+so that the CLI's start imports no numerics (a test checks they agree)."""
+
 
 def register(subparsers: Any) -> None:
     """Add the ``campaign`` subcommand."""
@@ -35,6 +39,11 @@ def register(subparsers: Any) -> None:
         "--workers", type=bounded_int(1, "the number of processes"), default=1, metavar="W",
         help="processes to run the cases in (default 1)",
     )  # fmt: skip
+    parser.add_argument(
+        "--null-space-form", choices=NULL_SPACE_FORMS, default=NULL_SPACE_FORMS[0],
+        help="the ID law's null-space damping: plain, q̈0 = −k_n q̇ (default), or "
+        "dissipative, q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ N q̇)",
+    )  # fmt: skip
     parser.add_argument("--json", type=Path, metavar="PATH", help="write every case as JSON")
     parser.set_defaults(func=run)
 
@@ -49,7 +58,9 @@ def run(args: argparse.Namespace) -> int:
         check_output(args.json, what="the campaign JSON", suffixes=(".json",))
     outcomes: list[Any] = []
     try:
-        for outcome in iter_campaign(args.cases, seed=args.seed, workers=args.workers):
+        for outcome in iter_campaign(
+            args.cases, seed=args.seed, workers=args.workers, null_space_form=args.null_space_form
+        ):
             outcomes.append(outcome)
     except KeyboardInterrupt as stop:  # Ctrl-C, SIGTERM, SIGHUP: report the cases run
         if outcomes:

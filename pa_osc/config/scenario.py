@@ -14,6 +14,7 @@ expressions, or given in degrees under ``q0_deg``)::
     #     {type: waypoints, times: [0, 2], points: [[1, 1], [1.5, 0.5]]}
     secondary: {type: joint_range, joints: [1, 3, 4], lower: -pi, upper: pi, k0: 10}
     null_space_damping: 2.0            # k_n [1/s] (ID law); or null_space: none (the paper's)
+    null_space_form: plain             # plain (q̈0 = −k_n q̇, default) | dissipative (ID law)
     sigma0: 1.0e-3                     # σ₀ [m/rad] of the robust Λ (ID law); 0: plain inverse
     #          {type: manipulability, k0: 0.1, kv: 2}   (away from constrained singularities)
     qp: {r: 1.0, mode: paper, eps_abs: 1.0e-10, eps_rel: 0, max_iter: 1000}
@@ -40,6 +41,7 @@ a floating base or named passive joints) is the same :class:`Scenario`, with the
     #     {type: sinusoid, center: [...], amplitude: [...], omega: 1.0, phase: [...]}
     #     {type: circle, center: [...], radius: 0.2, omega: 1.0, axes: [0, 1]}
     null_space_damping: 20.0       # k_n [1/s] (ID law); 0: none
+    null_space_form: plain         # plain (default) | dissipative (ID law)
     sigma0: 1.0e-2                 # σ₀ [m/rad] of the robust Λ (ID law)
     qp: {mode: exact}
     torque_limit: 10.0             # optional override [N·m]
@@ -123,7 +125,9 @@ from pa_osc.core.laws import (
     DEFAULT_SIGMA0,
     InverseDynamicsLaw,
     Law,
+    NullSpaceForm,
     PDLaw,
+    check_null_space_form,
 )
 from pa_osc.core.model import RobotModel
 from pa_osc.core.momentum import check_momentum_mode
@@ -152,6 +156,7 @@ _SCENARIO_OPTIONAL = (
     "paper",
     "null_space_damping",
     "null_space",
+    "null_space_form",
     "sigma0",
     "friction_compensation",
     "friction_compensation_error",
@@ -161,6 +166,7 @@ _URDF_REQUIRED = ("name", "robot", "q0", "law", "gains", "task", "duration", "dt
 _URDF_OPTIONAL = (
     "description",
     "null_space_damping",
+    "null_space_form",
     "sigma0",
     "qp",
     "torque_limit",
@@ -194,6 +200,10 @@ class Scenario:
             ``null_space_damping``, or the secondary task's velocity feedback
             ``secondary.kv``); None: :data:`~pa_osc.core.laws.DEFAULT_NULL_SPACE_DAMPING`;
             0: the paper's form (file: ``null_space: none``).
+        null_space_form: the ID law's damping without a secondary objective,
+            ``"plain"`` (default, q̈0 = −k_n q̇) or ``"dissipative"``
+            (:class:`~pa_osc.core.laws.InverseDynamicsLaw`); the PD law refuses
+            ``"dissipative"``.
         sigma0: σ₀ of the ID law's robust Λ [m/rad]; None:
             :data:`~pa_osc.core.laws.DEFAULT_SIGMA0`; 0: the plain inverse.
         qp: QP settings.
@@ -225,6 +235,7 @@ class Scenario:
     dq0: np.ndarray | None = None
     secondary: JointRangeObjective | ManipulabilityObjective | None = None
     null_space_damping: float | None = None
+    null_space_form: NullSpaceForm = "plain"
     sigma0: float | None = None
     qp: QPSettings = field(default_factory=QPSettings)
     torque_limits: tuple[np.ndarray, np.ndarray] | None = None
@@ -259,6 +270,7 @@ class Scenario:
         with located("", "law_momentum"):
             object.__setattr__(self, "law_momentum", check_momentum_mode(self.law_momentum))
         one_of(self.law, LAWS, "law")
+        self._check_null_space_form()
         error = check_compensation(
             self.robot, self.friction_compensation, self.friction_compensation_error
         )
@@ -308,6 +320,7 @@ class Scenario:
             raise ConfigError(f"v0: expected {robot.nv} velocities, got {v0.shape}")
         object.__setattr__(self, "dq0", v0)
         one_of(self.law, LAWS, "law")
+        self._check_null_space_form()
         dim = getattr(self.task, "dim", 2)
         if dim != robot.task_dim:
             raise ConfigError(
@@ -331,6 +344,17 @@ class Scenario:
         object.__setattr__(self, "torque_limits", (np.asarray(limits[0]), np.asarray(limits[1])))
         self.make_law()  # checks the gains, k_n and σ₀
 
+    def _check_null_space_form(self) -> None:
+        """``null_space_form`` is one of the law's, and not ``"dissipative"`` for the PD law."""
+        with located("", "null_space_form"):
+            check_null_space_form(self.null_space_form)
+        if self.law == "pd" and self.null_space_form != "plain":
+            raise FieldError(
+                "null_space_form",
+                f"{self.null_space_form} needs the inverse-dynamics law (law: id), the PD law "
+                "has no null-space term; drop the key or give law: id",
+            )
+
     @property
     def steps(self) -> int:
         """Number of control periods in the run."""
@@ -349,6 +373,7 @@ class Scenario:
             sigma0=DEFAULT_SIGMA0 if self.sigma0 is None else self.sigma0,
             momentum=self.law_momentum,
             dim=dim,
+            null_space_form=self.null_space_form,
         )
 
     def make_controller(self, robot: Robot | None = None) -> OperationalSpaceController:
@@ -452,6 +477,7 @@ class Scenario:
                 task=parse_task(data["task"]),
                 secondary=secondary,
                 null_space_damping=null_space_damping(data, kv),
+                null_space_form=data.get("null_space_form", "plain"),
                 sigma0=None
                 if "sigma0" not in data
                 else parse_expression(data["sigma0"], where="sigma0"),
@@ -506,6 +532,7 @@ class Scenario:
                     "null_space_damping",
                     GAIN,
                 ),
+                null_space_form=data.get("null_space_form", "plain"),
                 sigma0=number(data.get("sigma0", DEFAULT_SIGMA0), "sigma0", GAIN),
                 qp=parse_qp(data.get("qp") or {}),
                 torque_limits=limits,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from typing import ClassVar
+from typing import ClassVar, Literal
 
 import numpy as np
 
@@ -34,9 +34,12 @@ from pa_osc.errors import ConfigError
 __all__ = [
     "DEFAULT_NULL_SPACE_DAMPING",
     "DEFAULT_SIGMA0",
+    "NULL_SPACE_FORMS",
     "InverseDynamicsLaw",
     "Law",
+    "NullSpaceForm",
     "PDLaw",
+    "check_null_space_form",
     "gain_matrix",
     "inverse_dynamics_bound",
 ]
@@ -47,6 +50,14 @@ DEFAULT_NULL_SPACE_DAMPING = 20.0
 The task dynamics do not see it; 0 gives the paper's form. Chosen on the random
 campaign: docs/mathematics.md, "Null-space damping", has the table.
 """
+
+NullSpaceForm = Literal["plain", "dissipative"]
+"""The null-space damping without a secondary objective: ``"plain"``, q̈0 = −k_n q̇
+(the default), or ``"dissipative"``, q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ N q̇)."""
+
+NULL_SPACE_FORMS: tuple[NullSpaceForm, ...] = ("plain", "dissipative")
+"""The values of ``null_space_form``, the default first. Why plain is the default:
+docs/mathematics.md, "Null-space damping"."""
 
 DEFAULT_SIGMA0 = 1e-2
 """Default threshold σ₀ on σ_min(J) in [m/rad] below which Λ is truncated.
@@ -200,6 +211,10 @@ class InverseDynamicsLaw(Law):
             :class:`~pa_osc.core.objectives.NullSpaceObjective`), or None (q̇0 = 0).
         null_space_damping: k_n in [1/s]; None: :data:`DEFAULT_NULL_SPACE_DAMPING`;
             0: the paper's form.
+        null_space_form: the damping without a secondary objective: ``"plain"``
+            (default), q̈0 = −k_n q̇, or ``"dissipative"``, q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ N q̇)
+            of :mod:`~pa_osc.core.null_space_damping` where a self-motion exists and Λ is
+            exact (elsewhere the plain one).
         sigma0: σ₀ in [m/rad], the σ_min(J) below which Λ is truncated (0: never).
         momentum: ``"measured"`` (p1 = A q̇ each step), ``"zero"`` (the paper's p1 = 0)
             or a given p1 in [kg·m²/s]; robots other than a PA^(N-1) arm take
@@ -214,6 +229,7 @@ class InverseDynamicsLaw(Law):
     sigma0: float = DEFAULT_SIGMA0
     momentum: MomentumMode = "measured"
     dim: int = 2
+    null_space_form: NullSpaceForm = "plain"
     _gains: tuple[float, ...] = field(init=False, repr=False, compare=False)
     _damping: float = field(init=False, repr=False, compare=False)
     _sigma0_sq: float = field(init=False, repr=False, compare=False)
@@ -232,6 +248,7 @@ class InverseDynamicsLaw(Law):
         object.__setattr__(self, "sigma0", sigma0)
         object.__setattr__(self, "_sigma0_sq", sigma0 * sigma0)
         object.__setattr__(self, "momentum", check_momentum_mode(self.momentum))
+        check_null_space_form(self.null_space_form)
         # Kp and Kd as Python floats (kp00, kp01, kp10, kp11, kd00, ...), for the kernel
         object.__setattr__(self, "_gains", _float_gains(self.kp, self.kd))
 
@@ -298,7 +315,7 @@ class InverseDynamicsLaw(Law):
         if self._damping == 0.0:
             return tau
         self_motion = v.shape[0] - state.A.shape[0] - Jx.shape[0]  # dim of N's range
-        if truncated or self_motion <= 0:
+        if truncated or self_motion <= 0 or self.null_space_form == "plain":
             ddq0 = -self._damping * v
         else:
             ddq0 = formed_dissipative_damping(state, Lambda, self._damping)
@@ -351,6 +368,7 @@ class InverseDynamicsLaw(Law):
             self._applied_damping(state),
             self.sigma0,
             self.momentum,
+            self.null_space_form,
         )
 
     def _applied_damping(self, state: ProjectedState) -> float:
@@ -441,7 +459,8 @@ class InverseDynamicsLaw(Law):
         """τ + (I − Jᵀ J^T#) τ0 with τ0 = M̄ q̈0 + c̄ and J^T# = Λ J M̄⁻¹ P = Λ Jx N_c.
 
         q̈0 = d/dt q̇0 + k_n (q̇0 − q̇): the secondary objective's q̇0 (eq. 22); without
-        one, the dissipative damping q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ N q̇) of
+        one, the plain q̈0 = −k_n q̇, or with ``null_space_form="dissipative"``
+        q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ N q̇) of
         :func:`~pa_osc.core.null_space_damping.dissipative_damping` (N ≥ 4, Λ exact; the
         plain −k_n q̇ where Λ is truncated or at N = 3).
         M̄, c̄ and P are never used as matrices. With a = Aᵀ (M's first row, = M e₁),
@@ -457,7 +476,7 @@ class InverseDynamicsLaw(Law):
             dq0, ddq0 = self.secondary.desired_motion(arrays.q, dq)
             if k_n > 0:
                 ddq0 = ddq0 + k_n * (dq0 - dq)
-        elif truncated or dq.shape[0] == 3:
+        elif truncated or dq.shape[0] == 3 or self.null_space_form == "plain":
             ddq0 = dq * -k_n  # q̇0 = 0: damp the self-motion
         else:  # q̇0 = 0: the self-motion's energy decays at 2 k_n, whatever the task does
             ddq0 = dissipative_damping(arrays, Lambda, k_n)
@@ -477,6 +496,17 @@ class InverseDynamicsLaw(Law):
         tau0 -= arrays.J.T.dot((l00 * jx + l01 * jy, l10 * jx + l11 * jy))  # (I − Jᵀ J^T#) τ0
         tau0 += tau
         return tau0
+
+
+def check_null_space_form(form: object) -> NullSpaceForm:
+    """``form`` if it is one of :data:`NULL_SPACE_FORMS`, else a ConfigError naming them."""
+    if form not in NULL_SPACE_FORMS:
+        raise ConfigError(
+            f"null_space_form must be 'plain' or 'dissipative', got {form!r}; give 'plain' "
+            "(the default, q̈0 = −k_n q̇) or 'dissipative' (the self-motion's energy decays "
+            'at 2 k_n; docs/mathematics.md, "Null-space damping")'
+        )
+    return form
 
 
 def _float_gains(kp: np.ndarray, kd: np.ndarray) -> tuple[float, ...]:
@@ -531,12 +561,14 @@ def inverse_dynamics_bound(
     kv: float,
     sigma0: float,
     momentum: MomentumMode = "measured",
+    null_space_form: NullSpaceForm = "plain",
 ) -> float:
     """The bound ‖J‖ (2/μ₀) (‖f‖ + ‖J M̄⁻¹ P τ0‖) + ‖τ0‖ on ‖τ_osc‖ of eq. 20, in [N·m].
 
     f = ẍ_d + Kd ė + Kp e + Jx M̄⁻¹ c̄_v − J̇x v (v the velocity the law assumes,
     c̄_v = P h + (I − P M) A⁺ Ȧ v), τ0 = M̄ q̈0 + c̄ with q̈0 = d/dt q̇0 + kv (q̇0 − q̇)
-    (none without a secondary objective and damping; the dissipative damping of
+    (none without a secondary objective and damping; with ``null_space_form=
+    "dissipative"`` the damping of
     :func:`~pa_osc.core.null_space_damping.formed_dissipative_damping` where the law uses
     it: no secondary objective, a self-motion, Λ exact), μ₀ = σ₀²/tr(PMP). It holds because
     ‖Λ‖ ≤ 2/μ₀ for the truncated inverse (docs/mathematics.md, "Singular passages");
@@ -559,7 +591,8 @@ def inverse_dynamics_bound(
         else:
             dq0, ddq0 = secondary.desired_motion(q, dq)
         ddq0 = ddq0 + kv * (dq0 - dq)
-        if secondary is None and dq.shape[0] - state.k - Jx.shape[0] > 0:
+        self_motion = dq.shape[0] - state.k - Jx.shape[0]
+        if secondary is None and null_space_form == "dissipative" and self_motion > 0:
             G = state.J @ Mbar_inv @ state.J.T
             if np.linalg.eigvalsh(0.5 * (G + G.T))[0] >= mu0:  # Λ exact: the law's damping
                 ddq0 = formed_dissipative_damping(state, np.linalg.inv(G), kv)

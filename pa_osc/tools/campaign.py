@@ -13,6 +13,7 @@ every exception.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import os
 import time
@@ -26,6 +27,7 @@ import numpy as np
 from pa_osc.config.robot import Robot
 from pa_osc.config.robot_params import LinkParams, RobotConfig
 from pa_osc.config.scenario import Scenario
+from pa_osc.core.laws import NullSpaceForm, check_null_space_form
 from pa_osc.core.projection import project
 from pa_osc.core.qp import QPSettings
 from pa_osc.core.tasks import SetPoint
@@ -70,8 +72,9 @@ RUNAWAY_SPEED = 1e3
 
 The guarantee behind it (docs/mathematics.md, "Null-space damping"): with P τ_osc
 realized and Λ exact, the task error follows ë + Kd ė + Kp e = 0 (from rest with
-Kd² ≥ 4 Kp, the campaign's Kp = 100, Kd = 20: ‖e(t)‖ ≤ ‖e(0)‖) and the self-motion's
-kinetic energy decays at 2 k_n, so the arm's kinetic energy is the task's."""
+Kd² ≥ 4 Kp, the campaign's Kp = 100, Kd = 20: ‖e(t)‖ ≤ ‖e(0)‖); with
+``null_space_form="dissipative"`` the self-motion's kinetic energy also decays at 2 k_n,
+so the arm's kinetic energy is the task's."""
 
 
 @dataclass(frozen=True)
@@ -199,6 +202,7 @@ def draw_case(
     duration: float = 5.0,
     dt: float = 1e-3,
     gains: tuple[float, float] = (100.0, 20.0),
+    null_space_form: NullSpaceForm = "plain",
 ) -> CampaignCase:
     """Draw case ``seed``: an arm, a well-conditioned start and a nearby set-point.
 
@@ -208,6 +212,8 @@ def draw_case(
         duration: run length [s].
         dt: control period [s].
         gains: (Kp [1/s²], Kd [1/s]) of the ID law, isotropic.
+        null_space_form: the ID law's null-space damping, ``"plain"`` or
+            ``"dissipative"`` (:class:`~pa_osc.core.laws.InverseDynamicsLaw`).
     """
     rng = np.random.default_rng(seed)
     n = int(rng.integers(n_range[0], n_range[1] + 1))
@@ -232,6 +238,7 @@ def draw_case(
         duration=duration,
         dt=dt,
         qp=QPSettings(mode="exact"),
+        null_space_form=null_space_form,
     )
     return CampaignCase(seed, scenario)
 
@@ -276,28 +283,36 @@ def run_case(case: CampaignCase) -> CaseOutcome:
     )
 
 
-def _run_seed(seed: int) -> CaseOutcome:
-    return run_case(draw_case(seed))
+def _run_seed(seed: int, null_space_form: NullSpaceForm = "plain") -> CaseOutcome:
+    return run_case(draw_case(seed, null_space_form=null_space_form))
 
 
-def run_campaign(cases: int, *, seed: int = 0, workers: int = 1) -> list[CaseOutcome]:
+def run_campaign(
+    cases: int, *, seed: int = 0, workers: int = 1, null_space_form: NullSpaceForm = "plain"
+) -> list[CaseOutcome]:
     """Draw and run cases ``seed`` … ``seed + cases − 1``, in order.
 
     Args:
         cases: number of cases.
         seed: the first case's seed.
         workers: processes (1: in this process; more: a spawned process pool).
+        null_space_form: the ID law's null-space damping, ``"plain"`` (default) or
+            ``"dissipative"``.
     """
-    return list(iter_campaign(cases, seed=seed, workers=workers))
+    return list(iter_campaign(cases, seed=seed, workers=workers, null_space_form=null_space_form))
 
 
-def iter_campaign(cases: int, *, seed: int = 0, workers: int = 1) -> Iterator[CaseOutcome]:
+def iter_campaign(
+    cases: int, *, seed: int = 0, workers: int = 1, null_space_form: NullSpaceForm = "plain"
+) -> Iterator[CaseOutcome]:
     """The outcomes of :func:`run_campaign` one by one, in order, as they finish (a stop
     signal keeps those already yielded and runs no further case)."""
+    check_null_space_form(null_space_form)
     seeds = range(seed, seed + cases)
+    run_seed = functools.partial(_run_seed, null_space_form=null_space_form)
     if workers <= 1:
         for s in seeds:
-            yield _run_seed(s)
+            yield run_seed(s)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
@@ -312,7 +327,7 @@ def iter_campaign(cases: int, *, seed: int = 0, workers: int = 1) -> Iterator[Ca
         initargs=(os.getpid(),),
     ) as pool:
         try:
-            yield from pool.map(_run_seed, seeds)
+            yield from pool.map(run_seed, seeds)
         except BaseException:
             pool.shutdown(wait=False, cancel_futures=True)
             raise

@@ -405,3 +405,35 @@ def test_null_space_and_sigma0_keys(tmp_path: Path) -> None:
     data["null_space"] = "none"
     data["sigma0"] = -0.1
     refused(tmp_path, data, "sigma0: ", "≥ 0")
+
+
+def test_the_null_space_form_key(tmp_path: Path) -> None:
+    """``null_space_form``: plain by default, dissipative on request (to the law and back
+    through with_overrides), refused when misspelt and for the PD law."""
+    data = load_raw(PA3_STAB)
+    default = Scenario.from_yaml(write(tmp_path, data))
+    assert default.null_space_form == "plain"
+    assert default.make_law().null_space_form == "plain"  # type: ignore[attr-defined]
+    data["null_space_form"] = "dissipative"
+    scenario = Scenario.from_yaml(write(tmp_path, data))
+    assert scenario.null_space_form == "dissipative"
+    law = scenario.make_law()
+    assert isinstance(law, InverseDynamicsLaw) and law.null_space_form == "dissipative"
+    back = scenario.with_overrides(null_space_form="plain")
+    assert back.make_law().null_space_form == "plain"  # type: ignore[attr-defined]
+    data["null_space_form"] = "dissipate"
+    refused(tmp_path, data, "null_space_form", "'plain' or 'dissipative'", "'dissipate'")
+    data["null_space_form"] = "dissipative"
+    data["law"] = "pd"
+    del data["secondary"]
+    message = refused(tmp_path, data, "null_space_form", "law: id", "PD law")
+    assert "dissipative" in message
+    data["null_space_form"] = "plain"  # the PD law's own: no effect, accepted
+    assert isinstance(Scenario.from_yaml(write(tmp_path, data)).make_law(), PDLaw)
+    # a URDF-based robot's scenario takes the key too (the formed law has both forms)
+    space = load_raw(ROOT / "configs/scenarios/space_planar_track.yaml")
+    space["null_space_form"] = "dissipative"
+    law = Scenario.from_yaml(write(tmp_path, space, "space.yaml")).make_law()
+    assert isinstance(law, InverseDynamicsLaw) and law.null_space_form == "dissipative"
+    space["null_space_form"] = 1
+    refused(tmp_path, space, "null_space_form", "'plain' or 'dissipative'")

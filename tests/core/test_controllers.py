@@ -378,8 +378,8 @@ def test_the_damping_decelerates_the_self_motion(n: int) -> None:
 @pytest.mark.parametrize("n", [3, 4, 5])
 def test_the_formed_laws_equal_the_arm_kernels_at_k1(n: int) -> None:
     """One law family: the formed-matrix branch (any passive set) and the PA^(N-1) kernels
-    give the same τ_osc at random arm states (P τ for the ID law at N = 3, where the
-    kernel drops a component along Aᵀ that P removes)."""
+    give the same τ_osc at random arm states, in both null-space damping forms (P τ for
+    the ID law at N = 3, where the kernel drops a component along Aᵀ that P removes)."""
     robot = Robot.uniform(n, convention="y_ccw")
     rng = np.random.default_rng(40 + n)
     for _ in range(5):
@@ -392,8 +392,10 @@ def test_the_formed_laws_equal_the_arm_kernels_at_k1(n: int) -> None:
             rtol=0,
             atol=1e-10,
         )
-        for damping in (0.0, 20.0):
-            law = InverseDynamicsLaw(KP, KD, null_space_damping=damping, sigma0=0.0)
+        for damping, form in ((0.0, "plain"), (20.0, "plain"), (20.0, "dissipative")):
+            law = InverseDynamicsLaw(
+                KP, KD, null_space_damping=damping, sigma0=0.0, null_space_form=form
+            )
             kernel, formed = law.tau_osc(state, ref), law._formed(state, ref)
             if n == 3:
                 kernel, formed = state.P @ kernel, state.P @ formed

@@ -16,7 +16,7 @@ import pytest
 from pa_osc import Robot, project
 from pa_osc.config.robot_params import CONVENTIONS
 from pa_osc.core.controller import OperationalSpaceController
-from pa_osc.core.laws import InverseDynamicsLaw, PDLaw
+from pa_osc.core.laws import NULL_SPACE_FORMS, InverseDynamicsLaw, PDLaw, inverse_dynamics_bound
 from pa_osc.core.objectives import JointRangeObjective
 from pa_osc.core.tasks import Reference, SetPoint
 from tests.support.closed_form import ChainParams
@@ -148,6 +148,63 @@ def test_a_bad_momentum_mode_is_a_config_error(bad: object) -> None:
             law(KP, KD, momentum=bad)  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize("n", [4, 6])
+def test_the_default_null_space_form_is_the_plain_damping(n: int) -> None:
+    """Without a secondary objective the default law damps with q̈0 = −k_n q̇: bit for bit
+    the law whose objective asks for q̇0 = 0 (eq. 22: q̈0 = 0 + k_n (0 − q̇)), the plain
+    reference to 1e-12, and not the dissipative one (N ≥ 4, Λ exact: where they differ)."""
+    robot = arm(n)
+    k_n = 20.0
+    default = InverseDynamicsLaw(KP, KD, null_space_damping=k_n, sigma0=0.0)
+    assert default.null_space_form == "plain"
+    still = InverseDynamicsLaw(KP, KD, secondary=_Still(), null_space_damping=k_n, sigma0=0.0)
+    dissipative = InverseDynamicsLaw(
+        KP, KD, null_space_damping=k_n, sigma0=0.0, null_space_form="dissipative"
+    )
+    for q, dq, ref in states(n, seed=21):
+        state = project(robot.terms(q, dq))
+        tau = default.tau_osc(state, ref)
+        np.testing.assert_array_equal(tau, still.tau_osc(state, ref))
+        arrays = step_arrays(robot, default, q, dq)
+        np.testing.assert_array_equal(
+            default.tau_osc_arrays(arrays, ref), still.tau_osc_arrays(arrays, ref)
+        )
+        np.testing.assert_array_equal(default._formed(state, ref), _formed_plain(state, ref, k_n))
+        plain = inverse_dynamics_reference(state, ref, KP, KD, None, k_n)
+        assert np.max(np.abs(tau - plain)) <= TOL * scale(plain)
+        other = inverse_dynamics_reference(
+            state, ref, KP, KD, None, k_n, null_space_form="dissipative"
+        )
+        assert np.max(np.abs(tau - other)) > 1e3 * TOL * scale(other)
+        assert np.max(np.abs(dissipative.tau_osc(state, ref) - other)) <= TOL * scale(other)
+        bound = default.tau_bound(state, ref)
+        assert bound == inverse_dynamics_bound(state, ref, KP, KD, None, k_n, 0.0)
+
+
+class _Still:
+    """The objective that asks for no motion: q̇0 = 0, d/dt q̇0 = 0."""
+
+    def desired_motion(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        return np.zeros_like(dq), np.zeros_like(dq)
+
+
+def _formed_plain(state, ref: Reference, k_n: float) -> np.ndarray:
+    """The formed law with q̈0 = −k_n q̇, written out (the branch before the damping form)."""
+    law = InverseDynamicsLaw(KP, KD, null_space_damping=0.0, sigma0=0.0)
+    tau = law._formed(state, ref)  # Jᵀ F alone
+    Lambda, _ = law.mobility(state)
+    tau0 = state.Mbar.dot(-k_n * state.terms.dq) + state.cbar
+    return tau + tau0 - state.J.T.dot(Lambda.dot(state.terms.Jx.dot(state.Nc)).dot(tau0))
+
+
+@pytest.mark.parametrize("bad", ["Plain", "dissipation", "", None, 1, ["plain"]])
+def test_a_bad_null_space_form_is_a_config_error(bad: object) -> None:
+    from pa_osc.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"null_space_form must be 'plain' or 'dissipative'"):
+        InverseDynamicsLaw(KP, KD, null_space_form=bad)  # type: ignore[arg-type]
+
+
 def near_singular_states(n: int, seed: int, count: int = 4):
     """Seeded states close to the stretched arm (q2..qN ≈ 0: σ_min(J) ≈ 1e-5 m/rad)."""
     rng = np.random.default_rng([seed, n, 5])
@@ -197,18 +254,21 @@ def worst_difference(robot: Robot, law: InverseDynamicsLaw, cases, reference) ->
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("secondary", [False, True])
 @pytest.mark.parametrize("sigma0", [0.0, 1e-3, "half"])
-def test_damped_robust_kernel_is_the_reference(n: int, secondary: bool, sigma0) -> None:
-    """Null-space damping (with and without a secondary objective) and the truncated Λ:
-    σ₀ = "half" truncates Λ at about half of these states, 1e-3 at none of them."""
+@pytest.mark.parametrize("form", NULL_SPACE_FORMS)
+def test_damped_robust_kernel_is_the_reference(n: int, secondary: bool, sigma0, form) -> None:
+    """Null-space damping (with and without a secondary objective, in both forms) and the
+    truncated Λ: σ₀ = "half" truncates Λ at about half of these states, 1e-3 at none."""
     robot = arm(n)
     if sigma0 == "half":
         sigma0 = half_way_sigma0(n, seed=12)
     h = objective(n) if secondary else None
     k_n = 2.5
-    law = InverseDynamicsLaw(KP, KD, secondary=h, null_space_damping=k_n, sigma0=sigma0)
+    law = InverseDynamicsLaw(
+        KP, KD, secondary=h, null_space_damping=k_n, sigma0=sigma0, null_space_form=form
+    )
 
     def reference(state, ref):
-        tau = inverse_dynamics_reference(state, ref, KP, KD, h, k_n, sigma0)
+        tau = inverse_dynamics_reference(state, ref, KP, KD, h, k_n, sigma0, null_space_form=form)
         if n == 3 and h is None and not truncated(state, law):
             # the kernel skips the damping alone at N = 3 where Λ is exact: it only adds
             # a vector along Aᵀ there; P τ is the same
@@ -273,12 +333,17 @@ def test_robust_kernel_is_the_reference_near_a_singularity(n: int) -> None:
 
 @pytest.mark.parametrize("n", SIZES)
 @pytest.mark.parametrize("secondary", [False, True])
-def test_the_stated_bound_holds_and_stays_finite_at_a_singularity(n: int, secondary: bool) -> None:
-    """‖τ_osc‖ ≤ tau_bound at random and near-singular states, where the plain law's
-    ‖τ_osc‖ is larger (its factor 1/μ₂ has no bound)."""
+@pytest.mark.parametrize("form", NULL_SPACE_FORMS)
+def test_the_stated_bound_holds_and_stays_finite_at_a_singularity(
+    n: int, secondary: bool, form
+) -> None:
+    """‖τ_osc‖ ≤ tau_bound (with the law's own damping form) at random and near-singular
+    states, where the plain law's ‖τ_osc‖ is larger (its factor 1/μ₂ has no bound)."""
     robot = arm(n)
     h = objective(n) if secondary else None
-    law = InverseDynamicsLaw(KP, KD, secondary=h, null_space_damping=3.0, sigma0=1e-2)
+    law = InverseDynamicsLaw(
+        KP, KD, secondary=h, null_space_damping=3.0, sigma0=1e-2, null_space_form=form
+    )
     plain = InverseDynamicsLaw(KP, KD, secondary=h, null_space_damping=3.0, sigma0=0.0)
     for q, dq, ref in [*states(n, seed=15), *near_singular_states(n, seed=16)]:
         state = project(robot.terms(q, dq))

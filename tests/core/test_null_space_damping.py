@@ -59,7 +59,7 @@ def energy_rate(arm, law, q, dq, ref) -> tuple[float, float]:
 def test_the_self_motion_energy_decays_at_twice_k_n_whatever_the_task_does(n: int) -> None:
     rng = np.random.default_rng([22, n])
     k_n = 20.0
-    damped = InverseDynamicsLaw(KP, KD, null_space_damping=k_n)
+    damped = InverseDynamicsLaw(KP, KD, null_space_damping=k_n, null_space_form="dissipative")
     for _ in range(4):
         arm = random_arm(rng, n)
         q = rng.uniform(-np.pi, np.pi, n)
@@ -90,13 +90,14 @@ def pumping(arm, q, dq) -> float:
 def test_the_campaigns_runaway_converges() -> None:
     """Campaign case 93 (N = 7, 2.1 m from its target, σ_min(J) ≥ 0.035 throughout) ran
     away under the plain damping (4.45 m off, |q̇| up to 3.4e3 rad/s): the task motion fed
-    the self-motion faster than k_n = 20 /s took it out. Now its self-motion holds at most
+    the self-motion faster than k_n = 20 /s took it out. With the dissipative damping its
+    self-motion holds at most
     a small share of the kinetic energy (the sampled law's residue, not the continuous
     loop's: there it stays 0) and the arm converges."""
     from pa_osc import simulate
     from pa_osc.tools.campaign import draw_case
 
-    scenario = draw_case(93, duration=2.5).scenario
+    scenario = draw_case(93, duration=2.5, null_space_form="dissipative").scenario
     assert scenario.robot.n == 7
     rollout = simulate(scenario)
     assert rollout.final_error() < 1e-6

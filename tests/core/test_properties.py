@@ -201,7 +201,9 @@ def test_the_self_motion_energy_decays_at_twice_k_n(robot: Robot, data: st.DataO
     vector = st.lists(st.floats(-5.0, 5.0), min_size=2, max_size=2).map(np.array)
     ref = Reference(x + data.draw(vector), data.draw(vector), 10 * data.draw(vector))
     k_n = data.draw(st.floats(1.0, 50.0))
-    law = InverseDynamicsLaw(100.0 * np.eye(2), 20.0 * np.eye(2), null_space_damping=k_n)
+    law = InverseDynamicsLaw(
+        100.0 * np.eye(2), 20.0 * np.eye(2), null_space_damping=k_n, null_space_form="dissipative"
+    )
     energy, rate = energy_rate(robot, law, q, dq, ref)
     kinetic = 0.5 * float(dq @ robot.terms(q, dq).M @ dq)
     assert rate == pytest.approx(-2 * k_n * energy, abs=1e-5 * k_n * max(kinetic, 1e-6))

@@ -127,6 +127,8 @@ BAD: dict[str, list[Bad]] = {
             fix="name the file with one of them"),
         bad("campaign", "--cases", cause="expected one argument",
             fix="see `pa-osc campaign --help`"),
+        bad("campaign", "--null-space-form", "dissipation", cause="invalid choice: 'dissipation'",
+            fix="choose from 'plain', 'dissipative'"),
     ],
     "paper": [
         bad("paper", "--variants", "_bogus", cause="variant '_bogus' has no case file",

@@ -136,14 +136,16 @@ def _pieces(
     null_space_damping: float,
     momentum: str | float,
     Lambda: np.ndarray | None = None,
+    null_space_form: str = "plain",
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """f = ẍ_d + Kd ė + Kp e + Jx M̄⁻¹ c̄_v − J̇x v and τ0 (None when τ0 = 0).
 
     v is the velocity the law assumes (:func:`assumed_velocity_reference`) and
     c̄_v = P h + (I − P M) A⁺ Ȧ v; τ0 uses the measured c̄ in every mode. The damping
-    alone (no secondary objective, N ≥ 4) is the dissipative one when ``Lambda`` (the
-    exact Λ) is given: q̈0 = −k_n q̇ − :func:`dissipative_term_reference`; the plain
-    −k_n q̇ without it (Λ truncated).
+    alone (no secondary objective) is q̈0 = −k_n q̇ with ``null_space_form="plain"``;
+    with ``"dissipative"``, at N ≥ 4 and when ``Lambda`` (the exact Λ) is given,
+    q̈0 = −k_n q̇ − :func:`dissipative_term_reference` (the plain one without it: Λ
+    truncated).
     """
     Mbar, cbar = state.Mbar, state.cbar
     Jx, dJx = state.terms.Jx, state.terms.dJx
@@ -160,7 +162,7 @@ def _pieces(
     else:
         dq0, ddq0 = secondary.desired_motion(q, dq)
     ddq0 = ddq0 + null_space_damping * (dq0 - dq)
-    if secondary is None and n > 3 and Lambda is not None:
+    if secondary is None and null_space_form == "dissipative" and n > 3 and Lambda is not None:
         ddq0 = ddq0 - dissipative_term_reference(state, Lambda)
     return f, Mbar @ ddq0 + cbar
 
@@ -189,6 +191,7 @@ def inverse_dynamics_reference(
     kv: float = 0.0,
     sigma0: float = 0.0,
     momentum: str | float = "measured",
+    null_space_form: str = "plain",
 ) -> np.ndarray:
     """Eq. 20 with the null-space term of eq. 22, through M̄⁻¹, in [N·m], (N,).
 
@@ -196,9 +199,9 @@ def inverse_dynamics_reference(
     Λ(Jx M̄⁻¹ c̄_v − J̇x v), ė = ẋ_d − Jx v (v the velocity the law assumes; at p1 = 0
     and ``"zero"``: J M̄⁻¹ c̄ − J̇ q̇ and ẋ_d − J q̇ as printed), J^T# = Λ J M̄⁻¹ P,
     τ_osc = Jᵀ F + (I − Jᵀ J^T#) τ0, τ0 = M̄ q̈0 + c̄ with q̈0 = d/dt q̇0 + kv (q̇0 − q̇),
-    q̇0 = −k0 ∇H(q) (0 without a secondary objective; then, at N ≥ 4 with Λ exact,
-    q̈0 = −kv q̇ − M̄⁻¹ Ḃ (q̇ − ½ v), the dissipative damping); τ0 = 0 when there is neither
-    a secondary objective nor damping.
+    q̇0 = −k0 ∇H(q) (0 without a secondary objective: q̈0 = −kv q̇; with
+    ``null_space_form="dissipative"``, at N ≥ 4 with Λ exact, q̈0 = −kv q̇ − M̄⁻¹ Ḃ (q̇ − ½ v));
+    τ0 = 0 when there is neither a secondary objective nor damping.
 
     Args:
         state: the projected state.
@@ -210,11 +213,12 @@ def inverse_dynamics_reference(
         sigma0: the truncation threshold σ₀ on σ_min(J) in [m/rad] (0: plain inverse).
         momentum: the law's mode, ``"measured"``, ``"zero"`` or p1 in [kg·m²/s]
             (:func:`assumed_velocity_reference`).
+        null_space_form: the law's ``"plain"`` or ``"dissipative"`` damping.
     """
     J, P, Mbar = state.J, state.P, state.Mbar
     Lambda, _ = truncated_lambda(state, sigma0)
     exact = None if _is_truncated(state, sigma0) else Lambda
-    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum, exact)
+    f, tau0 = _pieces(state, ref, kp, kd, secondary, kv, momentum, exact, null_space_form)
     tau = J.T @ Lambda @ f
     if tau0 is None:
         return tau

@@ -110,3 +110,30 @@ def test_the_command_prints_the_summary_and_writes_every_case(
     assert data["cases"] == 1 and data["outcomes"][0]["seed"] == 14
     assert printed.startswith("cases: 1, converged to 1e-06 m: ")
     assert data["converged"] == int(data["outcomes"][0]["converged"])
+
+
+def test_the_null_space_form_reaches_the_law_from_the_command(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """--null-space-form (default plain) is handed to the campaign, whose cases build the
+    ID law with it; the CLI's choices are the law's."""
+    import pa_osc.tools.campaign as campaign
+    from pa_osc.cli.campaign import NULL_SPACE_FORMS as CLI_FORMS
+    from pa_osc.core.laws import NULL_SPACE_FORMS
+
+    assert CLI_FORMS == NULL_SPACE_FORMS
+    forms: list[str] = []
+
+    def fake(cases: int, *, seed: int, workers: int, null_space_form: str):
+        forms.append(null_space_form)
+        return iter(())
+
+    monkeypatch.setattr(campaign, "iter_campaign", fake)
+    assert main(["campaign", "--cases", "1"]) == 0
+    assert main(["campaign", "--cases", "1", "--null-space-form", "dissipative"]) == 0
+    assert forms == ["plain", "dissipative"]
+    capsys.readouterr()
+    for form in NULL_SPACE_FORMS:
+        law = draw_case(3, null_space_form=form).scenario.make_law()
+        assert law.null_space_form == form  # type: ignore[attr-defined]
+    assert draw_case(3).scenario.null_space_form == "plain"
