@@ -24,7 +24,10 @@ acceleration of :func:`dissipative_damping`,
 cancels it: Ė_n = −2 k_n E_n exactly, whatever the task does. Hence
 E_n(t) = E_n(0) e^{−2 k_n t}: from rest the arm never moves in its self-motion, and its
 kinetic energy is the task's, ½ ẋᵀ Λ ẋ. It needs the exact Λ (J J̄ = I): where the robust
-inverse truncates Λ the law falls back to the plain damping.
+inverse truncates Λ the law falls back to the plain damping. It also needs the torques
+realized: near singularities it asks for far more than the plain damping, the motors
+saturate and the premise is gone, so it is an option
+(``InverseDynamicsLaw(null_space_form="dissipative")``), not the default.
 
 Ḃ w is formed from the step's arrays (M, C with Ṁ = C + Cᵀ, Jx, J̇x, M⁻¹) by
 matrix-vector products, without forming M̄⁻¹, Ṗ or J̇: on the range of P,
