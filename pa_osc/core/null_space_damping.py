@@ -14,9 +14,9 @@ Along the closed loop, B q̈ = M̄ N q̈0, so
     Ė_n = vᵀ M̄ q̈0 + ½ q̇ᵀ Ḃ q̇,   ½ q̇ᵀ Ḃ q̇ = vᵀ Ḃ (q̇ − ½ v)
 
 (J̄ᵀ Ḃ J̄ = 0 since B J̄ = 0). The second term is how the task motion feeds the
-self-motion: the null space turns as the arm moves, at a rate that grows with |q̇|.
+self-motion: the null space turns as the arm moves, at a rate that grows with ‖q̇‖.
 Plain damping q̈0 = −k_n q̇ gives vᵀ M̄ q̈0 = −2 k_n E_n, which loses to that term once
-|q̇| is large (a random N = 7 arm spun up to 3e3 rad/s with k_n = 20 /s). The
+‖q̇‖ is large (a random N = 7 arm spun up to 3e3 rad/s with k_n = 20 /s). The
 acceleration of :func:`dissipative_damping`,
 
     q̈0 = −k_n q̇ − M̄⁻¹ Ḃ (q̇ − ½ v),

@@ -10,9 +10,9 @@ kinematics the regressor was built on) and kept. The other 4 N unknowns
     s.t.   (1 − b) m⁰ ≤ m ≤ (1 + b) m⁰,   (1 − b) I⁰ ≤ I ≤ (1 + b) I⁰,
            c⁰ − b L ≤ c ≤ c⁰ + b L,   c_y⁰ − b L ≤ c_y ≤ c_y⁰ + b L
 
-over the inertial base parameters, with s_k = max(|β̂_k|, |β⁰_k|) (relative errors;
+over the inertial base parameters, with s_k = max(abs(β̂_k), abs(β⁰_k)) (relative errors;
 for a parameter the estimate holds at zero, m·c_y of links on their axes, the largest
-|β⁰| of its unit), θ⁰ the estimate the rig's robot config holds, s⁰ its scale (m⁰, L,
+abs(β⁰) of its unit), θ⁰ the estimate the rig's robot config holds, s⁰ its scale (m⁰, L,
 L, I⁰), b the stated bound (default 0.5: ±50 %) and λ = 1e-4 a weak pull towards θ⁰.
 The planar regressor sees, per link, the inertia about its joint and the first moments
 m·c and m·c_y; the base parameters fix 3 N − 2 combinations of the 4 N unknowns (I_zz
@@ -99,8 +99,8 @@ def _links(theta: np.ndarray, lengths: np.ndarray) -> tuple[LinkParams, ...]:
 
 
 def _scales(kinds: np.ndarray, target: np.ndarray, beta0: np.ndarray) -> np.ndarray:
-    """s_k: max(|β̂_k|, |β⁰_k|), or for a parameter the estimate holds at zero (m·c_y)
-    the largest |β⁰| of the same unit (mass, first moment or inertia)."""
+    """s_k: max(abs(β̂_k), abs(β⁰_k)), or for a parameter the estimate holds at zero (m·c_y)
+    the largest abs(β⁰) of the same unit (mass, first moment or inertia)."""
     group = np.select([kinds == 0, kinds <= 3], [0, 1], 2)
     scale = np.maximum(np.abs(target), np.abs(beta0))
     for g in np.unique(group):

@@ -110,11 +110,9 @@ class QPResult:
 
     @functools.cached_property
     def realized(self) -> np.ndarray:
-        """P(Bu − τ_osc) in [N·m], (nv,): zero when the law is realized exactly (on first access).
-
-        Raises:
-            ValueError: the problem carries no projector (the PA² float step's).
-        """
+        """P(Bu − τ_osc) in [N·m], (nv,): zero when the law is realized exactly (on first
+        access); a ``ValueError`` where the problem was built without its projector (the
+        PA² float step's problem)."""
         problem = self.problem
         if problem.P is None:
             raise ValueError("this problem was built without its projector P")
