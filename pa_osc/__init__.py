@@ -13,7 +13,7 @@ from pa_osc.core.projection import ProjectedState, project
 from pa_osc.errors import ConfigError, ModelError, PaOscError, QPError, RolloutError, TargetError
 from pa_osc.simulation import Plant, Rollout, simulate
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ConfigError",

@@ -110,9 +110,11 @@ class QPResult:
 
     @functools.cached_property
     def realized(self) -> np.ndarray:
-        """P(Bu − τ_osc) in [N·m], (nv,): zero when the law is realized exactly (on first
-        access); a ``ValueError`` where the problem was built without its projector (the
-        PA² float step's problem)."""
+        """The residual P(Bu − τ_osc) in [N·m], (nv,), zero when the law is realized exactly.
+
+        Computed on first access; a ``ValueError`` where the problem was built without its
+        projector (the PA² float step's problem).
+        """
         problem = self.problem
         if problem.P is None:
             raise ValueError("this problem was built without its projector P")
