@@ -206,7 +206,7 @@ def tracking_error(
         PaOscError: the run faulted.
     """
     from pa_osc.config.scenario_sections import parse_task
-    from pa_osc.hardware.runner import open_session
+    from pa_osc.hardware.session import open_session
 
     spec = load_yaml_mapping(task_file)
     task = parse_task(spec["task"], f"{task_file}: task")
@@ -232,7 +232,7 @@ def track(rig: Path, task_file: Path, duration: float | None = None) -> tuple[fl
 def stabilize(rig: Path, trials: Sequence[int], duration: float) -> np.ndarray:
     """The true final error [m] of the PD set-point trials (1-based indices of
     :data:`TRIALS`), ``duration`` [s] each; NaN for a faulted run."""
-    from pa_osc.hardware.runner import open_session
+    from pa_osc.hardware.session import open_session
 
     config = load_rig(rig)
     errors = []

@@ -33,12 +33,9 @@ PACKAGES = [name for name, package in _modules() if package]
 
 # Modules that still gather names defined in their siblings, each until its folder
 # becomes a package (whose ``__init__`` then lists them): the rig config
-# (config/rig.py, rig_config.py, rig_specs.py), the QP (core/qp*.py), the rig runner's
-# entry points and the Meshcat scene of the URDF replay.
+# (config/rig.py, rig_config.py, rig_specs.py) and the Meshcat scene of the URDF replay.
 FACADES = {
     "pa_osc.config.rig",
-    "pa_osc.core.qp",
-    "pa_osc.hardware.runner",
     "pa_osc.viz.meshcat_scene",
 }
 
@@ -74,6 +71,11 @@ REMOVED = [
     "pa_osc.tools.identification_study",
     "pa_osc.tools.study_runs",
     "pa_osc.tools.rig_campaign",
+    "pa_osc.hardware.runner",
+    "pa_osc.hardware.signals",
+    "pa_osc.viz.budget",
+    "pa_osc.simulation.momentum",
+    "pa_osc.core.qp.report",
 ]
 
 

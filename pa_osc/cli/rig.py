@@ -160,7 +160,7 @@ def _load(args: argparse.Namespace) -> Any:
 
 
 def _session(args: argparse.Namespace, config: Any) -> Any:
-    from pa_osc.hardware.runner import open_session
+    from pa_osc.hardware.session import open_session
 
     emulate = bool(getattr(args, "emulate", False))
     if getattr(args, "stepped", False) and not emulate:

@@ -18,7 +18,7 @@ def emulate_command(args: argparse.Namespace) -> int:
     from pa_osc.hardware.clock import WallClock
     from pa_osc.hardware.emulator import RigTwin
     from pa_osc.hardware.realtime import realtime
-    from pa_osc.hardware.runner import default_channel
+    from pa_osc.hardware.session import default_channel
     from pa_osc.hardware.transport import open_bus
     from pa_osc.signals import StopSignal, stop_on_signals
 

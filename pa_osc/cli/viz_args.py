@@ -27,7 +27,7 @@ def _positive(text: str) -> float:
 
 
 def _fps(text: str) -> float:
-    from pa_osc.viz.budget import MAX_FPS
+    from pa_osc.config.budget import MAX_FPS
 
     value = _positive(text)
     if value > MAX_FPS:
@@ -101,11 +101,11 @@ def add_viz_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParse
 def check_frames(seconds: float, n: int, args: argparse.Namespace) -> float:
     """The replay rate for ``seconds`` of run [s] of an N = ``n`` arm, known up front.
 
-    ``--fps`` lowered so the replay stays within :data:`pa_osc.viz.budget.MAX_FRAMES`
-    frames and :data:`pa_osc.viz.budget.MAX_HTML_BYTES`, with a note on stderr saying
+    ``--fps`` lowered so the replay stays within :data:`pa_osc.config.budget.MAX_FRAMES`
+    frames and :data:`pa_osc.config.budget.MAX_HTML_BYTES`, with a note on stderr saying
     so (once: the lowered rate is stored back in ``args.fps``). Returns the rate [1/s].
     """
-    from pa_osc.viz.budget import fit_fps
+    from pa_osc.config.budget import fit_fps
 
     fps = float(getattr(args, "fps", 30.0) or 30.0)
     speed = float(getattr(args, "speed", 1.0) or 1.0)

@@ -29,9 +29,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pa_osc.config.budget import MAX_FRAMES, fit_fps, replay_frames
 from pa_osc.errors import ConfigError, RolloutError
 from pa_osc.viz.arm_drawing import ArmDrawing, draw_arm
-from pa_osc.viz.budget import MAX_FRAMES, fit_fps, replay_frames
 from pa_osc.viz.scene_commands import (
     INSTALL_HINT,
     ROOT,

@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from pa_osc.config.budget import HTML_BASE_BYTES, MAX_FRAMES, MAX_HTML_BYTES, replay_frames
 from pa_osc.errors import ConfigError
-from pa_osc.viz.budget import HTML_BASE_BYTES, MAX_FRAMES, MAX_HTML_BYTES, replay_frames
 from pa_osc.viz.mesh_visuals import MeshPart, RobotVisuals, ShapePart, load_robot_visuals
 from pa_osc.viz.meshcat_scene import (
     FIELD_OF_VIEW_DEG,

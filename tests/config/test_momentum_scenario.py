@@ -12,7 +12,7 @@ from pa_osc import Scenario, simulate
 from pa_osc.core.objectives import ManipulabilityObjective
 from pa_osc.core.self_motion import hold_obstruction, self_motion_loop
 from pa_osc.errors import ConfigError
-from pa_osc.simulation.momentum import hold_summary, momentum_diagnosis
+from pa_osc.simulation.diagnosis import hold_summary, momentum_diagnosis
 
 
 def _p1(scenario: Scenario) -> float:

@@ -29,7 +29,7 @@ import numpy as np
 import pytest
 
 from pa_osc.config.rig import RigConfig
-from pa_osc.hardware.runner import open_session
+from pa_osc.hardware.session import open_session
 
 pytest.importorskip("can")
 

@@ -20,7 +20,8 @@ from pa_osc.config.rig import RigConfig, load_rig
 from pa_osc.errors import QPError
 from pa_osc.hardware import vesc
 from pa_osc.hardware.clock import Clock
-from pa_osc.hardware.runner import RigRunner, RigSession, open_session
+from pa_osc.hardware.loop import RigRunner
+from pa_osc.hardware.session import RigSession, open_session
 from pa_osc.hardware.transport import VescBus
 from pa_osc.simulation import Rollout
 
@@ -34,18 +35,6 @@ TARGET = [-0.2548, -0.188]
 @pytest.fixture(scope="module")
 def config() -> RigConfig:
     return load_rig(RIG)
-
-
-def test_every_public_name_of_the_runner_is_importable_from_it() -> None:
-    import pa_osc.hardware.runner as runner
-    from pa_osc.hardware import loop, preflight, session
-
-    for name in runner.__all__:
-        assert getattr(runner, name) is not None, name
-    # the names it always had are the objects of the modules that now hold them
-    assert runner.RigRunner is loop.RigRunner
-    assert runner.open_session is session.open_session
-    assert runner.check_target is preflight.check_target
 
 
 class Recorder:

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from pa_osc.config.rig import RigConfig
-from pa_osc.hardware.runner import open_session
+from pa_osc.hardware.session import open_session
 from tests.hardware.test_hardware_convergence import DURATION, TRIALS
 
 pytest.importorskip("can")

@@ -167,7 +167,7 @@ def test_a_start_at_the_limit_is_refused_saying_what_to_change() -> None:
 
 def test_a_fault_during_excitation_stops_the_motors_and_keeps_the_log(plan, tmp_path) -> None:
     pytest.importorskip("can")
-    from pa_osc.hardware.runner import open_session
+    from pa_osc.hardware.session import open_session
 
     config, p = plan
     log = tmp_path / "excite.npz"

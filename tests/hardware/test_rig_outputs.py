@@ -19,7 +19,7 @@ from pa_osc.errors import RolloutError
 from pa_osc.hardware.errors import RigError
 from pa_osc.hardware.journal import MAGIC, ChunkedBuffer, Journal, journal_path, read_journal
 from pa_osc.hardware.rig_log import check_log_path, extra_shapes
-from pa_osc.hardware.runner import open_session
+from pa_osc.hardware.session import open_session
 from pa_osc.simulation import Rollout
 from pa_osc.simulation.rollout import CHANNELS
 

@@ -128,7 +128,7 @@ def test_the_twin_integrates_the_true_plant_not_the_model() -> None:
 
 
 def test_twin_logs_record_the_true_parameters(tmp_path: Path) -> None:
-    from pa_osc.hardware.runner import open_session
+    from pa_osc.hardware.session import open_session
 
     config = load_rig(TWIN)
     log = tmp_path / "run.npz"

@@ -135,7 +135,7 @@ def test_compensation_lowers_the_pd_final_error_on_the_twin(
 ) -> None:
     """Trials 1 and 11 of the convergence table (tests/hardware/test_hardware_convergence.py)."""
     pytest.importorskip("can")
-    from pa_osc.hardware.runner import open_session
+    from pa_osc.hardware.session import open_session
 
     errors = {}
     for compensate in (False, True):
@@ -234,7 +234,7 @@ def test_trial_4_converges_with_compensation_near_the_target(tmp_path: Path, fri
     the approach drives the PD law into a constrained singularity (tens of mm off);
     compensated only near the target (the default e_c = 1 cm) it converges."""
     pytest.importorskip("can")
-    from pa_osc.hardware.runner import open_session
+    from pa_osc.hardware.session import open_session
 
     q0, target = [-2.071, -0.472, -1.855], [-0.2548, -0.188]
     errors = {}

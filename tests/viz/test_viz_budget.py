@@ -14,12 +14,7 @@ pytest.importorskip("meshcat")
 
 from pa_osc.cli import main
 from pa_osc.cli.viz_args import add_viz_arguments, check_frames
-from pa_osc.config.scenario import Scenario
-from pa_osc.errors import ConfigError
-from pa_osc.simulation.rollout import Rollout
-from pa_osc.simulation.simulate import simulate
-from pa_osc.viz import build_replay_scene, replay_html
-from pa_osc.viz.budget import (
+from pa_osc.config.budget import (
     MAX_FPS,
     MAX_FRAMES,
     MAX_HTML_BYTES,
@@ -27,6 +22,11 @@ from pa_osc.viz.budget import (
     fit_fps,
     replay_frames,
 )
+from pa_osc.config.scenario import Scenario
+from pa_osc.errors import ConfigError
+from pa_osc.simulation.rollout import Rollout
+from pa_osc.simulation.simulate import simulate
+from pa_osc.viz import build_replay_scene, replay_html
 from pa_osc.viz.scene_commands import ON_TOP_ORDER, ROOT
 
 

@@ -29,13 +29,13 @@ Build separately from solve::
 The modules: :mod:`~pa_osc.core.qp.problem` (settings, B, the problem),
 :mod:`~pa_osc.core.qp.solver` (ProxQP, the scale, :class:`TorqueQP`),
 :mod:`~pa_osc.core.qp.polish` (the active-set guess, its KKT certificate, the exact
-box solver), :mod:`~pa_osc.core.qp.report` (the named report and the result).
+box solver), :mod:`~pa_osc.core.qp.result` (the named report and the result).
 See docs/mathematics.md, "Torque QP" and "Torque QP polish".
 """
 
 from pa_osc.core.qp.polish import POLISH_BAND, BoxSolution, kkt_violation, solve_box_qp
 from pa_osc.core.qp.problem import QP_MODES, QPSettings, TorqueQPProblem
-from pa_osc.core.qp.report import REFINEMENTS, STATUS_CODES, QPResult, SolveReport
+from pa_osc.core.qp.result import REFINEMENTS, STATUS_CODES, QPResult, SolveReport
 from pa_osc.core.qp.solver import SCALE_RATIO, TorqueQP, proxqp_solver
 
 __all__ = [

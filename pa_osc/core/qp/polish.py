@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pa_osc.core.qp.problem import RankOne
-from pa_osc.core.qp.report import SolveReport
+from pa_osc.core.qp.result import SolveReport
 
 __all__ = [
     "FLOAT_LIMIT",

@@ -79,7 +79,7 @@ class TorqueQPProblem(NamedTuple):
         tau_osc: the desired generalized force in [N·m], (nv,).
         P: the projector it was built with, (nv, nv); None for the PA² float step's
             problem, which forms no P (give it with ``_replace(P=...)`` for
-            :attr:`~pa_osc.core.qp.report.QPResult.realized`).
+            :attr:`~pa_osc.core.qp.result.QPResult.realized`).
         mode: "paper" or "exact".
         actuated: the actuated velocity indices (B's columns), (m,) int.
     """

@@ -28,7 +28,7 @@ import proxsuite
 
 from pa_osc.core.qp.polish import FLOAT_LIMIT, BoxPolish
 from pa_osc.core.qp.problem import QPSettings, Selection, TorqueQPProblem, checked_limits
-from pa_osc.core.qp.report import PROXQP_SOLVED, QPResult, SolveReport
+from pa_osc.core.qp.result import PROXQP_SOLVED, QPResult, SolveReport
 from pa_osc.errors import QPError
 
 __all__ = ["SCALE_RATIO", "TorqueQP", "proxqp_solver"]
@@ -74,7 +74,7 @@ class TorqueQP:
         settings: mode, weight and tolerances.
 
     Attributes:
-        report: the :class:`~pa_osc.core.qp.report.SolveReport` of the last solve.
+        report: the :class:`~pa_osc.core.qp.result.SolveReport` of the last solve.
         scale_threshold: the gᵀg above which the data is scaled before ProxQP (see
             :data:`SCALE_RATIO`).
     """
@@ -131,7 +131,7 @@ class TorqueQP:
         """u (m,) in [N·m] for ``problem``, warm-started from the previous solve.
 
         How u was obtained is :attr:`report`; :meth:`result` gives the full
-        :class:`~pa_osc.core.qp.report.QPResult`, until the next solve.
+        :class:`~pa_osc.core.qp.result.QPResult`, until the next solve.
 
         Args:
             problem: the problem, from :meth:`build` (or made as it makes one).
@@ -240,7 +240,7 @@ class TorqueQP:
         return (u <= lower_tol) | (u >= upper_tol)
 
     def result(self, u: np.ndarray, problem: TorqueQPProblem) -> QPResult:
-        """The :class:`~pa_osc.core.qp.report.QPResult` of the last solve, which answered
+        """The :class:`~pa_osc.core.qp.result.QPResult` of the last solve, which answered
         ``u`` to ``problem``."""
         info = self._solver.results.info
         report = self.report
