@@ -199,7 +199,7 @@ def test_rig_config_is_frozen() -> None:
 
 @pytest.mark.parametrize(
     "name",
-    ["mapping", "vesc", "transport", "encoders", "emulator", "runner", "clock", "errors"],
+    ["mapping", "vesc", "transport", "encoders", "emulator", "session", "loop", "clock", "errors"],
 )
 def test_every_name_in_all_exists(name: str) -> None:
     import importlib
