@@ -73,10 +73,15 @@ def test_the_library_raises_interrupted_with_the_partial_rollout(
     from pa_osc.core.controller import OperationalSpaceController as Controller
     from pa_osc.signals import Interrupted
 
-    _kill_on_call(monkeypatch, Controller, "torques", 100, signal.SIGINT)  # Python's own
+    _kill_on_call(monkeypatch, Controller, "torques", 100, signal.SIGINT)
     scenario = pa_osc.Scenario.from_yaml("pa2_stabilization")
-    with pytest.raises(Interrupted) as caught:
-        pa_osc.simulate(scenario)
+    # Python's own SIGINT handler, whatever an earlier test in the session left installed
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(Interrupted) as caught:
+            pa_osc.simulate(scenario)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert caught.value.signum == signal.SIGINT
     assert 95 <= len(caught.value.partial) <= 101
     assert isinstance(caught.value, KeyboardInterrupt)  # a script's Ctrl-C still stops it
